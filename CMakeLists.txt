@@ -1,0 +1,56 @@
+cmake_minimum_required(VERSION 3.25)
+project(stereobs VERSION 0.1.0 LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(STEREOBS_TOP_LEVEL OFF)
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(STEREOBS_TOP_LEVEL ON)
+endif()
+option(STEREOBS_WERROR "Treat warnings as errors" OFF)
+option(STEREOBS_BUILD_TESTS "Build the tests" ${STEREOBS_TOP_LEVEL})
+option(STEREOBS_BUILD_BENCHMARKS "Build the Google Benchmark executables" OFF)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+find_package(TBB REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(ZLIB REQUIRED)
+find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
+find_path(NIFTI_INCLUDE_DIR nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
+find_library(NIFTI_IO_LIBRARY niftiio REQUIRED)
+find_library(NIFTI_ZNZ_LIBRARY znz REQUIRED)
+
+# Warnings for our own targets only.
+add_library(stereobs_warnings INTERFACE)
+target_compile_options(stereobs_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
+                       -Wconversion -Wno-sign-conversion)
+if(STEREOBS_WERROR)
+  target_compile_options(stereobs_warnings INTERFACE -Werror)
+endif()
+
+# Results must be the same bytes whatever the compiler is allowed to fuse:
+# no contraction of a*b+c into an FMA, no fast-math.
+add_compile_options(-ffp-contract=off -fno-fast-math)
+
+add_subdirectory(src)
+add_subdirectory(apps)
+
+if(STEREOBS_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+
+if(STEREOBS_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

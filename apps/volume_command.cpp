@@ -1,0 +1,101 @@
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+#include "commands.h"
+#include "stereobs/core/error.h"
+#include "stereobs/core/parallel.h"
+#include "stereobs/core/progress.h"
+#include "stereobs/io/config_json.h"
+#include "stereobs/io/nifti.h"
+#include "stereobs/io/npy.h"
+#include "stereobs/object/object_config.h"
+
+namespace stereobs::app {
+namespace {
+
+struct VolumeOptions {
+  CommonOptions common;
+  std::string out;
+  std::string hypothesis = "present";
+  int64_t index = 0;
+};
+
+void RunVolume(const VolumeOptions& o) {
+  const Config config = o.common.Load();
+  ThreadLimit threads(o.common.threads);
+  const object::ObjectModel model = object::CreateObjectModel(config);
+  const object::ImageKey key{
+      o.hypothesis == "present" ? object::Hypothesis::kPresent : object::Hypothesis::kAbsent,
+      static_cast<uint32_t>(o.index)};
+
+  std::error_code ec;
+  std::filesystem::create_directories(o.out, ec);
+  if (ec) throw Error("cannot create output directory '" + o.out + "': " + ec.message());
+
+  const auto start = std::chrono::steady_clock::now();
+  ProgressReporter progress(model.extent().nz, "volume");
+  const object::Volume volume = model.Generate(key, &progress);
+  progress.Done();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const object::VolumeStats stats = object::ComputeStats(volume);
+
+  const std::filesystem::path dir(o.out);
+  std::visit(
+      [&](const auto& grid) {
+        io::WriteNifti((dir / "volume.nii.gz").string(), grid);
+        io::WriteNpy((dir / "volume.npy").string(), grid);
+      },
+      volume);
+
+  const Extent3 e = model.extent();
+  nlohmann::json doc;
+  doc["software"] = {{"name", "stereobs"}, {"version", STEREOBS_VERSION}};
+  doc["image"] = {{"class", o.hypothesis}, {"index", o.index}};
+  doc["shape"] = {e.nx, e.ny, e.nz};
+  doc["voxel_type"] = object::VoxelTypeName(model.voxel_type());
+  doc["background"] = model.background().Name();
+  if (const object::Signal* s = model.signal()) {
+    doc["signal"] = {{"type", s->Name()},
+                     {"centre_voxel", s->Centre()},
+                     {"present", key.hypothesis == object::Hypothesis::kPresent}};
+  }
+  doc["stats"] = {{"count", stats.count},
+                  {"mean", stats.mean},
+                  {"variance", stats.variance},
+                  {"min", stats.min},
+                  {"max", stats.max}};
+  doc["files"] = {{"nifti", "volume.nii.gz"}, {"npy", "volume.npy"}};
+  doc["layout"] =
+      "voxel (i, j, k) is NIfTI index [i, j, k] and NPY index [k, j, i]; i right, j up, k away "
+      "from the viewer";
+  doc["threads"] = threads.threads();
+  doc["generation_seconds"] = seconds;
+  doc["config"] = io::ConfigToJson(config);
+  io::WriteJson((dir / "volume.json").string(), doc);
+
+  std::cout << "wrote " << (dir / "volume.nii.gz").string() << ", volume.npy, volume.json: " << e.nx
+            << " x " << e.ny << " x " << e.nz << " " << object::VoxelTypeName(model.voxel_type())
+            << ", class " << o.hypothesis << ", index " << o.index << "; mean " << stats.mean
+            << ", variance " << stats.variance << ", min " << stats.min << ", max " << stats.max
+            << " (" << seconds << " s)\n";
+}
+
+}  // namespace
+
+void AddVolumeCommand(CLI::App& app) {
+  auto o = std::make_shared<VolumeOptions>();
+  CLI::App* command = app.add_subcommand(
+      "volume", "Generate one volume g and write it as NIfTI, NPY and JSON with its statistics");
+  o->common.AddTo(*command);
+  command->add_option("--out", o->out, "Output directory")->required();
+  command->add_option("--class", o->hypothesis, "Signal present (H1) or absent (H2)")
+      ->check(CLI::IsMember({"present", "absent"}));
+  command->add_option("--index", o->index, "Image index within its class")
+      ->check(CLI::Range(int64_t{0}, int64_t{4294967295}));
+  command->final_callback([o] { RunVolume(*o); });
+}
+
+}  // namespace stereobs::app

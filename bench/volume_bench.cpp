@@ -1,0 +1,76 @@
+// Volume generation speed, in voxels per second on one thread (items_per_second).
+//
+//   ./dev bench --benchmark_filter=Volume
+//
+// BM_WhiteNoiseGray256 is the default object (256^3 white noise N(128, 32^2), 8-bit); the
+// Mersenne Twister with std::normal_distribution is the baseline the paper's generator stands
+// for; the reference path evaluates Phi^-1 for every voxel.
+#include <benchmark/benchmark.h>
+
+#include <random>
+
+#include "stereobs/core/parallel.h"
+#include "stereobs/object/object_config.h"
+#include "stereobs/study/study_config.h"
+
+namespace {
+
+using namespace stereobs;
+
+object::ObjectModel DefaultModel(std::vector<std::string> sets = {}) {
+  return object::CreateObjectModel(study::LoadConfig(std::nullopt, sets));
+}
+
+void BM_WhiteNoiseGray256(benchmark::State& state) {
+  ThreadLimit one(1);
+  const object::ObjectModel model = DefaultModel({"signal.type=none"});
+  uint32_t index = 0;
+  for (auto _ : state) {
+    object::Volume v = model.Generate({object::Hypothesis::kAbsent, index++});
+    benchmark::DoNotOptimize(std::get<Grid3<uint8_t>>(v).data());
+  }
+  state.SetItemsProcessed(state.iterations() * model.extent().Count());
+}
+BENCHMARK(BM_WhiteNoiseGray256)->Unit(benchmark::kMillisecond);
+
+void BM_WhiteNoiseGray256Reference(benchmark::State& state) {
+  ThreadLimit one(1);
+  const object::ObjectModel model = DefaultModel({"signal.type=none"});
+  uint32_t index = 0;
+  for (auto _ : state) {
+    object::Volume v = model.GenerateReference({object::Hypothesis::kAbsent, index++});
+    benchmark::DoNotOptimize(std::get<Grid3<uint8_t>>(v).data());
+  }
+  state.SetItemsProcessed(state.iterations() * model.extent().Count());
+}
+BENCHMARK(BM_WhiteNoiseGray256Reference)->Unit(benchmark::kMillisecond);
+
+void BM_Mt19937NormalDistribution256(benchmark::State& state) {
+  const int64_t n = int64_t{256} * 256 * 256;
+  std::vector<uint8_t> out(static_cast<size_t>(n));
+  uint32_t index = 0;
+  for (auto _ : state) {
+    std::mt19937 rng(index++);
+    std::normal_distribution<double> normal(128.0, 32.0);
+    for (auto& v : out) v = object::QuantizeGray(normal(rng));
+    benchmark::DoNotOptimize(out.data());
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+}
+BENCHMARK(BM_Mt19937NormalDistribution256)->Unit(benchmark::kMillisecond);
+
+void BM_WhiteNoiseGray256TwoThreads(benchmark::State& state) {
+  ThreadLimit two(2);
+  const object::ObjectModel model = DefaultModel({"signal.type=none"});
+  uint32_t index = 0;
+  for (auto _ : state) {
+    object::Volume v = model.Generate({object::Hypothesis::kAbsent, index++});
+    benchmark::DoNotOptimize(std::get<Grid3<uint8_t>>(v).data());
+  }
+  state.SetItemsProcessed(state.iterations() * model.extent().Count());
+}
+BENCHMARK(BM_WhiteNoiseGray256TwoThreads)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();

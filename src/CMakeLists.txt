@@ -1,0 +1,28 @@
+# The stereobs library: one target, folders in pipeline order (see docs/architecture.md).
+add_library(stereobs
+  stereobs/core/config.cpp
+  stereobs/core/error.cpp
+  stereobs/core/memory.cpp
+  stereobs/core/parallel.cpp
+  stereobs/core/portable_math.cpp
+  stereobs/core/progress.cpp
+  stereobs/core/random.cpp
+  stereobs/io/config_json.cpp
+  stereobs/io/nifti.cpp
+  stereobs/io/npy.cpp
+  stereobs/io/volume_file.cpp
+  stereobs/object/backgrounds.cpp
+  stereobs/object/imaging_system.cpp
+  stereobs/object/object_config.cpp
+  stereobs/object/object_model.cpp
+  stereobs/object/signals.cpp
+  stereobs/object/volume.cpp
+  stereobs/study/study_config.cpp
+)
+target_include_directories(stereobs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(stereobs SYSTEM PRIVATE ${RANDOM123_INCLUDE_DIR} ${NIFTI_INCLUDE_DIR})
+target_link_libraries(stereobs
+  PUBLIC TBB::tbb nlohmann_json::nlohmann_json
+  PRIVATE stereobs_warnings tomlplusplus::tomlplusplus ${NIFTI_IO_LIBRARY} ${NIFTI_ZNZ_LIBRARY}
+          ZLIB::ZLIB)
+target_compile_definitions(stereobs PUBLIC STEREOBS_VERSION="${PROJECT_VERSION}")

@@ -1,0 +1,125 @@
+// Configuration: a schema of every key with its type, default, valid range and meaning, and
+// the values of one study merged from the defaults, a TOML file and --set overrides.
+//
+// Every key has a default, so an empty file is the paper's study. A key the schema does not
+// know, a value of the wrong type, or one out of range is an Error that names the key, where
+// the value came from (file and line, or the --set argument) and what would be valid.
+//
+//   Schema schema;
+//   schema.Int("volume.size", 256, "Voxels along each edge of the cube").AtLeast(1);
+//   Config config(schema);
+//   config.MergeFile("study.toml");
+//   config.Set("volume.size=64");
+//   int64_t n = config.GetInt("volume.size");
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <variant>
+#include <vector>
+
+#include "stereobs/core/error.h"
+
+namespace stereobs {
+
+enum class ValueType { kBool, kInt, kFloat, kString, kIntList, kFloatList };
+
+using ConfigValue =
+    std::variant<bool, int64_t, double, std::string, std::vector<int64_t>, std::vector<double>>;
+
+// One configuration key: what it means and which values are valid.
+struct KeySpec {
+  std::string key;  // dotted: "background.lumpy.width"
+  ValueType type = ValueType::kFloat;
+  ConfigValue default_value;
+  std::string doc;
+  std::optional<double> min, max;  // for numbers and the elements of lists
+  bool min_exclusive = false, max_exclusive = false;
+  std::vector<std::string> choices;  // for strings; empty: any string
+  std::optional<size_t> length;      // for lists: the required number of elements
+
+  KeySpec& AtLeast(double v) { return min = v, min_exclusive = false, *this; }
+  KeySpec& Above(double v) { return min = v, min_exclusive = true, *this; }
+  KeySpec& AtMost(double v) { return max = v, max_exclusive = false, *this; }
+  KeySpec& Below(double v) { return max = v, max_exclusive = true, *this; }
+  KeySpec& OneOf(std::vector<std::string> c) { return choices = std::move(c), *this; }
+  KeySpec& Length(size_t n) { return length = n, *this; }
+
+  // "an integer at least 1", "one of \"white\", \"lumpy\"", ...
+  std::string Describe() const;
+};
+
+class Schema {
+ public:
+  KeySpec& Bool(const std::string& key, bool def, const std::string& doc);
+  KeySpec& Int(const std::string& key, int64_t def, const std::string& doc);
+  KeySpec& Float(const std::string& key, double def, const std::string& doc);
+  KeySpec& String(const std::string& key, const std::string& def, const std::string& doc);
+  KeySpec& IntList(const std::string& key, std::vector<int64_t> def, const std::string& doc);
+  KeySpec& FloatList(const std::string& key, std::vector<double> def, const std::string& doc);
+
+  const KeySpec* Find(std::string_view key) const;
+  // True when some key lies below this table name ("background" for "background.mean").
+  bool IsTable(std::string_view prefix) const;
+  const std::vector<KeySpec>& keys() const { return keys_; }
+  // The closest known key by edit distance, if it is close enough to be a typo.
+  std::optional<std::string> Suggest(std::string_view key) const;
+
+ private:
+  KeySpec& Add(KeySpec spec);
+  std::vector<KeySpec> keys_;
+};
+
+class Config {
+ public:
+  // All keys at their defaults.
+  explicit Config(const Schema& schema);
+
+  // Merges a TOML document; later merges override earlier ones.
+  void MergeFile(const std::string& path);
+  void MergeString(std::string_view toml, const std::string& source_name);
+  // One "key=value" override; value is TOML ("64", "0.5", "[1, 2]", "\"lumpy\"") or, for a
+  // string key, a bare word ("lumpy").
+  void Set(std::string_view assignment);
+
+  bool GetBool(std::string_view key) const;
+  int64_t GetInt(std::string_view key) const;
+  double GetFloat(std::string_view key) const;
+  const std::string& GetString(std::string_view key) const;
+  const std::vector<int64_t>& GetIntList(std::string_view key) const;
+  const std::vector<double>& GetFloatList(std::string_view key) const;
+
+  const ConfigValue& Get(std::string_view key) const;
+  const SourceLocation& OriginOf(std::string_view key) const;
+  bool IsDefault(std::string_view key) const;
+  const Schema& schema() const { return *schema_; }
+
+  // An error about a valid-looking value that does not fit with the rest (e.g. a signal outside
+  // the volume): names the key, its value and where it came from.
+  [[noreturn]] void Fail(std::string_view key, const std::string& message) const;
+
+  // Every key, grouped by table, each with its meaning and valid values as a comment. Parses
+  // back to the same configuration.
+  std::string ToToml() const;
+
+ private:
+  struct Entry {
+    ConfigValue value;
+    SourceLocation origin;
+  };
+  const Entry& EntryOf(std::string_view key, ValueType type) const;
+  void Assign(const KeySpec& spec, ConfigValue value, const SourceLocation& where);
+
+  const Schema* schema_;
+  std::map<std::string, Entry, std::less<>> entries_;
+
+  friend class ConfigMerger;
+};
+
+// A value as TOML text: 256, 0.05, "white", [0.0, 0.0].
+std::string FormatConfigValue(const ConfigValue& value);
+
+}  // namespace stereobs

@@ -1,0 +1,43 @@
+// A progress bar on the terminal for long work: done/total, rate, time remaining.
+// Silent when stderr is not a terminal, so logs and tests stay clean. Thread safe.
+//
+//   ProgressReporter progress(nz, "generating volume");
+//   ParallelFor(0, nz, [&](int64_t k) { ...; progress.Add(1); });
+//   progress.Done();
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <mutex>
+#include <string>
+
+namespace stereobs {
+
+class ProgressReporter {
+ public:
+  ProgressReporter(int64_t total, std::string label);
+  ~ProgressReporter();
+  ProgressReporter(const ProgressReporter&) = delete;
+  ProgressReporter& operator=(const ProgressReporter&) = delete;
+
+  void Add(int64_t n);
+  void Done();
+
+  // Off by default; the command line turns it on.
+  static void SetEnabled(bool enabled);
+
+ private:
+  void Print(int64_t done, bool final);
+
+  int64_t total_;
+  std::string label_;
+  std::atomic<int64_t> done_{0};
+  std::chrono::steady_clock::time_point start_;
+  std::chrono::steady_clock::time_point last_print_;
+  std::mutex print_mutex_;
+  bool active_;
+  bool finished_ = false;
+};
+
+}  // namespace stereobs

@@ -1,0 +1,101 @@
+#include "stereobs/core/random.h"
+
+#include <Random123/philox.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+namespace stereobs {
+namespace {
+
+TEST(Random, philox_matches_the_published_known_answer) {
+  // Random123's kat_vectors: philox4x32 10 rounds, counter 0 and key 0.
+  const r123::Philox4x32 philox;
+  const auto out = philox({{0, 0, 0, 0}}, {{0, 0}});
+  EXPECT_EQ(out[0], 0x6627e8d5u);
+  EXPECT_EQ(out[1], 0xe169c58du);
+  EXPECT_EQ(out[2], 0xbc57ac4cu);
+  EXPECT_EQ(out[3], 0x9b00dbd8u);
+}
+
+TEST(Random, stream_layout_puts_seed_in_key_and_image_in_counter) {
+  const r123::Philox4x32 philox;
+  const RandomStream s{0x0000000200000001ull, Stream::kLumps, 1, 7};
+  const auto expected = philox({{5, 0, 7, (2u << 8) | 1u}}, {{1, 2}});
+  const auto got = s.Block(5);
+  for (int i = 0; i < 4; ++i) EXPECT_EQ(got[i], expected[i]);
+}
+
+TEST(Random, batched_words_equal_single_blocks) {
+  const RandomStream s{123456789, Stream::kBackgroundVoxels, 1, 42};
+  for (uint64_t first : {0ull, 3ull, (1ull << 32) - 5}) {
+    for (size_t count : {1u, 15u, 16u, 17u, 100u}) {
+      std::vector<uint32_t> words(4 * count);
+      s.Words(first, count, words.data());
+      for (size_t b = 0; b < count; ++b) {
+        const auto block = s.Block(first + b);
+        for (int w = 0; w < 4; ++w) ASSERT_EQ(words[4 * b + w], block[w]) << first << " " << b;
+      }
+    }
+  }
+}
+
+TEST(Random, different_images_hypotheses_streams_and_seeds_differ) {
+  const RandomStream base{1, Stream::kBackgroundVoxels, 0, 0};
+  RandomStream other_image = base, other_hypothesis = base, other_stream = base, other_seed = base;
+  other_image.image_index = 1;
+  other_hypothesis.hypothesis = 1;
+  other_stream.stream = Stream::kImagingNoise;
+  other_seed.seed = 2;
+  for (const RandomStream& s : {other_image, other_hypothesis, other_stream, other_seed})
+    EXPECT_NE(s.Block(0), base.Block(0));
+}
+
+TEST(Random, uniforms_lie_strictly_inside_the_unit_interval) {
+  EXPECT_GT(UniformFromWord(0), 0.0);
+  EXPECT_LT(UniformFromWord(0xffffffffu), 1.0);
+  EXPECT_GT(UniformFromWords(0, 0), 0.0);
+  EXPECT_LT(UniformFromWords(0xffffffffu, 0xffffffffu), 1.0);
+}
+
+TEST(Random, normal_draws_have_unit_moments) {
+  // n = 200000: the standard error of the mean is 0.0022 and of the variance 0.0032; the bounds
+  // are five of them.
+  CounterRng rng(RandomStream{9, Stream::kImagingNoise, 0, 3});
+  const int n = 200000;
+  double sum = 0, sum2 = 0;
+  for (int i = 0; i < n; ++i) {
+    const double z = rng.Normal();
+    sum += z;
+    sum2 += z * z;
+  }
+  const double mean = sum / n, var = sum2 / n - mean * mean;
+  EXPECT_NEAR(mean, 0.0, 5 * std::sqrt(1.0 / n));
+  EXPECT_NEAR(var, 1.0, 5 * std::sqrt(2.0 / n));
+}
+
+TEST(Random, poisson_counts_have_mean_and_variance_equal_to_the_rate) {
+  for (double rate : {0.5, 7.0, 300.0, 2000.0}) {
+    CounterRng rng(RandomStream{3, Stream::kLumps, 0, 0});
+    const int n = 4000;
+    double sum = 0, sum2 = 0;
+    for (int i = 0; i < n; ++i) {
+      const double k = static_cast<double>(rng.Poisson(rate));
+      sum += k;
+      sum2 += k * k;
+    }
+    const double mean = sum / n, var = sum2 / n - mean * mean;
+    // Standard errors: sqrt(rate/n) for the mean, about rate sqrt(2/n) for the variance.
+    EXPECT_NEAR(mean, rate, 5 * std::sqrt(rate / n)) << rate;
+    EXPECT_NEAR(var, rate, 5 * rate * std::sqrt(2.0 / n) + 5 * std::sqrt(rate / n)) << rate;
+  }
+}
+
+TEST(Random, poisson_of_zero_rate_is_zero) {
+  CounterRng rng(RandomStream{3, Stream::kLumps, 0, 0});
+  EXPECT_EQ(rng.Poisson(0.0), 0u);
+}
+
+}  // namespace
+}  // namespace stereobs

@@ -1,0 +1,62 @@
+#include "stereobs/object/imaging_system.h"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "stereobs/core/parallel.h"
+#include "stereobs/core/portable_math.h"
+#include "stereobs/core/random.h"
+
+namespace stereobs::object {
+
+void GaussianBlur(Grid3<double>& field, double sigma) {
+  if (sigma <= 0) return;
+  const int64_t radius = static_cast<int64_t>(std::ceil(4.0 * sigma));
+  std::vector<double> kernel(static_cast<size_t>(2 * radius + 1));
+  double sum = 0;
+  for (int64_t t = -radius; t <= radius; ++t) {
+    const double w = PortableExp(-static_cast<double>(t * t) / (2.0 * sigma * sigma));
+    kernel[static_cast<size_t>(t + radius)] = w;
+    sum += w;
+  }
+  for (double& w : kernel) w /= sum;
+
+  const Extent3 e = field.extent();
+  const std::array<int64_t, 3> n = {e.nx, e.ny, e.nz};
+  const std::array<int64_t, 3> stride = {1, e.nx, e.nx * e.ny};
+  for (int axis = 0; axis < 3; ++axis) {
+    const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+    const int64_t len = n[axis];
+    // One task per line along `axis`; each line is read into a buffer, then written back.
+    ParallelFor(0, n[a1] * n[a2], [&](int64_t line) {
+      const int64_t base = (line % n[a1]) * stride[a1] + (line / n[a1]) * stride[a2];
+      std::vector<double> in(static_cast<size_t>(len));
+      for (int64_t t = 0; t < len; ++t) in[static_cast<size_t>(t)] = field[base + t * stride[axis]];
+      for (int64_t t = 0; t < len; ++t) {
+        double acc = 0;
+        for (int64_t d = -radius; d <= radius; ++d) {
+          const int64_t s = std::clamp<int64_t>(t + d, 0, len - 1);
+          acc += kernel[static_cast<size_t>(d + radius)] * in[static_cast<size_t>(s)];
+        }
+        field[base + t * stride[axis]] = acc;
+      }
+    });
+  }
+}
+
+void ImagingSystem::Apply(uint64_t seed, const ImageKey& key, Grid3<double>& field) const {
+  GaussianBlur(field, blur_sigma);
+  if (noise_stddev > 0) {
+    const RandomStream stream{seed, Stream::kImagingNoise, static_cast<uint32_t>(key.hypothesis),
+                              key.index};
+    const int64_t per_slice = field.extent().nx * field.extent().ny;
+    ParallelFor(0, field.extent().nz, [&](int64_t k) {
+      double* slice = field.Slice(k);
+      for (int64_t n = 0; n < per_slice; ++n)
+        slice[n] += noise_stddev * stream.NormalAt(static_cast<uint64_t>(k * per_slice + n));
+    });
+  }
+}
+
+}  // namespace stereobs::object

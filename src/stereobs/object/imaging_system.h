@@ -1,0 +1,26 @@
+// The optional imaging system g = H f + n (eq 1): a Gaussian blur PSF and additive white
+// Gaussian noise. Both off by default (the paper's setting: g = f).
+#pragma once
+
+#include <cstdint>
+
+#include "stereobs/core/grid.h"
+#include "stereobs/object/image_key.h"
+
+namespace stereobs::object {
+
+struct ImagingSystem {
+  double blur_sigma = 0;    // PSF standard deviation in voxels; 0: no blur
+  double noise_stddev = 0;  // standard deviation of n; 0: no noise
+
+  bool IsIdentity() const { return blur_sigma == 0 && noise_stddev == 0; }
+  // Blurs, then adds noise drawn from the image's kImagingNoise stream (voxel n takes normal
+  // draw n), in place.
+  void Apply(uint64_t seed, const ImageKey& key, Grid3<double>& field) const;
+};
+
+// Separable convolution with a normalized Gaussian kernel (cut off at 4 sigma), voxels beyond
+// the edge taken equal to the edge voxel (clamp to edge).
+void GaussianBlur(Grid3<double>& field, double sigma);
+
+}  // namespace stereobs::object

@@ -1,0 +1,205 @@
+#include "stereobs/object/object_config.h"
+
+#include <cmath>
+#include <filesystem>
+
+#include "stereobs/core/memory.h"
+#include "stereobs/io/volume_file.h"
+#include "stereobs/object/backgrounds.h"
+#include "stereobs/object/signals.h"
+
+namespace stereobs::object {
+
+void AddObjectKeys(Schema& s) {
+  s.Int("volume.size", 256, "Voxels along each edge of the cubic volume N x N x N")
+      .AtLeast(1)
+      .AtMost(4096);
+  s.String("volume.voxel_type", "uint8",
+           "Voxels as 8-bit gray levels (clipped to [0, 255] and rounded) or as float32")
+      .OneOf({"uint8", "float32"});
+
+  s.String("background.type", "white", "The background b")
+      .OneOf({"white", "lumpy", "clustered_lumpy", "file"});
+  s.Float("background.white.mean", 128.0, "Mean gray level of the white Gaussian noise");
+  s.Float("background.white.stddev", 32.0, "Standard deviation of the white Gaussian noise")
+      .AtLeast(0);
+
+  const LumpyParams lumpy;
+  s.Float("background.lumpy.dc", lumpy.dc, "Constant level DC of the lumpy background");
+  s.Float("background.lumpy.mean_count", lumpy.mean_count, "Mean number of lumps Kbar (Poisson)")
+      .AtLeast(0)
+      .AtMost(1e7);
+  s.Float("background.lumpy.amplitude", lumpy.amplitude, "Lump amplitude a");
+  s.Float("background.lumpy.width", lumpy.width, "Lump width s in voxels (Gaussian sigma)")
+      .Above(0)
+      .AtMost(1000);
+
+  const ClusteredLumpyParams clustered;
+  s.Float("background.clustered_lumpy.dc", clustered.dc, "Constant level DC");
+  s.Float("background.clustered_lumpy.amplitude", clustered.amplitude, "Blob amplitude a");
+  s.Float("background.clustered_lumpy.cluster_count", clustered.cluster_count,
+          "Mean number of clusters Kbar (Poisson)")
+      .AtLeast(0)
+      .AtMost(1e6);
+  s.Float("background.clustered_lumpy.blobs_per_cluster", clustered.blobs_per_cluster,
+          "Mean number of blobs per cluster Nbar (Poisson)")
+      .AtLeast(0)
+      .AtMost(1e5);
+  s.Float("background.clustered_lumpy.cluster_spread", clustered.cluster_spread,
+          "Standard deviation of blob positions around their cluster centre, voxels")
+      .AtLeast(0);
+  s.FloatList("background.clustered_lumpy.blob_length",
+              {clustered.blob_length[0], clustered.blob_length[1], clustered.blob_length[2]},
+              "Semi-axes Lx, Ly, Lz of the blob ellipsoid, voxels")
+      .Length(3)
+      .Above(0);
+  s.Float("background.clustered_lumpy.alpha", clustered.alpha, "Blob profile alpha").Above(0);
+  s.Float("background.clustered_lumpy.beta", clustered.beta, "Blob profile exponent beta")
+      .Above(0)
+      .AtMost(10);
+  s.Float("background.clustered_lumpy.cutoff_radius", clustered.cutoff_radius,
+          "Blobs are zero beyond this distance from their centre, voxels")
+      .Above(0)
+      .AtMost(1000);
+
+  s.String("background.file.path", "", "Volume file for background.type = \"file\"");
+  s.String("background.file.format", "auto", "File format; auto: from the file name")
+      .OneOf({"auto", "nifti", "npy", "raw"});
+  s.IntList("background.file.raw_shape", {0, 0, 0}, "nx, ny, nz of a raw file")
+      .Length(3)
+      .AtLeast(0);
+  s.String("background.file.raw_type", "uint8", "Voxel type of a raw file (little-endian)")
+      .OneOf({"uint8", "int16", "uint16", "float32", "float64"});
+
+  s.String("signal.type", "sphere", "The signal s added under H1")
+      .OneOf({"sphere", "gaussian", "cube", "none"});
+  s.Float("signal.amplitude", 20.0, "Signal amplitude A in gray levels");
+  s.Float("signal.size", 4.0, "Sphere radius, Gaussian sigma, or half the cube's edge, voxels")
+      .Above(0)
+      .AtMost(4096);
+  s.Float("signal.depth", 12.0,
+          "Distance from the front face of the volume (nearest the viewer) to the signal "
+          "centre, voxels");
+  s.Float("signal.offset_x", 0.0, "Signal centre right of the volume's central axis, voxels");
+  s.Float("signal.offset_y", 0.0, "Signal centre above the volume's central axis, voxels");
+
+  s.Float("imaging.blur_sigma", 0.0,
+          "Gaussian PSF of the imaging system H, sigma in voxels; 0: none")
+      .AtLeast(0)
+      .AtMost(100);
+  s.Float("imaging.noise_stddev", 0.0, "Additive Gaussian noise n after H; 0: none").AtLeast(0);
+}
+
+namespace {
+
+std::shared_ptr<const Signal> CreateSignal(const Config& c, const Extent3& e) {
+  const std::string& type = c.GetString("signal.type");
+  if (type == "none") return nullptr;
+  // World coordinates put the volume's centre at the origin, x right, y up, z away from the
+  // viewer; voxel (i, j, k) sits at (i + 1/2 - n/2, ...). The front face is z = -nz/2.
+  const double depth = c.GetFloat("signal.depth");
+  const double ox = c.GetFloat("signal.offset_x"), oy = c.GetFloat("signal.offset_y");
+  const double nx = static_cast<double>(e.nx), ny = static_cast<double>(e.ny),
+               nz = static_cast<double>(e.nz);
+  if (!(depth > 0 && depth < nz))
+    c.Fail("signal.depth", "the signal centre must lie inside the volume: depth in (0, " +
+                               FormatConfigValue(nz) + ")");
+  if (!(std::fabs(ox) < nx / 2))
+    c.Fail("signal.offset_x", "the signal centre must lie inside the volume: |offset_x| < " +
+                                  FormatConfigValue(nx / 2));
+  if (!(std::fabs(oy) < ny / 2))
+    c.Fail("signal.offset_y", "the signal centre must lie inside the volume: |offset_y| < " +
+                                  FormatConfigValue(ny / 2));
+  SignalShape shape;
+  shape.centre = {ox + nx / 2 - 0.5, oy + ny / 2 - 0.5, depth - 0.5};
+  shape.amplitude = c.GetFloat("signal.amplitude");
+  shape.size = c.GetFloat("signal.size");
+  if (type == "sphere") return std::make_shared<SphereSignal>(shape);
+  if (type == "gaussian") return std::make_shared<GaussianSignal>(shape);
+  return std::make_shared<CubeSignal>(shape);
+}
+
+RandomEngine EngineOf(const Config& c) {
+  return c.GetString("study.rng") == "mt19937" ? RandomEngine::kMt19937 : RandomEngine::kPhilox;
+}
+
+}  // namespace
+
+ObjectModel CreateObjectModel(const Config& c) {
+  const uint64_t seed = static_cast<uint64_t>(c.GetInt("study.seed"));
+  const std::string& type = c.GetString("background.type");
+  const int64_t n = c.GetInt("volume.size");
+  Extent3 extent{n, n, n};
+  const VoxelType voxel_type =
+      c.GetString("volume.voxel_type") == "uint8" ? VoxelType::kUint8 : VoxelType::kFloat32;
+  if (EngineOf(c) == RandomEngine::kMt19937 && type != "white")
+    c.Fail("study.rng", "the Mersenne Twister is available for background.type = \"white\" only");
+
+  std::shared_ptr<const Background> background;
+  if (type == "white") {
+    background =
+        std::make_shared<WhiteNoise>(c.GetFloat("background.white.mean"),
+                                     c.GetFloat("background.white.stddev"), seed, EngineOf(c));
+  } else if (type == "lumpy") {
+    LumpyParams p;
+    p.dc = c.GetFloat("background.lumpy.dc");
+    p.mean_count = c.GetFloat("background.lumpy.mean_count");
+    p.amplitude = c.GetFloat("background.lumpy.amplitude");
+    p.width = c.GetFloat("background.lumpy.width");
+    background = std::make_shared<LumpyBackground>(p, seed);
+  } else if (type == "clustered_lumpy") {
+    ClusteredLumpyParams p;
+    const std::string k = "background.clustered_lumpy.";
+    p.dc = c.GetFloat(k + "dc");
+    p.amplitude = c.GetFloat(k + "amplitude");
+    p.cluster_count = c.GetFloat(k + "cluster_count");
+    p.blobs_per_cluster = c.GetFloat(k + "blobs_per_cluster");
+    p.cluster_spread = c.GetFloat(k + "cluster_spread");
+    const auto& L = c.GetFloatList(k + "blob_length");
+    p.blob_length = {L[0], L[1], L[2]};
+    p.alpha = c.GetFloat(k + "alpha");
+    p.beta = c.GetFloat(k + "beta");
+    p.cutoff_radius = c.GetFloat(k + "cutoff_radius");
+    background = std::make_shared<ClusteredLumpyBackground>(p, seed);
+  } else {
+    const std::string& path = c.GetString("background.file.path");
+    if (path.empty())
+      c.Fail("background.file.path", "background.type = \"file\" needs the path of a volume");
+    if (!std::filesystem::is_regular_file(path)) c.Fail("background.file.path", "no such file");
+    io::RawLayout raw;
+    const auto& shape = c.GetIntList("background.file.raw_shape");
+    raw.shape = {shape[0], shape[1], shape[2]};
+    raw.type = c.GetString("background.file.raw_type");
+    Grid3<double> volume;
+    try {
+      volume = io::ReadVolumeFile(
+          path, io::ParseVolumeFormat(c.GetString("background.file.format")), raw);
+    } catch (const Error& e) {
+      c.Fail("background.file.path", e.what());
+    }
+    const Extent3 file_extent = volume.extent();
+    if (!c.IsDefault("volume.size") &&
+        !(file_extent.nx == n && file_extent.ny == n && file_extent.nz == n))
+      c.Fail("volume.size", "the background file is " + std::to_string(file_extent.nx) + " x " +
+                                std::to_string(file_extent.ny) + " x " +
+                                std::to_string(file_extent.nz) +
+                                "; leave volume.size unset to take the file's size");
+    extent = file_extent;
+    background = std::make_shared<FileBackground>(std::move(volume), path);
+  }
+
+  ImagingSystem imaging;
+  imaging.blur_sigma = c.GetFloat("imaging.blur_sigma");
+  imaging.noise_stddev = c.GetFloat("imaging.noise_stddev");
+
+  ObjectModel model(extent, voxel_type, seed, std::move(background), CreateSignal(c, extent),
+                    imaging);
+  const uint64_t need = model.PeakBytes();
+  const uint64_t available = AvailableMemoryBytes();
+  if (available > 0 && need > available)
+    c.Fail("volume.size", "one volume needs " + FormatBytes(need) + " of memory, but only " +
+                              FormatBytes(available) + " is available; choose a smaller size");
+  return model;
+}
+
+}  // namespace stereobs::object

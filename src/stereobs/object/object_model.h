@@ -1,0 +1,51 @@
+// The object and data stage: from an image key to the volume g of that image.
+//
+//   ObjectModel model = CreateObjectModel(config);        // object_config.h
+//   Volume g = model.Generate({Hypothesis::kPresent, 7});  // image 7 of class H1
+//
+// g = quantize(H (b + s) + n) with s only under H1. The result is a pure function of
+// (seed, hypothesis, index): identical on any thread count, and any image can be made alone.
+#pragma once
+
+#include <memory>
+
+#include "stereobs/object/background.h"
+#include "stereobs/object/imaging_system.h"
+#include "stereobs/object/signal.h"
+#include "stereobs/object/volume.h"
+
+namespace stereobs::object {
+
+class ObjectModel {
+ public:
+  ObjectModel(Extent3 extent, VoxelType voxel_type, uint64_t seed,
+              std::shared_ptr<const Background> background, std::shared_ptr<const Signal> signal,
+              ImagingSystem imaging);
+
+  // With `progress`, reports one unit per slice (extent().nz in all).
+  Volume Generate(const ImageKey& key, ProgressReporter* progress = nullptr) const;
+  // The straightforward computation, always in double precision through the whole chain; the
+  // fast path of Generate must equal it bit for bit.
+  Volume GenerateReference(const ImageKey& key, ProgressReporter* progress = nullptr) const;
+
+  const Extent3& extent() const { return extent_; }
+  VoxelType voxel_type() const { return voxel_type_; }
+  const Background& background() const { return *background_; }
+  const Signal* signal() const { return signal_.get(); }  // null when there is none
+  const ImagingSystem& imaging() const { return imaging_; }
+  // Bytes of memory Generate needs at its peak.
+  uint64_t PeakBytes() const;
+
+ private:
+  bool UsesGrayFastPath() const;
+  Grid3<uint8_t> GenerateWhiteGray(const ImageKey& key, ProgressReporter* progress) const;
+
+  Extent3 extent_;
+  VoxelType voxel_type_;
+  uint64_t seed_;
+  std::shared_ptr<const Background> background_;
+  std::shared_ptr<const Signal> signal_;
+  ImagingSystem imaging_;
+};
+
+}  // namespace stereobs::object

@@ -1,0 +1,350 @@
+#include "stereobs/object/object_model.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "stereobs/core/parallel.h"
+#include "stereobs/object/backgrounds.h"
+#include "stereobs/object/signals.h"
+#include "test_util.h"
+
+namespace stereobs::object {
+namespace {
+
+using testing::As;
+using testing::MakeConfig;
+using testing::MakeModel;
+
+template <typename F>
+std::string ErrorOf(F&& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "no error was thrown";
+  return "";
+}
+
+Volume WithThreads(int threads, const ObjectModel& model, ImageKey key) {
+  ThreadLimit limit(threads);
+  return model.Generate(key);
+}
+
+TEST(ObjectModel, volumes_are_bit_identical_on_one_and_two_threads) {
+  for (const auto& sets : std::vector<std::vector<std::string>>{
+           {"volume.size=64"},
+           {"volume.size=64", "volume.voxel_type=float32", "signal.type=gaussian"},
+           {"volume.size=48", "background.type=lumpy", "background.lumpy.width=3"},
+           {"volume.size=40", "background.type=clustered_lumpy",
+            "background.clustered_lumpy.cluster_count=5",
+            "background.clustered_lumpy.cutoff_radius=6"},
+           {"volume.size=32", "imaging.blur_sigma=1.5", "imaging.noise_stddev=4"}}) {
+    const ObjectModel model = MakeModel(sets);
+    const ImageKey key{Hypothesis::kPresent, 3};
+    EXPECT_EQ(WithThreads(1, model, key), WithThreads(2, model, key)) << sets.back();
+  }
+}
+
+TEST(ObjectModel, one_image_regenerated_alone_equals_it_in_sequence) {
+  const std::vector<std::string> sets = {"volume.size=32", "background.type=lumpy",
+                                         "background.lumpy.width=2"};
+  const ObjectModel a = MakeModel(sets);
+  std::vector<Volume> sequence;
+  for (uint32_t i = 0; i < 4; ++i) sequence.push_back(a.Generate({Hypothesis::kPresent, i}));
+  const ObjectModel fresh = MakeModel(sets);
+  EXPECT_EQ(fresh.Generate({Hypothesis::kPresent, 2}), sequence[2]);
+  EXPECT_NE(sequence[1], sequence[2]);
+}
+
+TEST(ObjectModel, gray_fast_path_equals_reference_path_bit_for_bit) {
+  for (const char* signal : {"sphere", "gaussian", "cube", "none"}) {
+    const ObjectModel model =
+        MakeModel({"volume.size=48", std::string("signal.type=") + signal, "signal.depth=20",
+                   "signal.amplitude=37.3", "signal.size=5"});
+    for (Hypothesis h : {Hypothesis::kPresent, Hypothesis::kAbsent}) {
+      EXPECT_EQ(model.Generate({h, 9}), model.GenerateReference({h, 9})) << signal;
+    }
+  }
+}
+
+TEST(ObjectModel, signal_centre_follows_depth_and_offsets) {
+  const ObjectModel model =
+      MakeModel({"volume.size=64", "signal.depth=12", "signal.offset_x=3", "signal.offset_y=-2"});
+  const auto c = model.signal()->Centre();
+  EXPECT_DOUBLE_EQ(c[0], 31.5 + 3);  // (n - 1) / 2 + offset_x
+  EXPECT_DOUBLE_EQ(c[1], 31.5 - 2);
+  EXPECT_DOUBLE_EQ(c[2], 11.5);  // depth from the front face z = -n/2, minus half a voxel
+}
+
+// A noiseless background makes g = DC + s exactly, so the signal can be read off the voxels.
+std::vector<std::string> Noiseless(const std::string& type) {
+  return {"volume.size=40",
+          "volume.voxel_type=float32",
+          "background.white.stddev=0",
+          "background.white.mean=100",
+          "signal.type=" + type,
+          "signal.amplitude=25",
+          "signal.size=3.5",
+          "signal.depth=15.5",
+          "signal.offset_x=0.5",
+          "signal.offset_y=-0.5"};
+}
+
+TEST(ObjectModel, sphere_is_inserted_exactly_at_voxels_within_its_radius) {
+  const ObjectModel model = MakeModel(Noiseless("sphere"));
+  const auto& g = As<float>(model.Generate({Hypothesis::kPresent, 0}));
+  // Centre (20, 19, 15) in voxel coordinates: an integer voxel, radius 3.5.
+  int64_t inside = 0;
+  for (int64_t k = 0; k < 40; ++k)
+    for (int64_t j = 0; j < 40; ++j)
+      for (int64_t i = 0; i < 40; ++i) {
+        const double di = static_cast<double>(i) - 20, dj = static_cast<double>(j) - 19,
+                     dk = static_cast<double>(k) - 15;
+        const double d2 = di * di + dj * dj + dk * dk;
+        const float expected = d2 <= 3.5 * 3.5 ? 125.0f : 100.0f;
+        ASSERT_EQ(g(i, j, k), expected) << i << " " << j << " " << k;
+        inside += d2 <= 3.5 * 3.5;
+      }
+  EXPECT_EQ(inside, 179);  // lattice points within radius 3.5 of a lattice point
+  const auto& absent = As<float>(model.Generate({Hypothesis::kAbsent, 0}));
+  EXPECT_EQ(absent(20, 19, 15), 100.0f);
+}
+
+TEST(ObjectModel, gaussian_is_inserted_with_its_profile) {
+  const ObjectModel model = MakeModel(Noiseless("gaussian"));
+  const auto& g = As<float>(model.Generate({Hypothesis::kPresent, 0}));
+  EXPECT_FLOAT_EQ(g(20, 19, 15), 125.0f);
+  EXPECT_FLOAT_EQ(g(21, 19, 15), static_cast<float>(100 + 25 * std::exp(-1 / (2 * 3.5 * 3.5))));
+  EXPECT_FLOAT_EQ(g(22, 21, 14), static_cast<float>(100 + 25 * std::exp(-9 / (2 * 3.5 * 3.5))));
+  // Cut off beyond 6 sigma = 21 voxels.
+  EXPECT_EQ(g(0, 19, 15), 100.0f);
+}
+
+TEST(ObjectModel, cube_is_inserted_at_voxels_within_its_half_edge) {
+  const ObjectModel model = MakeModel(Noiseless("cube"));
+  const auto& g = As<float>(model.Generate({Hypothesis::kPresent, 0}));
+  EXPECT_EQ(g(23, 22, 18), 125.0f);  // |d| = 3 <= 3.5 on every axis
+  EXPECT_EQ(g(24, 19, 15), 100.0f);  // 4 > 3.5
+  EXPECT_EQ(g(16, 15, 12), 100.0f);
+  EXPECT_EQ(g(17, 16, 12), 125.0f);
+}
+
+TEST(ObjectModel, signal_is_added_before_the_clip_and_round) {
+  // b = 250, s = 20: 270 clips to 255; s = 0.4 on 100 rounds back to 100, 0.6 up to 101.
+  ObjectModel clipped =
+      MakeModel({"volume.size=16", "background.white.stddev=0", "background.white.mean=250",
+                 "signal.amplitude=20", "signal.depth=8"});
+  EXPECT_EQ(As<uint8_t>(clipped.Generate({Hypothesis::kPresent, 0}))(8, 8, 7), 255);
+  for (const auto& [amplitude, expected] : {std::pair{0.4, 100}, {0.6, 101}, {-100.7, 0}}) {
+    const ObjectModel m =
+        MakeModel({"volume.size=16", "background.white.stddev=0", "background.white.mean=100",
+                   "signal.amplitude=" + std::to_string(amplitude), "signal.depth=8"});
+    EXPECT_EQ(As<uint8_t>(m.Generate({Hypothesis::kPresent, 0}))(8, 8, 7), expected) << amplitude;
+  }
+}
+
+TEST(ObjectModel, lumpy_mean_equals_its_analytic_value) {
+  // E b = DC + Kbar a (2 pi s^2)^(3/2) / V away from the faces (lumps beyond a face are missing
+  // there). 60 volumes of 48^3 with s = 2 (mean lump count 300): the interior mean of each volume
+  // varies with its lump count, so the bound is 5 standard errors of the mean over volumes.
+  const double dc = 10, kbar = 300, a = 50, s = 2, n = 48;
+  const ObjectModel model =
+      MakeModel({"volume.size=48", "volume.voxel_type=float32", "background.type=lumpy",
+                 "background.lumpy.dc=10", "background.lumpy.mean_count=300",
+                 "background.lumpy.amplitude=50", "background.lumpy.width=2", "signal.type=none"});
+  const double analytic = dc + kbar * a * std::pow(2 * M_PI * s * s, 1.5) / (n * n * n);
+  const int volumes = 60;
+  std::vector<double> means;
+  for (uint32_t v = 0; v < volumes; ++v) {
+    const auto& g = As<float>(model.Generate({Hypothesis::kAbsent, v}));
+    double sum = 0, count = 0;
+    const int margin = 10;  // 5 s
+    for (int64_t k = margin; k < 48 - margin; ++k)
+      for (int64_t j = margin; j < 48 - margin; ++j)
+        for (int64_t i = margin; i < 48 - margin; ++i) sum += g(i, j, k), ++count;
+    means.push_back(sum / count);
+  }
+  double m = 0, v2 = 0;
+  for (double x : means) m += x / volumes;
+  for (double x : means) v2 += (x - m) * (x - m) / (volumes - 1);
+  const double standard_error = std::sqrt(v2 / volumes);
+  EXPECT_NEAR(m, analytic, 5 * standard_error) << "analytic " << analytic;
+  EXPECT_LT(standard_error, 0.05 * (analytic - dc));  // the test can tell a wrong lump mass
+}
+
+TEST(ObjectModel, lumpy_defaults_have_the_documented_mean_and_spread) {
+  // docs/volumes.md and examples/lumpy.toml quote these for the default 256^3 volume.
+  const Config c = MakeConfig({});
+  const double v = std::pow(static_cast<double>(c.GetInt("volume.size")), 3);
+  const double kbar = c.GetFloat("background.lumpy.mean_count"),
+               a = c.GetFloat("background.lumpy.amplitude"),
+               s = c.GetFloat("background.lumpy.width");
+  EXPECT_NEAR(c.GetFloat("background.lumpy.dc") + kbar * a * std::pow(2 * M_PI * s * s, 1.5) / v,
+              127.6, 0.05);
+  EXPECT_NEAR(std::sqrt(kbar * a * a * std::pow(M_PI * s * s, 1.5) / v), 8.2, 0.05);
+}
+
+TEST(ObjectModel, lumpy_variance_equals_its_analytic_value) {
+  // Var b = Kbar a^2 (pi s^2)^(3/2) / V at interior points (Campbell's theorem), estimated at
+  // one interior voxel over 400 volumes; relative standard error about sqrt(2/400) = 7 %.
+  const double kbar = 300, a = 50, s = 2, n = 32;
+  const ObjectModel model =
+      MakeModel({"volume.size=32", "volume.voxel_type=float32", "background.type=lumpy",
+                 "background.lumpy.dc=0", "background.lumpy.mean_count=300",
+                 "background.lumpy.amplitude=50", "background.lumpy.width=2", "signal.type=none"});
+  const double analytic = kbar * a * a * std::pow(M_PI * s * s, 1.5) / (n * n * n);
+  std::vector<double> x;
+  for (uint32_t v = 0; v < 400; ++v) {
+    const auto& g = As<float>(model.Generate({Hypothesis::kAbsent, v}));
+    x.push_back(g(16, 16, 16));
+  }
+  double m = 0, var = 0;
+  for (double value : x) m += value / 400;
+  for (double value : x) var += (value - m) * (value - m) / 399;
+  EXPECT_NEAR(var, analytic, 0.3 * analytic);
+}
+
+TEST(ObjectModel, clustered_lumpy_mean_equals_its_analytic_value) {
+  // E b = DC + a Kbar Nbar I / V away from the faces, I the integral of one blob, found here by
+  // summing the blob profile on a grid 8 times finer than the voxels.
+  ClusteredLumpyParams p;
+  p.dc = 5;
+  p.amplitude = 10;
+  p.cluster_count = 20;
+  p.blobs_per_cluster = 8;
+  p.cluster_spread = 2;
+  p.blob_length = {3, 1.5, 1.5};
+  p.alpha = 2.1;
+  p.beta = 0.5;
+  p.cutoff_radius = 5;
+  const ClusteredLumpyBackground background(p, 1);
+  double integral = 0;
+  const double h = 0.125;
+  for (double z = -5 + h / 2; z < 5; z += h)
+    for (double y = -5 + h / 2; y < 5; y += h)
+      for (double x = -5 + h / 2; x < 5; x += h) integral += background.BlobProfile(x, y, z);
+  integral *= h * h * h;
+  const double n = 48;
+  const double analytic =
+      p.dc + p.amplitude * p.cluster_count * p.blobs_per_cluster * integral / (n * n * n);
+  const ObjectModel model =
+      MakeModel({"volume.size=48", "volume.voxel_type=float32", "background.type=clustered_lumpy",
+                 "background.clustered_lumpy.dc=5", "background.clustered_lumpy.amplitude=10",
+                 "background.clustered_lumpy.cluster_count=20",
+                 "background.clustered_lumpy.blobs_per_cluster=8",
+                 "background.clustered_lumpy.cluster_spread=2",
+                 "background.clustered_lumpy.blob_length=[3, 1.5, 1.5]",
+                 "background.clustered_lumpy.cutoff_radius=5", "signal.type=none"});
+  const int volumes = 60, margin = 13;  // cutoff + 4 sigma
+  std::vector<double> means;
+  for (uint32_t v = 0; v < volumes; ++v) {
+    const auto& g = As<float>(model.Generate({Hypothesis::kAbsent, v}));
+    double sum = 0, count = 0;
+    for (int64_t k = margin; k < 48 - margin; ++k)
+      for (int64_t j = margin; j < 48 - margin; ++j)
+        for (int64_t i = margin; i < 48 - margin; ++i) sum += g(i, j, k), ++count;
+    means.push_back(sum / count);
+  }
+  double m = 0, v2 = 0;
+  for (double x : means) m += x / volumes;
+  for (double x : means) v2 += (x - m) * (x - m) / (volumes - 1);
+  EXPECT_NEAR(m, analytic, 5 * std::sqrt(v2 / volumes) + 0.01 * (analytic - p.dc))
+      << "analytic " << analytic;
+}
+
+TEST(ObjectModel, clustered_blob_follows_bochud_profile_along_its_axes) {
+  ClusteredLumpyParams p;
+  p.blob_length = {5, 2, 2};
+  p.alpha = 2.1;
+  p.beta = 0.5;
+  p.cutoff_radius = 20;
+  const ClusteredLumpyBackground b(p, 1);
+  // Along an axis L is that semi-axis: l = exp(-alpha r^beta / L).
+  EXPECT_NEAR(b.BlobProfile(4, 0, 0), std::exp(-2.1 * std::sqrt(4.0) / 5), 1e-15);
+  EXPECT_NEAR(b.BlobProfile(0, 4, 0), std::exp(-2.1 * std::sqrt(4.0) / 2), 1e-15);
+  EXPECT_EQ(b.BlobProfile(0, 0, 0), 1.0);
+  EXPECT_EQ(b.BlobProfile(21, 0, 0), 0.0);
+}
+
+TEST(ObjectModel, blur_spreads_a_point_into_the_normalized_gaussian) {
+  Grid3<double> field(Extent3{21, 21, 21}, 0.0);
+  field(10, 10, 10) = 1.0;
+  GaussianBlur(field, 1.5);
+  double total = 0;
+  for (int64_t n = 0; n < field.size(); ++n) total += field[n];
+  EXPECT_NEAR(total, 1.0, 1e-12);
+  // Separable: the ratio between neighbours is the 1D kernel's, exp(-(2t+1)/(2 sigma^2)).
+  EXPECT_NEAR(field(11, 10, 10) / field(10, 10, 10), std::exp(-1 / (2 * 2.25)), 1e-12);
+  EXPECT_NEAR(field(10, 12, 10) / field(10, 10, 10), std::exp(-4 / (2 * 2.25)), 1e-12);
+  EXPECT_NEAR(field(10, 10, 9), field(11, 10, 10), 1e-15);
+}
+
+TEST(ObjectModel, blur_keeps_a_constant_volume_constant) {
+  Grid3<double> field(Extent3{9, 7, 5}, 3.25);
+  GaussianBlur(field, 2.0);
+  for (int64_t n = 0; n < field.size(); ++n) ASSERT_NEAR(field[n], 3.25, 1e-12);
+}
+
+TEST(ObjectModel, imaging_noise_adds_its_variance) {
+  const ObjectModel model =
+      MakeModel({"volume.size=64", "volume.voxel_type=float32", "background.white.stddev=0",
+                 "background.white.mean=50", "imaging.noise_stddev=5", "signal.type=none"});
+  const VolumeStats s = ComputeStats(model.Generate({Hypothesis::kAbsent, 0}));
+  const double n = static_cast<double>(s.count);
+  EXPECT_NEAR(s.mean, 50, 5 * 5 / std::sqrt(n));
+  EXPECT_NEAR(s.variance, 25, 5 * 25 * std::sqrt(2 / n));
+}
+
+TEST(ObjectModel, stats_of_a_known_volume) {
+  Grid3<uint8_t> g(Extent3{2, 2, 1});
+  g[0] = 0, g[1] = 10, g[2] = 20, g[3] = 30;
+  const VolumeStats s = ComputeStats(Volume(g));
+  EXPECT_EQ(s.count, 4);
+  EXPECT_DOUBLE_EQ(s.mean, 15);
+  EXPECT_DOUBLE_EQ(s.variance, 125);
+  EXPECT_EQ(s.min, 0);
+  EXPECT_EQ(s.max, 30);
+  Grid3<float> f(Extent3{2, 1, 2});
+  f[0] = -1.5f, f[1] = 0.5f, f[2] = 2.5f, f[3] = 4.5f;
+  const VolumeStats t = ComputeStats(Volume(f));
+  EXPECT_DOUBLE_EQ(t.mean, 1.5);
+  EXPECT_DOUBLE_EQ(t.variance, 5);
+  EXPECT_EQ(t.min, -1.5);
+  EXPECT_EQ(t.max, 4.5);
+}
+
+TEST(ObjectConfig, signal_outside_the_volume_is_an_error_naming_the_field) {
+  std::string m = ErrorOf([] { MakeModel({"volume.size=32", "signal.depth=40"}); });
+  EXPECT_NE(m.find("--set signal.depth=40: signal.depth = 40.0: the signal centre must lie inside"),
+            std::string::npos)
+      << m;
+  m = ErrorOf([] { MakeModel({"volume.size=32", "signal.offset_x=-16"}); });
+  EXPECT_NE(m.find("|offset_x| < 16"), std::string::npos) << m;
+  // The default depth (12) does not fit an 8-voxel volume: say it is the default.
+  m = ErrorOf([] { MakeModel({"volume.size=8"}); });
+  EXPECT_NE(m.find("signal.depth = 12.0 (the default)"), std::string::npos) << m;
+}
+
+TEST(ObjectConfig, volume_too_large_for_memory_says_how_much_it_needs) {
+  const std::string m = ErrorOf([] {
+    MakeModel({"volume.size=4096", "volume.voxel_type=float32"});
+  });
+  EXPECT_NE(m.find("one volume needs 768.0 GiB of memory, but only"), std::string::npos) << m;
+}
+
+TEST(ObjectConfig, mersenne_twister_needs_white_noise) {
+  const std::string m = ErrorOf([] { MakeModel({"study.rng=mt19937", "background.type=lumpy"}); });
+  EXPECT_NE(m.find("study.rng"), std::string::npos) << m;
+}
+
+TEST(ObjectConfig, file_background_needs_an_existing_file) {
+  std::string m = ErrorOf([] { MakeModel({"background.type=file"}); });
+  EXPECT_NE(m.find("background.file.path"), std::string::npos) << m;
+  m = ErrorOf([] { MakeModel({"background.type=file", "background.file.path=/no/such.nii"}); });
+  EXPECT_NE(m.find("no such file"), std::string::npos) << m;
+}
+
+}  // namespace
+}  // namespace stereobs::object

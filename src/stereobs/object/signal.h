@@ -1,0 +1,33 @@
+// A signal s, known exactly, added to the background under H1 (eq 5).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "stereobs/core/grid.h"
+
+namespace stereobs::object {
+
+// Voxels [lo, hi) along each axis.
+struct VoxelBox {
+  std::array<int64_t, 3> lo{}, hi{};
+  bool Contains(int64_t i, int64_t j, int64_t k) const {
+    return i >= lo[0] && i < hi[0] && j >= lo[1] && j < hi[1] && k >= lo[2] && k < hi[2];
+  }
+  bool empty() const { return hi[0] <= lo[0] || hi[1] <= lo[1] || hi[2] <= lo[2]; }
+};
+
+class Signal {
+ public:
+  virtual ~Signal() = default;
+  // The voxels where the signal may be non-zero, within `extent`.
+  virtual VoxelBox Support(const Extent3& extent) const = 0;
+  // The signal at voxel (i, j, k); zero outside Support.
+  virtual double ValueAt(int64_t i, int64_t j, int64_t k) const = 0;
+  // The centre in voxel coordinates.
+  virtual std::array<double, 3> Centre() const = 0;
+  virtual std::string Name() const = 0;
+};
+
+}  // namespace stereobs::object

@@ -1,0 +1,28 @@
+// Helpers shared by the object tests.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "stereobs/core/config.h"
+#include "stereobs/object/object_config.h"
+#include "stereobs/study/study_config.h"
+
+namespace stereobs::object::testing {
+
+inline Config MakeConfig(const std::vector<std::string>& sets) {
+  return study::LoadConfig(std::nullopt, sets);
+}
+
+inline ObjectModel MakeModel(const std::vector<std::string>& sets) {
+  return CreateObjectModel(MakeConfig(sets));
+}
+
+// The grid inside a volume, by value, so that `const auto& g = As<float>(model.Generate(k))`
+// extends the grid's lifetime.
+template <typename T>
+Grid3<T> As(Volume v) {
+  return std::get<Grid3<T>>(std::move(v));
+}
+
+}  // namespace stereobs::object::testing

@@ -1,0 +1,68 @@
+# The command line as a user meets it: exit status and messages of real invocations.
+set(STEREOBS_BIN $<TARGET_FILE:stereobs_cli>)
+set(EXPECT ${CMAKE_CURRENT_SOURCE_DIR}/expect.sh)
+set(TMP ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+
+function(cli_test name status pattern)
+  add_test(NAME cli.${name} COMMAND ${EXPECT} ${status} ${pattern} -- ${ARGN})
+endfunction()
+
+cli_test(config_prints_the_full_default_configuration 0 "size = 256"
+         ${STEREOBS_BIN} config)
+add_test(NAME cli.printed_config_reads_back_unchanged
+         COMMAND bash -c "set -e; mkdir -p ${TMP}; ${STEREOBS_BIN} config > ${TMP}/d.toml; \
+                          ${STEREOBS_BIN} config --config ${TMP}/d.toml > ${TMP}/e.toml; \
+                          cmp ${TMP}/d.toml ${TMP}/e.toml")
+cli_test(config_shows_overrides 0 "size = 64"
+         ${STEREOBS_BIN} config --set volume.size=64)
+
+add_test(NAME cli.volume_writes_nifti_npy_and_json
+         COMMAND bash -c "set -e; rm -rf ${TMP}/v; \
+                          ${STEREOBS_BIN} volume --set volume.size=32 --out ${TMP}/v --index 4; \
+                          test -s ${TMP}/v/volume.nii.gz; test -s ${TMP}/v/volume.npy; \
+                          grep -q '\"shape\": \\[' ${TMP}/v/volume.json; \
+                          grep -q '\"variance\"' ${TMP}/v/volume.json; \
+                          grep -q '\"index\": 4' ${TMP}/v/volume.json")
+add_test(NAME cli.volume_is_identical_on_one_and_two_threads
+         COMMAND bash -c "set -e; \
+                          ${STEREOBS_BIN} volume --set volume.size=40 --threads 1 --out ${TMP}/t1; \
+                          ${STEREOBS_BIN} volume --set volume.size=40 --threads 2 --out ${TMP}/t2; \
+                          cmp ${TMP}/t1/volume.npy ${TMP}/t2/volume.npy")
+add_test(NAME cli.volume_classes_differ
+         COMMAND bash -c "set -e; \
+                          ${STEREOBS_BIN} volume --set volume.size=32 --class absent --out ${TMP}/a; \
+                          ${STEREOBS_BIN} volume --set volume.size=32 --class present --out ${TMP}/p; \
+                          ! cmp -s ${TMP}/a/volume.npy ${TMP}/p/volume.npy")
+
+cli_test(unknown_key_is_an_error 1 "unknown key 'volume.sise'.*did you mean 'volume.size'"
+         ${STEREOBS_BIN} volume --set volume.sise=64 --out ${TMP}/x)
+cli_test(negative_size_is_an_error 1 "volume.size must be an integer in \\[1, 4096\\], got -3"
+         ${STEREOBS_BIN} volume --set volume.size=-3 --out ${TMP}/x)
+cli_test(nan_parameter_is_an_error 1 "must be a finite number"
+         ${STEREOBS_BIN} volume --set background.white.mean=nan --out ${TMP}/x)
+cli_test(too_large_volume_says_what_it_needs 1 "needs 768.0 GiB of memory"
+         ${STEREOBS_BIN} volume --set volume.size=4096 --set volume.voxel_type=float32 --out ${TMP}/x)
+cli_test(missing_config_file_is_an_error fail "File does not exist"
+         ${STEREOBS_BIN} volume --config /no/such/study.toml --out ${TMP}/x)
+cli_test(bad_class_is_a_usage_error 105 "present|absent|not in"
+         ${STEREOBS_BIN} volume --class maybe --out ${TMP}/x)
+cli_test(missing_background_file_is_an_error 1 "background.file.path.*no such file"
+         ${STEREOBS_BIN} volume --set background.type=file --set background.file.path=/no/v.nii --out ${TMP}/x)
+file(WRITE ${TMP}/malformed.toml "[volume]\nsize = = 3\n")
+cli_test(malformed_config_names_file_and_line 1 "malformed.toml:2: invalid TOML"
+         ${STEREOBS_BIN} volume --config ${TMP}/malformed.toml --out ${TMP}/x)
+file(WRITE ${TMP}/badtype.toml "[background]\ntype = \"lumpi\"\n")
+cli_test(bad_choice_names_file_and_line 1 "badtype.toml:2: background.type must be one of"
+         ${STEREOBS_BIN} volume --config ${TMP}/badtype.toml --out ${TMP}/x)
+cli_test(unwritable_output_is_an_error 1 "cannot create output directory"
+         ${STEREOBS_BIN} volume --set volume.size=16 --set signal.depth=8 --out /proc/stereobs)
+
+# The example configurations load; the paper's equals the defaults.
+add_test(NAME cli.paper_example_is_the_default_configuration
+         COMMAND bash -c "set -e; ${STEREOBS_BIN} config > ${TMP}/default.toml; \
+                          ${STEREOBS_BIN} config --config ${PROJECT_SOURCE_DIR}/examples/paper.toml > ${TMP}/paper.toml; \
+                          cmp ${TMP}/default.toml ${TMP}/paper.toml")
+add_test(NAME cli.lumpy_example_generates
+         COMMAND ${EXPECT} 0 "mean 1[0-9][0-9]" -- ${STEREOBS_BIN} volume
+                 --config ${PROJECT_SOURCE_DIR}/examples/lumpy.toml --set volume.size=64
+                 --set background.lumpy.mean_count=16 --out ${TMP}/lumpy)
