@@ -21,29 +21,28 @@ object::ObjectModel DefaultModel(std::vector<std::string> sets = {}) {
   return object::CreateObjectModel(study::LoadConfig(std::nullopt, sets));
 }
 
-void BM_WhiteNoiseGray256(benchmark::State& state) {
-  ThreadLimit one(1);
+// One 256^3 white-noise volume per iteration, on `threads` threads, by the default (fast) path
+// or the reference path.
+void WhiteNoiseGray256(benchmark::State& state, int threads, bool reference) {
+  ThreadLimit limit(threads);
   const object::ObjectModel model = DefaultModel({"signal.type=none"});
   uint32_t index = 0;
   for (auto _ : state) {
-    object::Volume v = model.Generate({object::Hypothesis::kAbsent, index++});
+    const object::ImageKey key{object::Hypothesis::kAbsent, index++};
+    object::Volume v = reference ? model.GenerateReference(key) : model.Generate(key);
     benchmark::DoNotOptimize(std::get<Grid3<uint8_t>>(v).data());
   }
   state.SetItemsProcessed(state.iterations() * model.extent().Count());
 }
+
+void BM_WhiteNoiseGray256(benchmark::State& state) { WhiteNoiseGray256(state, 1, false); }
 BENCHMARK(BM_WhiteNoiseGray256)->Unit(benchmark::kMillisecond);
 
-void BM_WhiteNoiseGray256Reference(benchmark::State& state) {
-  ThreadLimit one(1);
-  const object::ObjectModel model = DefaultModel({"signal.type=none"});
-  uint32_t index = 0;
-  for (auto _ : state) {
-    object::Volume v = model.GenerateReference({object::Hypothesis::kAbsent, index++});
-    benchmark::DoNotOptimize(std::get<Grid3<uint8_t>>(v).data());
-  }
-  state.SetItemsProcessed(state.iterations() * model.extent().Count());
-}
+void BM_WhiteNoiseGray256Reference(benchmark::State& state) { WhiteNoiseGray256(state, 1, true); }
 BENCHMARK(BM_WhiteNoiseGray256Reference)->Unit(benchmark::kMillisecond);
+
+void BM_WhiteNoiseGray256TwoThreads(benchmark::State& state) { WhiteNoiseGray256(state, 2, false); }
+BENCHMARK(BM_WhiteNoiseGray256TwoThreads)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_Mt19937NormalDistribution256(benchmark::State& state) {
   const int64_t n = int64_t{256} * 256 * 256;
@@ -58,18 +57,6 @@ void BM_Mt19937NormalDistribution256(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * n);
 }
 BENCHMARK(BM_Mt19937NormalDistribution256)->Unit(benchmark::kMillisecond);
-
-void BM_WhiteNoiseGray256TwoThreads(benchmark::State& state) {
-  ThreadLimit two(2);
-  const object::ObjectModel model = DefaultModel({"signal.type=none"});
-  uint32_t index = 0;
-  for (auto _ : state) {
-    object::Volume v = model.Generate({object::Hypothesis::kAbsent, index++});
-    benchmark::DoNotOptimize(std::get<Grid3<uint8_t>>(v).data());
-  }
-  state.SetItemsProcessed(state.iterations() * model.extent().Count());
-}
-BENCHMARK(BM_WhiteNoiseGray256TwoThreads)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

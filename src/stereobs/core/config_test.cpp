@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "stereobs/core/test_support.h"
+
 namespace stereobs {
 namespace {
 
@@ -23,17 +25,7 @@ Schema TestSchema() {
   return s;
 }
 
-// The message of the Error that `f` throws; fails the test if it throws none.
-template <typename F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no error was thrown";
-  return "";
-}
+using testing::ErrorOf;
 
 std::string WriteTemp(const std::string& name, const std::string& text) {
   const auto path = std::filesystem::temp_directory_path() / name;

@@ -13,19 +13,9 @@ namespace stereobs::object {
 namespace {
 
 using testing::As;
+using testing::ErrorOf;
 using testing::MakeConfig;
 using testing::MakeModel;
-
-template <typename F>
-std::string ErrorOf(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no error was thrown";
-  return "";
-}
 
 Volume WithThreads(int threads, const ObjectModel& model, ImageKey key) {
   ThreadLimit limit(threads);
@@ -145,6 +135,28 @@ TEST(ObjectModel, signal_is_added_before_the_clip_and_round) {
   }
 }
 
+// The mean over many volumes of each volume's mean voxel value in the interior (at least
+// `margin` voxels from every face), with its standard error across volumes.
+struct InteriorMean {
+  double mean, standard_error;
+};
+InteriorMean InteriorMeanOver(const ObjectModel& model, uint32_t volumes, int64_t margin) {
+  std::vector<double> means;
+  for (uint32_t v = 0; v < volumes; ++v) {
+    const auto& g = As<float>(model.Generate({Hypothesis::kAbsent, v}));
+    const Extent3 e = g.extent();
+    double sum = 0, count = 0;
+    for (int64_t k = margin; k < e.nz - margin; ++k)
+      for (int64_t j = margin; j < e.ny - margin; ++j)
+        for (int64_t i = margin; i < e.nx - margin; ++i) sum += g(i, j, k), ++count;
+    means.push_back(sum / count);
+  }
+  double m = 0, var = 0;
+  for (double x : means) m += x / volumes;
+  for (double x : means) var += (x - m) * (x - m) / (volumes - 1);
+  return {m, std::sqrt(var / volumes)};
+}
+
 TEST(ObjectModel, lumpy_mean_equals_its_analytic_value) {
   // E b = DC + Kbar a (2 pi s^2)^(3/2) / V away from the faces (lumps beyond a face are missing
   // there). 60 volumes of 48^3 with s = 2 (mean lump count 300): the interior mean of each volume
@@ -155,23 +167,9 @@ TEST(ObjectModel, lumpy_mean_equals_its_analytic_value) {
                  "background.lumpy.dc=10", "background.lumpy.mean_count=300",
                  "background.lumpy.amplitude=50", "background.lumpy.width=2", "signal.type=none"});
   const double analytic = dc + kbar * a * std::pow(2 * M_PI * s * s, 1.5) / (n * n * n);
-  const int volumes = 60;
-  std::vector<double> means;
-  for (uint32_t v = 0; v < volumes; ++v) {
-    const auto& g = As<float>(model.Generate({Hypothesis::kAbsent, v}));
-    double sum = 0, count = 0;
-    const int margin = 10;  // 5 s
-    for (int64_t k = margin; k < 48 - margin; ++k)
-      for (int64_t j = margin; j < 48 - margin; ++j)
-        for (int64_t i = margin; i < 48 - margin; ++i) sum += g(i, j, k), ++count;
-    means.push_back(sum / count);
-  }
-  double m = 0, v2 = 0;
-  for (double x : means) m += x / volumes;
-  for (double x : means) v2 += (x - m) * (x - m) / (volumes - 1);
-  const double standard_error = std::sqrt(v2 / volumes);
-  EXPECT_NEAR(m, analytic, 5 * standard_error) << "analytic " << analytic;
-  EXPECT_LT(standard_error, 0.05 * (analytic - dc));  // the test can tell a wrong lump mass
+  const InteriorMean got = InteriorMeanOver(model, 60, 10);  // margin 5 s
+  EXPECT_NEAR(got.mean, analytic, 5 * got.standard_error) << "analytic " << analytic;
+  EXPECT_LT(got.standard_error, 0.05 * (analytic - dc));  // the test can tell a wrong lump mass
 }
 
 TEST(ObjectModel, lumpy_defaults_have_the_documented_mean_and_spread) {
@@ -237,20 +235,8 @@ TEST(ObjectModel, clustered_lumpy_mean_equals_its_analytic_value) {
                  "background.clustered_lumpy.cluster_spread=2",
                  "background.clustered_lumpy.blob_length=[3, 1.5, 1.5]",
                  "background.clustered_lumpy.cutoff_radius=5", "signal.type=none"});
-  const int volumes = 60, margin = 13;  // cutoff + 4 sigma
-  std::vector<double> means;
-  for (uint32_t v = 0; v < volumes; ++v) {
-    const auto& g = As<float>(model.Generate({Hypothesis::kAbsent, v}));
-    double sum = 0, count = 0;
-    for (int64_t k = margin; k < 48 - margin; ++k)
-      for (int64_t j = margin; j < 48 - margin; ++j)
-        for (int64_t i = margin; i < 48 - margin; ++i) sum += g(i, j, k), ++count;
-    means.push_back(sum / count);
-  }
-  double m = 0, v2 = 0;
-  for (double x : means) m += x / volumes;
-  for (double x : means) v2 += (x - m) * (x - m) / (volumes - 1);
-  EXPECT_NEAR(m, analytic, 5 * std::sqrt(v2 / volumes) + 0.01 * (analytic - p.dc))
+  const InteriorMean got = InteriorMeanOver(model, 60, 13);  // margin: cutoff + 4 sigma
+  EXPECT_NEAR(got.mean, analytic, 5 * got.standard_error + 0.01 * (analytic - p.dc))
       << "analytic " << analytic;
 }
 

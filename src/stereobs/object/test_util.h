@@ -5,10 +5,13 @@
 #include <vector>
 
 #include "stereobs/core/config.h"
+#include "stereobs/core/test_support.h"
 #include "stereobs/object/object_config.h"
 #include "stereobs/study/study_config.h"
 
 namespace stereobs::object::testing {
+
+using stereobs::testing::ErrorOf;
 
 inline Config MakeConfig(const std::vector<std::string>& sets) {
   return study::LoadConfig(std::nullopt, sets);
