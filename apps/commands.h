@@ -23,5 +23,6 @@ struct CommonOptions {
 
 void AddConfigCommand(CLI::App& app);
 void AddVolumeCommand(CLI::App& app);
+void AddRenderCommand(CLI::App& app);
 
 }  // namespace stereobs::app

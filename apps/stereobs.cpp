@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("stereobs ") + STEREOBS_VERSION);
   stereobs::app::AddConfigCommand(app);
   stereobs::app::AddVolumeCommand(app);
+  stereobs::app::AddRenderCommand(app);
   stereobs::ProgressReporter::SetEnabled(true);
   try {
     app.parse(argc, argv);

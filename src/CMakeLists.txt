@@ -17,6 +17,13 @@ add_library(stereobs
   stereobs/object/object_model.cpp
   stereobs/object/signals.cpp
   stereobs/object/volume.cpp
+  stereobs/render/camera.cpp
+  stereobs/render/ray_box.cpp
+  stereobs/render/ray_caster.cpp
+  stereobs/render/render_config.cpp
+  stereobs/render/transfer_functions.cpp
+  stereobs/render/transmittance.cpp
+  stereobs/io/png.cpp
   stereobs/study/study_config.cpp
 )
 target_include_directories(stereobs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -24,5 +31,5 @@ target_include_directories(stereobs SYSTEM PRIVATE ${RANDOM123_INCLUDE_DIR} ${NI
 target_link_libraries(stereobs
   PUBLIC TBB::tbb nlohmann_json::nlohmann_json
   PRIVATE stereobs_warnings tomlplusplus::tomlplusplus ${NIFTI_IO_LIBRARY} ${NIFTI_ZNZ_LIBRARY}
-          ZLIB::ZLIB)
+          ZLIB::ZLIB PNG::PNG)
 target_compile_definitions(stereobs PUBLIC STEREOBS_VERSION="${PROJECT_VERSION}")

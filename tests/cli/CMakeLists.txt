@@ -66,3 +66,26 @@ add_test(NAME cli.lumpy_example_generates
          COMMAND ${EXPECT} 0 "mean 1[0-9][0-9]" -- ${STEREOBS_BIN} volume
                  --config ${PROJECT_SOURCE_DIR}/examples/lumpy.toml --set volume.size=64
                  --set background.lumpy.mean_count=16 --out ${TMP}/lumpy)
+
+# stereobs render on a small scene.
+set(SMALL_SCENE --set volume.size=48 --set signal.depth=6 --set camera.width=64 --set camera.height=48
+                --set camera.focal_distance=144 --set camera.eye_separation=12)
+add_test(NAME cli.render_writes_the_stereo_pair_and_its_metadata
+         COMMAND bash -c "set -e; rm -rf ${TMP}/r; \
+                          ${STEREOBS_BIN} render $<JOIN:${SMALL_SCENE}, > --out ${TMP}/r; \
+                          for f in left.png right.png left.npy right.npy side_by_side_cross.png \
+                                   side_by_side_parallel.png anaglyph.png meta.json; do \
+                            test -s ${TMP}/r/$f; done; \
+                          grep -q '\"delta_pixels\"' ${TMP}/r/meta.json; \
+                          grep -q '\"pixel_left\"' ${TMP}/r/meta.json; \
+                          grep -q '\"depth_1_over_e\"' ${TMP}/r/meta.json; \
+                          grep -q '\"samples_saved_by_early_termination\"' ${TMP}/r/meta.json")
+add_test(NAME cli.render_is_identical_on_one_and_two_threads
+         COMMAND bash -c "set -e; \
+                          ${STEREOBS_BIN} render $<JOIN:${SMALL_SCENE}, > --threads 1 --out ${TMP}/r1; \
+                          ${STEREOBS_BIN} render $<JOIN:${SMALL_SCENE}, > --threads 2 --out ${TMP}/r2; \
+                          cmp ${TMP}/r1/left.npy ${TMP}/r2/left.npy; cmp ${TMP}/r1/right.npy ${TMP}/r2/right.npy")
+cli_test(render_refuses_a_camera_inside_the_volume 1 "camera.focal_distance.*inside or behind the volume"
+         ${STEREOBS_BIN} render --set camera.focal_distance=50 --out ${TMP}/x)
+cli_test(render_refuses_a_fractional_trim 1 "parallel_trim needs a whole number of pixels"
+         ${STEREOBS_BIN} render --set camera.method=parallel_trim --out ${TMP}/x)

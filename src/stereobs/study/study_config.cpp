@@ -1,6 +1,7 @@
 #include "stereobs/study/study_config.h"
 
 #include "stereobs/object/object_config.h"
+#include "stereobs/render/render_config.h"
 
 namespace stereobs::study {
 
@@ -13,6 +14,7 @@ const Schema& StudySchema() {
              "for comparison only)")
         .OneOf({"philox", "mt19937"});
     object::AddObjectKeys(s);
+    render::AddRenderKeys(s);
     return s;
   }();
   return schema;

@@ -1,0 +1,199 @@
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+#include "commands.h"
+#include "stereobs/core/error.h"
+#include "stereobs/core/parallel.h"
+#include "stereobs/io/config_json.h"
+#include "stereobs/io/npy.h"
+#include "stereobs/io/png.h"
+#include "stereobs/object/object_config.h"
+#include "stereobs/render/render_config.h"
+#include "stereobs/render/transmittance.h"
+
+namespace stereobs::app {
+namespace {
+
+struct RenderOptions {
+  CommonOptions common;
+  std::string out;
+  std::string hypothesis = "present";
+  int64_t index = 0;
+};
+
+// Rendered values to 8-bit gray levels as a display shows them: round(255 C), C clipped to
+// [0, 1]. The x-ray mode's line integrals are scaled by their maximum first.
+Image<uint8_t> ToGray(const Image<float>& image, float scale) {
+  Image<uint8_t> out(image.width(), image.height());
+  for (int64_t y = 0; y < image.height(); ++y)
+    for (int64_t x = 0; x < image.width(); ++x)
+      out(x, y) = static_cast<uint8_t>(
+          std::lround(255.0f * std::clamp(image(x, y) * scale, 0.0f, 1.0f)));
+  return out;
+}
+
+void WriteImageNpy(const std::string& path, const Image<float>& image) {
+  io::WriteNpy(path, "<f4", {image.height(), image.width()}, image.data(),
+               static_cast<size_t>(image.size()) * sizeof(float));
+}
+
+// a | b side by side.
+std::vector<uint8_t> SideBySide(const Image<uint8_t>& a, const Image<uint8_t>& b) {
+  const int64_t w = a.width(), h = a.height();
+  std::vector<uint8_t> rgb(static_cast<size_t>(2 * w * h * 3));
+  for (int64_t y = 0; y < h; ++y)
+    for (int64_t x = 0; x < 2 * w; ++x) {
+      const uint8_t g = x < w ? a(x, y) : b(x - w, y);
+      for (int c = 0; c < 3; ++c) rgb[static_cast<size_t>((y * 2 * w + x) * 3 + c)] = g;
+    }
+  return rgb;
+}
+
+// Red from the left eye, green and blue (cyan) from the right.
+std::vector<uint8_t> Anaglyph(const Image<uint8_t>& left, const Image<uint8_t>& right) {
+  std::vector<uint8_t> rgb(static_cast<size_t>(left.size() * 3));
+  for (int64_t n = 0; n < left.size(); ++n) {
+    rgb[static_cast<size_t>(3 * n)] = left.data()[n];
+    rgb[static_cast<size_t>(3 * n + 1)] = right.data()[n];
+    rgb[static_cast<size_t>(3 * n + 2)] = right.data()[n];
+  }
+  return rgb;
+}
+
+nlohmann::json MatrixJson(const Mat4& m) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (const auto& row : m.m) rows.push_back(row);
+  return rows;
+}
+
+void RunRender(const RenderOptions& o) {
+  const Config config = o.common.Load();
+  ThreadLimit threads(o.common.threads);
+  const object::ObjectModel model = object::CreateObjectModel(config);
+  const render::RenderSetup setup = render::CreateRenderSetup(config, model.extent());
+  const object::ImageKey key{
+      o.hypothesis == "present" ? object::Hypothesis::kPresent : object::Hypothesis::kAbsent,
+      static_cast<uint32_t>(o.index)};
+  std::error_code ec;
+  std::filesystem::create_directories(o.out, ec);
+  if (ec) throw Error("cannot create output directory '" + o.out + "': " + ec.message());
+  const std::filesystem::path dir(o.out);
+
+  const object::Volume volume = model.Generate(key);
+  render::RenderCounters counters;
+  const auto start = std::chrono::steady_clock::now();
+  const render::StereoPair pair = setup.caster.RenderStereo(volume, setup.rig, &counters);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  float scale = 1.0f;
+  if (setup.caster.settings().mode == render::CompositeMode::kXray) {
+    float peak = 0;
+    for (const auto* img : {&pair.left, &pair.right})
+      for (int64_t n = 0; n < img->size(); ++n) peak = std::max(peak, img->data()[n]);
+    scale = peak > 0 ? 1.0f / peak : 1.0f;
+  }
+  const Image<uint8_t> left = ToGray(pair.left, scale), right = ToGray(pair.right, scale);
+  io::WritePngGray((dir / "left.png").string(), left);
+  io::WritePngGray((dir / "right.png").string(), right);
+  WriteImageNpy((dir / "left.npy").string(), pair.left);
+  WriteImageNpy((dir / "right.npy").string(), pair.right);
+  // Cross-eyed viewing puts the right eye's image on the left.
+  io::WritePngRgb((dir / "side_by_side_cross.png").string(), 2 * left.width(), left.height(),
+                  SideBySide(right, left));
+  io::WritePngRgb((dir / "side_by_side_parallel.png").string(), 2 * left.width(), left.height(),
+                  SideBySide(left, right));
+  io::WritePngRgb((dir / "anaglyph.png").string(), left.width(), left.height(),
+                  Anaglyph(left, right));
+
+  const render::StereoRig& rig = setup.rig;
+  const render::RigParams& p = rig.params();
+  nlohmann::json doc;
+  doc["software"] = {{"name", "stereobs"}, {"version", STEREOBS_VERSION}};
+  doc["image"] = {{"class", o.hypothesis}, {"index", o.index}};
+  doc["camera"] = {{"width", p.width},
+                   {"height", p.height},
+                   {"fov_y_degrees", Degrees(p.fov_y)},
+                   {"fov_x_degrees", Degrees(rig.HorizontalFov())},
+                   {"focal_distance", p.focal_distance},
+                   {"convergence_z", p.convergence_z},
+                   {"eye_separation", p.eye_separation},
+                   {"stereo_angle_degrees", Degrees(rig.StereoAngle())},
+                   {"method", render::StereoMethodName(p.method)},
+                   {"delta_pixels", rig.Delta()}};
+  nlohmann::json eyes;
+  for (const auto& [name, eye] : {std::pair{"left", render::Eye::kLeft}, {"right", render::Eye::kRight}}) {
+    const render::Camera cam = rig.OffAxisEye(eye);
+    const Vec3 position = rig.EyePosition(eye);
+    eyes[name] = {{"position", {position.x, position.y, position.z}},
+                  {"projection", MatrixJson(cam.projection())}};
+  }
+  doc["eyes"] = eyes;
+  if (const object::Signal* s = model.signal()) {
+    const auto c = s->Centre();
+    const Extent3 e = model.extent();
+    const Vec3 world{c[0] + 0.5 - static_cast<double>(e.nx) / 2,
+                     c[1] + 0.5 - static_cast<double>(e.ny) / 2,
+                     c[2] + 0.5 - static_cast<double>(e.nz) / 2};
+    const auto pl = rig.OffAxisEye(render::Eye::kLeft).Project(world);
+    const auto pr = rig.OffAxisEye(render::Eye::kRight).Project(world);
+    doc["signal"] = {{"type", s->Name()},
+                     {"present", key.hypothesis == object::Hypothesis::kPresent},
+                     {"centre_world", {world.x, world.y, world.z}},
+                     {"pixel_left", pl},
+                     {"pixel_right", pr},
+                     {"disparity_pixels", pr[0] - pl[0]}};
+  }
+  doc["render"] = {{"mode", render::CompositeModeName(setup.caster.settings().mode)},
+                   {"step", setup.caster.settings().step},
+                   {"termination", setup.caster.settings().termination},
+                   {"transfer", setup.caster.transfer().Name()},
+                   {"png_scale", scale},
+                   {"seconds", seconds},
+                   {"threads", threads.threads()}};
+  doc["counters"] = {{"rays", counters.rays},
+                     {"rays_hit", counters.rays_hit},
+                     {"samples", counters.samples},
+                     {"samples_saved_by_early_termination", counters.samples_saved}};
+  const render::TransmittanceProfile t = render::MeasureTransmittance(
+      volume, rig.Mono(), setup.caster.settings(), setup.caster.transfer());
+  doc["transmittance"] = {{"depth", t.depth},
+                          {"measured", t.measured},
+                          {"independent_samples_model", t.independent},
+                          {"per_sample", t.per_sample},
+                          {"depth_1_over_e", t.depth_1_over_e},
+                          {"depth_1_percent", t.depth_1_percent},
+                          {"rays", t.rays}};
+  doc["files"] = {"left.png", "right.png", "left.npy", "right.npy", "side_by_side_cross.png",
+                  "side_by_side_parallel.png", "anaglyph.png"};
+  doc["config"] = io::ConfigToJson(config);
+  io::WriteJson((dir / "meta.json").string(), doc);
+
+  std::cout << "wrote " << dir.string() << ": " << p.width << " x " << p.height
+            << " per eye, delta " << rig.Delta() << " px, stereo angle "
+            << Degrees(rig.StereoAngle()) << " deg; " << counters.samples << " samples ("
+            << counters.samples_saved << " saved by early termination) in " << seconds
+            << " s; transmittance 1/e at depth " << t.depth_1_over_e << " voxels\n";
+}
+
+}  // namespace
+
+void AddRenderCommand(CLI::App& app) {
+  auto o = std::make_shared<RenderOptions>();
+  CLI::App* command = app.add_subcommand(
+      "render", "Generate one volume and render its stereo pair (PNG, NPY, side by side, "
+                "anaglyph) with meta.json");
+  o->common.AddTo(*command);
+  command->add_option("--out", o->out, "Output directory")->required();
+  command->add_option("--class", o->hypothesis, "Signal present (H1) or absent (H2)")
+      ->check(CLI::IsMember({"present", "absent"}));
+  command->add_option("--index", o->index, "Image index within its class")
+      ->check(CLI::Range(int64_t{0}, int64_t{4294967295}));
+  command->final_callback([o] { RunRender(*o); });
+}
+
+}  // namespace stereobs::app

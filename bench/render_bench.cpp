@@ -1,0 +1,45 @@
+// Ray casting speed on the default scene: 256^3 white noise, 256 x 256 per eye, step 0.25,
+// front-to-back with early termination at 1e-6. items_per_second is trilinear samples per
+// second (the figure that matters); each iteration renders one stereo pair.
+//
+//   ./dev bench --benchmark_filter=Render
+#include <benchmark/benchmark.h>
+
+#include "stereobs/core/parallel.h"
+#include "stereobs/object/object_config.h"
+#include "stereobs/render/render_config.h"
+#include "stereobs/study/study_config.h"
+
+namespace {
+
+using namespace stereobs;
+
+void RenderDefaultStereoPair(benchmark::State& state, int threads) {
+  ThreadLimit limit(threads);
+  const Config config = study::LoadConfig(std::nullopt, {});
+  const object::ObjectModel model = object::CreateObjectModel(config);
+  const render::RenderSetup setup = render::CreateRenderSetup(config, model.extent());
+  const object::Volume volume = model.Generate({object::Hypothesis::kPresent, 0});
+  int64_t samples = 0;
+  for (auto _ : state) {
+    render::RenderCounters counters;
+    render::StereoPair pair = setup.caster.RenderStereo(volume, setup.rig, &counters);
+    benchmark::DoNotOptimize(pair.left.data());
+    samples += counters.samples;
+  }
+  state.SetItemsProcessed(samples);
+  state.counters["pairs_per_second"] =
+      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+
+void BM_RenderDefaultStereoPair(benchmark::State& state) { RenderDefaultStereoPair(state, 1); }
+BENCHMARK(BM_RenderDefaultStereoPair)->Unit(benchmark::kMillisecond);
+
+void BM_RenderDefaultStereoPairTwoThreads(benchmark::State& state) {
+  RenderDefaultStereoPair(state, 2);
+}
+BENCHMARK(BM_RenderDefaultStereoPairTwoThreads)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();

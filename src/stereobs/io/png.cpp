@@ -1,0 +1,74 @@
+#include "stereobs/io/png.h"
+
+#include <png.h>
+
+#include <csetjmp>
+#include <cstdio>
+#include <memory>
+
+#include "stereobs/core/check.h"
+#include "stereobs/core/error.h"
+
+namespace stereobs::io {
+namespace {
+
+struct FileCloser {
+  void operator()(std::FILE* f) const { std::fclose(f); }
+};
+
+void Write(const std::string& path, int64_t width, int64_t height, int color_type, int channels,
+           const uint8_t* pixels) {
+  STEREOBS_CHECK(width > 0 && height > 0);
+  std::unique_ptr<std::FILE, FileCloser> file(std::fopen(path.c_str(), "wb"));
+  if (!file) throw Error("cannot write '" + path + "'");
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  if (!png || !info) {
+    png_destroy_write_struct(&png, &info);
+    throw Error("cannot create a PNG writer for '" + path + "'");
+  }
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    throw Error("error writing '" + path + "' (disk full?)");
+  }
+  png_init_io(png, file.get());
+  png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8,
+               color_type, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+               PNG_FILTER_TYPE_DEFAULT);
+  png_write_info(png, info);
+  for (int64_t y = 0; y < height; ++y)
+    png_write_row(png, pixels + y * width * channels);
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+}
+
+}  // namespace
+
+void WritePngGray(const std::string& path, const Image<uint8_t>& image) {
+  Write(path, image.width(), image.height(), PNG_COLOR_TYPE_GRAY, 1, image.data());
+}
+
+void WritePngRgb(const std::string& path, int64_t width, int64_t height,
+                 const std::vector<uint8_t>& rgb) {
+  STEREOBS_CHECK_EQ(static_cast<int64_t>(rgb.size()), width * height * 3);
+  Write(path, width, height, PNG_COLOR_TYPE_RGB, 3, rgb.data());
+}
+
+PngData ReadPng(const std::string& path) {
+  png_image image{};
+  image.version = PNG_IMAGE_VERSION;
+  if (!png_image_begin_read_from_file(&image, path.c_str()))
+    throw Error("cannot read PNG '" + path + "': " + image.message);
+  const bool gray = (image.format & PNG_FORMAT_FLAG_COLOR) == 0;
+  image.format = gray ? PNG_FORMAT_GRAY : PNG_FORMAT_RGB;
+  PngData out;
+  out.width = image.width;
+  out.height = image.height;
+  out.channels = gray ? 1 : 3;
+  out.pixels.resize(PNG_IMAGE_SIZE(image));
+  if (!png_image_finish_read(&image, nullptr, out.pixels.data(), 0, nullptr))
+    throw Error("cannot read PNG '" + path + "': " + image.message);
+  return out;
+}
+
+}  // namespace stereobs::io

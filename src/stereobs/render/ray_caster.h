@@ -1,0 +1,91 @@
+// The ray caster: S_g, from a volume to an image per eye.
+//
+// Each pixel's ray is clipped to the volume's box; samples lie at the midpoints of fixed steps
+// from the entry point, t = enter + (m + 1/2) step for every m with (m + 1/2) step < chord, and
+// are read with trilinear (or nearest) interpolation and clamp-to-edge, as a GPU reads a 3D
+// texture. Front-to-back compositing with the transfer function (c, alpha):
+//   C += (1 - A) alpha c;   A += (1 - A) alpha;   black background,
+// stopped early once the remaining transmittance 1 - A falls below `termination`.
+//
+//   RayCaster caster(settings, std::make_shared<PaperTransfer>(0.05f));
+//   StereoPair pair = caster.RenderStereo(volume, rig);
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "stereobs/core/image.h"
+#include "stereobs/object/volume.h"
+#include "stereobs/render/camera.h"
+#include "stereobs/render/transfer_function.h"
+
+namespace stereobs::render {
+
+enum class CompositeMode {
+  kFrontToBack,  // alpha compositing (the paper's)
+  kMaximum,      // maximum intensity projection: the largest color c(v) along the ray
+  kXray,         // sum of v step along the ray: a linear function of the voxels
+};
+enum class Sampling { kTrilinear, kNearest };
+
+CompositeMode ParseCompositeMode(const std::string& name);  // "composite", "mip", "xray"
+std::string CompositeModeName(CompositeMode mode);
+
+struct RenderSettings {
+  double step = 0.25;                            // voxels
+  Sampling sampling = Sampling::kTrilinear;
+  CompositeMode mode = CompositeMode::kFrontToBack;
+  double termination = 1e-6;                     // remaining transmittance; 0: never stop early
+};
+
+// Named counters of the work done.
+struct RenderCounters {
+  int64_t rays = 0;           // rays cast
+  int64_t rays_hit = 0;       // rays that met the volume
+  int64_t samples = 0;        // samples taken
+  int64_t samples_saved = 0;  // samples skipped by early ray termination
+
+  RenderCounters& operator+=(const RenderCounters& o);
+};
+
+// Columns [x0, x0 + width) and rows [y0, y0 + height) of a camera's image.
+struct PixelWindow {
+  int64_t x0 = 0, y0 = 0, width = 0, height = 0;
+};
+
+struct StereoPair {
+  Image<float> left, right;
+};
+
+class RayCaster {
+ public:
+  // Longest allowed ray, in samples; configurations needing more are refused.
+  static constexpr int64_t kMaxSamplesPerRay = int64_t{1} << 20;
+
+  RayCaster(RenderSettings settings, std::shared_ptr<const TransferFunction> transfer);
+
+  Image<float> Render(const object::Volume& volume, const Camera& camera,
+                      RenderCounters* counters = nullptr) const;
+  Image<float> Render(const object::Volume& volume, const Camera& camera,
+                      const PixelWindow& window, RenderCounters* counters = nullptr) const;
+  // Both eyes by the rig's method; for parallel + trim, delta must be a whole number of pixels.
+  StereoPair RenderStereo(const object::Volume& volume, const StereoRig& rig,
+                          RenderCounters* counters = nullptr) const;
+  // One ray's value.
+  float CastRay(const object::Volume& volume, const Ray& ray,
+                RenderCounters* counters = nullptr) const;
+
+  const RenderSettings& settings() const { return settings_; }
+  const TransferFunction& transfer() const { return *transfer_; }
+
+ private:
+  RenderSettings settings_;
+  std::shared_ptr<const TransferFunction> transfer_;
+};
+
+// The samples a chord of length `chord` gets: the m >= 0 with (m + 1/2) step < chord.
+int64_t SampleCount(double chord, double step);
+
+}  // namespace stereobs::render
