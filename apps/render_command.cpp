@@ -31,8 +31,8 @@ Image<uint8_t> ToGray(const Image<float>& image, float scale) {
   Image<uint8_t> out(image.width(), image.height());
   for (int64_t y = 0; y < image.height(); ++y)
     for (int64_t x = 0; x < image.width(); ++x)
-      out(x, y) = static_cast<uint8_t>(
-          std::lround(255.0f * std::clamp(image(x, y) * scale, 0.0f, 1.0f)));
+      out(x, y) =
+          static_cast<uint8_t>(std::lround(255.0f * std::clamp(image(x, y) * scale, 0.0f, 1.0f)));
   return out;
 }
 
@@ -126,7 +126,8 @@ void RunRender(const RenderOptions& o) {
                    {"method", render::StereoMethodName(p.method)},
                    {"delta_pixels", rig.Delta()}};
   nlohmann::json eyes;
-  for (const auto& [name, eye] : {std::pair{"left", render::Eye::kLeft}, {"right", render::Eye::kRight}}) {
+  for (const auto& [name, eye] :
+       {std::pair{"left", render::Eye::kLeft}, {"right", render::Eye::kRight}}) {
     const render::Camera cam = rig.OffAxisEye(eye);
     const Vec3 position = rig.EyePosition(eye);
     eyes[name] = {{"position", {position.x, position.y, position.z}},
@@ -168,8 +169,13 @@ void RunRender(const RenderOptions& o) {
                           {"depth_1_over_e", t.depth_1_over_e},
                           {"depth_1_percent", t.depth_1_percent},
                           {"rays", t.rays}};
-  doc["files"] = {"left.png", "right.png", "left.npy", "right.npy", "side_by_side_cross.png",
-                  "side_by_side_parallel.png", "anaglyph.png"};
+  doc["files"] = {"left.png",
+                  "right.png",
+                  "left.npy",
+                  "right.npy",
+                  "side_by_side_cross.png",
+                  "side_by_side_parallel.png",
+                  "anaglyph.png"};
   doc["config"] = io::ConfigToJson(config);
   io::WriteJson((dir / "meta.json").string(), doc);
 
@@ -184,9 +190,10 @@ void RunRender(const RenderOptions& o) {
 
 void AddRenderCommand(CLI::App& app) {
   auto o = std::make_shared<RenderOptions>();
-  CLI::App* command = app.add_subcommand(
-      "render", "Generate one volume and render its stereo pair (PNG, NPY, side by side, "
-                "anaglyph) with meta.json");
+  CLI::App* command =
+      app.add_subcommand("render",
+                         "Generate one volume and render its stereo pair (PNG, NPY, side by side, "
+                         "anaglyph) with meta.json");
   o->common.AddTo(*command);
   command->add_option("--out", o->out, "Output directory")->required();
   command->add_option("--class", o->hypothesis, "Signal present (H1) or absent (H2)")

@@ -1,12 +1,14 @@
 // Ray casting speed on the default scene: 256^3 white noise, 256 x 256 per eye, step 0.25,
 // front-to-back with early termination at 1e-6. items_per_second is trilinear samples per
-// second (the figure that matters); each iteration renders one stereo pair.
+// second (the figure that matters); each iteration renders one stereo pair. The label names the
+// SIMD target the packets ran on, or "scalar" for the reference loop.
 //
 //   ./dev bench --benchmark_filter=Render
 #include <benchmark/benchmark.h>
 
 #include "stereobs/core/parallel.h"
 #include "stereobs/object/object_config.h"
+#include "stereobs/render/packet_caster.h"
 #include "stereobs/render/render_config.h"
 #include "stereobs/study/study_config.h"
 
@@ -14,9 +16,10 @@ namespace {
 
 using namespace stereobs;
 
-void RenderDefaultStereoPair(benchmark::State& state, int threads) {
+void RenderDefaultStereoPair(benchmark::State& state, int threads, bool simd = true) {
   ThreadLimit limit(threads);
-  const Config config = study::LoadConfig(std::nullopt, {});
+  const Config config =
+      study::LoadConfig(std::nullopt, {std::string("render.simd=") + (simd ? "true" : "false")});
   const object::ObjectModel model = object::CreateObjectModel(config);
   const render::RenderSetup setup = render::CreateRenderSetup(config, model.extent());
   const object::Volume volume = model.Generate({object::Hypothesis::kPresent, 0});
@@ -28,12 +31,19 @@ void RenderDefaultStereoPair(benchmark::State& state, int threads) {
     samples += counters.samples;
   }
   state.SetItemsProcessed(samples);
+  state.SetLabel(simd ? render::PacketTarget() : "scalar");
   state.counters["pairs_per_second"] =
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
 void BM_RenderDefaultStereoPair(benchmark::State& state) { RenderDefaultStereoPair(state, 1); }
 BENCHMARK(BM_RenderDefaultStereoPair)->Unit(benchmark::kMillisecond);
+
+// The scalar reference loop, for the speedup of the packets.
+void BM_RenderDefaultStereoPairScalar(benchmark::State& state) {
+  RenderDefaultStereoPair(state, 1, false);
+}
+BENCHMARK(BM_RenderDefaultStereoPairScalar)->Unit(benchmark::kMillisecond);
 
 void BM_RenderDefaultStereoPairTwoThreads(benchmark::State& state) {
   RenderDefaultStereoPair(state, 2);

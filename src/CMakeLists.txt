@@ -18,18 +18,21 @@ add_library(stereobs
   stereobs/object/signals.cpp
   stereobs/object/volume.cpp
   stereobs/render/camera.cpp
+  stereobs/render/packet_caster.cpp
   stereobs/render/ray_box.cpp
   stereobs/render/ray_caster.cpp
   stereobs/render/render_config.cpp
   stereobs/render/transfer_functions.cpp
   stereobs/render/transmittance.cpp
+  stereobs/render/volume_sampler.cpp
+  stereobs/render/voxel_ray.cpp
   stereobs/io/png.cpp
   stereobs/study/study_config.cpp
 )
 target_include_directories(stereobs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(stereobs SYSTEM PRIVATE ${RANDOM123_INCLUDE_DIR} ${NIFTI_INCLUDE_DIR})
 target_link_libraries(stereobs
-  PUBLIC TBB::tbb nlohmann_json::nlohmann_json
+  PUBLIC TBB::tbb nlohmann_json::nlohmann_json hwy::hwy
   PRIVATE stereobs_warnings tomlplusplus::tomlplusplus ${NIFTI_IO_LIBRARY} ${NIFTI_ZNZ_LIBRARY}
           ZLIB::ZLIB PNG::PNG)
 target_compile_definitions(stereobs PUBLIC STEREOBS_VERSION="${PROJECT_VERSION}")

@@ -36,8 +36,7 @@ void Write(const std::string& path, int64_t width, int64_t height, int color_typ
                color_type, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
                PNG_FILTER_TYPE_DEFAULT);
   png_write_info(png, info);
-  for (int64_t y = 0; y < height; ++y)
-    png_write_row(png, pixels + y * width * channels);
+  for (int64_t y = 0; y < height; ++y) png_write_row(png, pixels + y * width * channels);
   png_write_end(png, nullptr);
   png_destroy_write_struct(&png, &info);
 }

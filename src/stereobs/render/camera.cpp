@@ -61,8 +61,7 @@ StereoRig::StereoRig(const RigParams& params) : params_(params) {
 }
 
 double StereoRig::HorizontalFov() const {
-  const double aspect =
-      static_cast<double>(params_.width) / static_cast<double>(params_.height);
+  const double aspect = static_cast<double>(params_.width) / static_cast<double>(params_.height);
   return 2 * std::atan(aspect * std::tan(params_.fov_y / 2));
 }
 
@@ -77,15 +76,13 @@ double StereoRig::StereoAngle() const {
 
 Vec3 StereoRig::EyePosition(Eye eye) const {
   const double half = params_.eye_separation / 2;
-  return {eye == Eye::kLeft ? -half : half, 0.0,
-          params_.convergence_z - params_.focal_distance};
+  return {eye == Eye::kLeft ? -half : half, 0.0, params_.convergence_z - params_.focal_distance};
 }
 
 Camera StereoRig::OffAxisEye(Eye eye) const {
   const Vec3 position = EyePosition(eye);
   // x_screen = x_e + x f / z must map to the shared rectangle: ndc = x xScale / z + x_e xScale / f.
-  const double aspect =
-      static_cast<double>(params_.width) / static_cast<double>(params_.height);
+  const double aspect = static_cast<double>(params_.width) / static_cast<double>(params_.height);
   const double x_scale = 1.0 / (std::tan(params_.fov_y / 2) * aspect);
   return Camera(position, params_.fov_y, params_.width, params_.height,
                 position.x * x_scale / params_.focal_distance);

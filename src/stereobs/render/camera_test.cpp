@@ -19,9 +19,9 @@ RigParams Params(double e = 80, double f = 768) {
 
 TEST(Camera, projection_matrix_is_perspective_fov_lh) {
   const Mat4 m = PerspectiveFovLH(Radians(90), 2.0, 1.0, 11.0);
-  EXPECT_NEAR(m.m[1][1], 1.0, 1e-15);  // cot(45 deg)
-  EXPECT_NEAR(m.m[0][0], 0.5, 1e-15);  // yScale / aspect
-  EXPECT_NEAR(m.m[2][2], 1.1, 1e-15);  // zf / (zf - zn)
+  EXPECT_NEAR(m.m[1][1], 1.0, 1e-15);   // cot(45 deg)
+  EXPECT_NEAR(m.m[0][0], 0.5, 1e-15);   // yScale / aspect
+  EXPECT_NEAR(m.m[2][2], 1.1, 1e-15);   // zf / (zf - zn)
   EXPECT_NEAR(m.m[3][2], -1.1, 1e-15);  // -zn zf / (zf - zn)
   EXPECT_EQ(m.m[2][3], 1.0);
   // Near and far planes map to depth 0 and 1.

@@ -2,13 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "stereobs/core/check.h"
 #include "stereobs/core/error.h"
 #include "stereobs/core/parallel.h"
+#include "stereobs/render/packet_caster.h"
 #include "stereobs/render/ray_box.h"
 #include "stereobs/render/transfer_functions.h"
 #include "stereobs/render/volume_sampler.h"
+#include "stereobs/render/voxel_ray.h"
 
 namespace stereobs::render {
 
@@ -46,81 +49,83 @@ int64_t SampleCount(double chord, double step) {
 
 namespace {
 
-// A ray in voxel coordinates: sample m at start + m * delta, n samples.
-struct VoxelRay {
-  float u, v, w;     // first sample
-  float du, dv, dw;  // one step
-  int64_t n;
+// Front to back in terms of the remaining transmittance T = 1 - A:
+//   C += T alpha c;  T *= 1 - alpha,
+// the same as A += (1 - A) alpha, with one multiplication on the loop-carried chain.
+struct Compositing {
+  float color = 0, transmittance = 1;
+  int64_t m = 0;  // next sample
+  bool done = false;
 };
+
+template <Sampling S, typename Reader>
+float SampleAt(const Reader& r, const VoxelRay& ray, int64_t m) {
+  const float fm = static_cast<float>(m);
+  const float u = ray.u + fm * ray.du, v = ray.v + fm * ray.dv, w = ray.w + fm * ray.dw;
+  return S == Sampling::kTrilinear ? r.Trilinear(u, v, w) : r.Nearest(u, v, w);
+}
+
+template <Sampling S, typename Reader, typename TF>
+void CompositeStep(const Reader& r, const VoxelRay& ray, const TF& tf, float termination,
+                   Compositing& c) {
+  const ColorOpacity co = tf(SampleAt<S>(r, ray, c.m));
+  c.color += c.transmittance * co.opacity * co.color;
+  c.transmittance *= 1.0f - co.opacity;
+  ++c.m;
+  c.done = c.m == ray.n || c.transmittance < termination;
+}
+
+void Count(const VoxelRay& ray, int64_t taken, RenderCounters& counters) {
+  counters.samples += taken;
+  counters.samples_saved += ray.n - taken;
+}
 
 template <Sampling S, CompositeMode M, typename Reader, typename TF>
 float March(const Reader& r, const VoxelRay& ray, const TF& tf, float termination,
             RenderCounters& counters) {
-  float color = 0, alpha = 0, maximum = 0, sum = 0;
-  int64_t m = 0;
-  for (; m < ray.n; ++m) {
-    const float fm = static_cast<float>(m);
-    const float u = ray.u + fm * ray.du, v = ray.v + fm * ray.dv, w = ray.w + fm * ray.dw;
-    const float value = S == Sampling::kTrilinear ? r.Trilinear(u, v, w) : r.Nearest(u, v, w);
-    if constexpr (M == CompositeMode::kXray) {
-      sum += value;
-    } else if constexpr (M == CompositeMode::kMaximum) {
-      maximum = std::max(maximum, tf(value).color);
-    } else {
-      const ColorOpacity co = tf(value);
-      const float weight = (1.0f - alpha) * co.opacity;
-      color += weight * co.color;
-      alpha += weight;
-      if (1.0f - alpha < termination) {
-        ++m;
-        break;
-      }
+  if constexpr (M == CompositeMode::kFrontToBack) {
+    Compositing c;
+    c.done = ray.n == 0;
+    while (!c.done) CompositeStep<S>(r, ray, tf, termination, c);
+    Count(ray, c.m, counters);
+    return c.color;
+  } else {
+    float maximum = 0, sum = 0;
+    for (int64_t m = 0; m < ray.n; ++m) {
+      const float value = SampleAt<S>(r, ray, m);
+      if constexpr (M == CompositeMode::kXray)
+        sum += value;
+      else
+        maximum = std::max(maximum, tf(value).color);
     }
+    Count(ray, ray.n, counters);
+    return M == CompositeMode::kXray ? sum : maximum;  // the sum is times step by the caller
   }
-  counters.samples += m;
-  counters.samples_saved += ray.n - m;
-  if constexpr (M == CompositeMode::kXray) return sum;  // times step by the caller
-  if constexpr (M == CompositeMode::kMaximum) return maximum;
-  return color;
 }
 
 template <typename Reader, typename TF>
-float MarchDispatch(const Reader& r, const VoxelRay& ray, const TF& tf,
-                    const RenderSettings& s, RenderCounters& counters) {
+float MarchDispatch(const Reader& r, const VoxelRay& ray, const TF& tf, const RenderSettings& s,
+                    RenderCounters& counters) {
   const float termination = static_cast<float>(s.termination);
   const bool tri = s.sampling == Sampling::kTrilinear;
   switch (s.mode) {
     case CompositeMode::kFrontToBack:
-      return tri ? March<Sampling::kTrilinear, CompositeMode::kFrontToBack>(r, ray, tf, termination, counters)
-                 : March<Sampling::kNearest, CompositeMode::kFrontToBack>(r, ray, tf, termination, counters);
+      return tri ? March<Sampling::kTrilinear, CompositeMode::kFrontToBack>(r, ray, tf, termination,
+                                                                            counters)
+                 : March<Sampling::kNearest, CompositeMode::kFrontToBack>(r, ray, tf, termination,
+                                                                          counters);
     case CompositeMode::kMaximum:
-      return tri ? March<Sampling::kTrilinear, CompositeMode::kMaximum>(r, ray, tf, termination, counters)
-                 : March<Sampling::kNearest, CompositeMode::kMaximum>(r, ray, tf, termination, counters);
+      return tri ? March<Sampling::kTrilinear, CompositeMode::kMaximum>(r, ray, tf, termination,
+                                                                        counters)
+                 : March<Sampling::kNearest, CompositeMode::kMaximum>(r, ray, tf, termination,
+                                                                      counters);
     case CompositeMode::kXray:
-      return static_cast<float>(s.step) *
-             (tri ? March<Sampling::kTrilinear, CompositeMode::kXray>(r, ray, tf, termination, counters)
-                  : March<Sampling::kNearest, CompositeMode::kXray>(r, ray, tf, termination, counters));
+      return static_cast<float>(s.step) * (tri ? March<Sampling::kTrilinear, CompositeMode::kXray>(
+                                                     r, ray, tf, termination, counters)
+                                               : March<Sampling::kNearest, CompositeMode::kXray>(
+                                                     r, ray, tf, termination, counters));
   }
   return 0;
-}
-
-// The ray in voxel coordinates, clipped to the box; n = 0 when it misses.
-VoxelRay ToVoxelRay(const Ray& ray, const Extent3& e, double step) {
-  const auto nx = static_cast<double>(e.nx), ny = static_cast<double>(e.ny),
-             nz = static_cast<double>(e.nz);
-  const Interval hit = IntersectBox(ray, VolumeBox(nx, ny, nz));
-  VoxelRay r{};
-  if (!hit.hit) return r;
-  r.n = SampleCount(hit.exit - hit.enter, step);
-  const double t = hit.enter + 0.5 * step;
-  // World (x, y, z) to voxel coordinates: x + n/2 - 1/2.
-  r.u = static_cast<float>(ray.origin.x + ray.direction.x * t + nx / 2 - 0.5);
-  r.v = static_cast<float>(ray.origin.y + ray.direction.y * t + ny / 2 - 0.5);
-  r.w = static_cast<float>(ray.origin.z + ray.direction.z * t + nz / 2 - 0.5);
-  r.du = static_cast<float>(ray.direction.x * step);
-  r.dv = static_cast<float>(ray.direction.y * step);
-  r.dw = static_cast<float>(ray.direction.z * step);
-  return r;
 }
 
 }  // namespace
@@ -137,6 +142,7 @@ float RayCaster::CastRay(const object::Volume& volume, const Ray& ray,
   const VoxelRay vr = ToVoxelRay(ray, object::ExtentOf(volume), settings_.step);
   local.rays = 1;
   local.rays_hit = vr.n > 0;
+  const PaddedVolume padded = Pad(volume);
   const float value = std::visit(
       [&](const auto& grid) {
         const VolumeSampler reader(grid);
@@ -144,62 +150,104 @@ float RayCaster::CastRay(const object::Volume& volume, const Ray& ray,
           return MarchDispatch(reader, vr, *paper, settings_, local);
         return MarchDispatch(reader, vr, *transfer_, settings_, local);
       },
-      volume);
+      padded);
   if (counters) *counters += local;
   return value;
 }
 
 Image<float> RayCaster::Render(const object::Volume& volume, const Camera& camera,
                                RenderCounters* counters) const {
-  return Render(volume, camera, {0, 0, camera.width(), camera.height()}, counters);
+  return Render(Pad(volume), camera, {0, 0, camera.width(), camera.height()}, counters);
 }
 
 Image<float> RayCaster::Render(const object::Volume& volume, const Camera& camera,
+                               const PixelWindow& window, RenderCounters* counters) const {
+  return Render(Pad(volume), camera, window, counters);
+}
+
+Image<float> RayCaster::Render(const PaddedVolume& volume, const Camera& camera,
                                const PixelWindow& window, RenderCounters* counters) const {
   STEREOBS_CHECK(window.x0 >= 0 && window.y0 >= 0 && window.width >= 0 && window.height >= 0);
   STEREOBS_CHECK(window.x0 + window.width <= camera.width());
   STEREOBS_CHECK(window.y0 + window.height <= camera.height());
   Image<float> image(window.width, window.height);
-  std::vector<RenderCounters> rows(static_cast<size_t>(window.height));
-  const Extent3 extent = object::ExtentOf(volume);
+  // Square tiles keep neighbouring rays, which read the same voxels, close in time.
+  constexpr int64_t kTile = 16;
+  const int64_t tiles_x = (window.width + kTile - 1) / kTile;
+  const int64_t tiles = tiles_x * ((window.height + kTile - 1) / kTile);
+  std::vector<RenderCounters> tile_counters(static_cast<size_t>(tiles));
+  const Extent3 extent = std::visit([](const auto& g) { return g.extent; }, volume);
   std::visit(
       [&](const auto& grid) {
         const VolumeSampler reader(grid);
         const auto* paper = dynamic_cast<const PaperTransfer*>(transfer_.get());
-        // One task per row: each pixel is computed once, whatever the thread count.
-        ParallelFor(0, window.height, [&](int64_t y) {
-          RenderCounters& c = rows[static_cast<size_t>(y)];
-          for (int64_t x = 0; x < window.width; ++x) {
-            const Ray ray = camera.PixelRay(static_cast<double>(window.x0 + x) + 0.5,
-                                            static_cast<double>(window.y0 + y) + 0.5);
-            const VoxelRay vr = ToVoxelRay(ray, extent, settings_.step);
-            ++c.rays;
-            if (vr.n == 0) continue;
-            ++c.rays_hit;
-            image(x, y) = paper ? MarchDispatch(reader, vr, *paper, settings_, c)
-                                : MarchDispatch(reader, vr, *transfer_, settings_, c);
+        using Voxel = typename std::decay_t<decltype(grid)>::value_type;
+        // The default case goes in SIMD packets, bit-identical to the scalar loop.
+        const bool packets = settings_.simd && std::is_same_v<Voxel, uint8_t> && paper != nullptr &&
+                             settings_.mode == CompositeMode::kFrontToBack &&
+                             settings_.sampling == Sampling::kTrilinear &&
+                             grid.data.size() < (size_t{1} << 31);
+        // One task per tile: each pixel is computed once, whatever the thread count.
+        ParallelFor(0, tiles, [&](int64_t tile) {
+          RenderCounters& c = tile_counters[static_cast<size_t>(tile)];
+          const int64_t tx = (tile % tiles_x) * kTile, ty = (tile / tiles_x) * kTile;
+          const int64_t x_end = std::min(tx + kTile, window.width);
+          for (int64_t y = ty; y < std::min(ty + kTile, window.height); ++y) {
+            VoxelRay rays[kTile];
+            for (int64_t x = tx; x < x_end; ++x) {
+              const Ray ray = camera.PixelRay(static_cast<double>(window.x0 + x) + 0.5,
+                                              static_cast<double>(window.y0 + y) + 0.5);
+              rays[x - tx] = ToVoxelRay(ray, extent, settings_.step);
+              ++c.rays;
+              c.rays_hit += rays[x - tx].n > 0;
+            }
+            const size_t count = static_cast<size_t>(x_end - tx);
+            if constexpr (std::is_same_v<Voxel, uint8_t>) {
+              if (packets) {
+                const PacketVolume pv{reader.origin, static_cast<int32_t>(reader.sy),
+                                      static_cast<int32_t>(reader.sz)};
+                float colors[kTile];
+                int64_t taken[kTile];
+                CompositePackets(pv, rays, count, paper->alpha0(),
+                                 static_cast<float>(settings_.termination), colors, taken);
+                for (size_t r = 0; r < count; ++r) {
+                  image(tx + static_cast<int64_t>(r), y) = colors[r];
+                  c.samples += taken[r];
+                  c.samples_saved += rays[r].n - taken[r];
+                }
+                continue;
+              }
+            }
+            for (size_t r = 0; r < count; ++r) {
+              if (rays[r].n == 0) continue;
+              image(tx + static_cast<int64_t>(r), y) =
+                  paper ? MarchDispatch(reader, rays[r], *paper, settings_, c)
+                        : MarchDispatch(reader, rays[r], *transfer_, settings_, c);
+            }
           }
         });
       },
       volume);
   if (counters)
-    for (const RenderCounters& c : rows) *counters += c;
+    for (const RenderCounters& c : tile_counters) *counters += c;
   return image;
 }
 
 StereoPair RayCaster::RenderStereo(const object::Volume& volume, const StereoRig& rig,
                                    RenderCounters* counters) const {
+  const PaddedVolume padded = Pad(volume);
   const RigParams& p = rig.params();
   if (p.method == StereoMethod::kOffAxis) {
-    return {Render(volume, rig.OffAxisEye(Eye::kLeft), counters),
-            Render(volume, rig.OffAxisEye(Eye::kRight), counters)};
+    const PixelWindow all{0, 0, p.width, p.height};
+    return {Render(padded, rig.OffAxisEye(Eye::kLeft), all, counters),
+            Render(padded, rig.OffAxisEye(Eye::kRight), all, counters)};
   }
   const double delta = rig.Delta();
   const int64_t d = std::llround(delta);
   STEREOBS_CHECK(std::fabs(delta - static_cast<double>(d)) < 1e-6);
   // The widened parallel frusta; keep columns [delta, delta + w) of the left, [0, w) of the right.
-  return {Render(volume, rig.ParallelEye(Eye::kLeft), {d, 0, p.width, p.height}, counters),
-          Render(volume, rig.ParallelEye(Eye::kRight), {0, 0, p.width, p.height}, counters)};
+  return {Render(padded, rig.ParallelEye(Eye::kLeft), {d, 0, p.width, p.height}, counters),
+          Render(padded, rig.ParallelEye(Eye::kRight), {0, 0, p.width, p.height}, counters)};
 }
 
 }  // namespace stereobs::render

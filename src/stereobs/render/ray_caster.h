@@ -20,6 +20,7 @@
 #include "stereobs/object/volume.h"
 #include "stereobs/render/camera.h"
 #include "stereobs/render/transfer_function.h"
+#include "stereobs/render/volume_sampler.h"
 
 namespace stereobs::render {
 
@@ -34,10 +35,11 @@ CompositeMode ParseCompositeMode(const std::string& name);  // "composite", "mip
 std::string CompositeModeName(CompositeMode mode);
 
 struct RenderSettings {
-  double step = 0.25;                            // voxels
+  double step = 0.25;  // voxels
   Sampling sampling = Sampling::kTrilinear;
   CompositeMode mode = CompositeMode::kFrontToBack;
-  double termination = 1e-6;                     // remaining transmittance; 0: never stop early
+  double termination = 1e-6;  // remaining transmittance; 0: never stop early
+  bool simd = true;           // SIMD packets where they apply (packet_caster.h); false: scalar only
 };
 
 // Named counters of the work done.
@@ -68,8 +70,11 @@ class RayCaster {
 
   Image<float> Render(const object::Volume& volume, const Camera& camera,
                       RenderCounters* counters = nullptr) const;
-  Image<float> Render(const object::Volume& volume, const Camera& camera,
-                      const PixelWindow& window, RenderCounters* counters = nullptr) const;
+  Image<float> Render(const object::Volume& volume, const Camera& camera, const PixelWindow& window,
+                      RenderCounters* counters = nullptr) const;
+  // The same on a volume padded once for several renders.
+  Image<float> Render(const PaddedVolume& volume, const Camera& camera, const PixelWindow& window,
+                      RenderCounters* counters = nullptr) const;
   // Both eyes by the rig's method; for parallel + trim, delta must be a whole number of pixels.
   StereoPair RenderStereo(const object::Volume& volume, const StereoRig& rig,
                           RenderCounters* counters = nullptr) const;

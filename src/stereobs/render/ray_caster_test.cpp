@@ -1,12 +1,14 @@
 #include "stereobs/render/ray_caster.h"
 
 #include <gtest/gtest.h>
+#include <hwy/targets.h>
 
 #include <cmath>
 
 #include "stereobs/core/parallel.h"
 #include "stereobs/core/test_support.h"
 #include "stereobs/object/object_config.h"
+#include "stereobs/render/packet_caster.h"
 #include "stereobs/render/ray_box.h"
 #include "stereobs/render/render_config.h"
 #include "stereobs/render/transfer_functions.h"
@@ -40,8 +42,8 @@ RenderSettings Settings(CompositeMode mode = CompositeMode::kFrontToBack, double
 object::Volume Constant(float v, int64_t n = 32) { return Grid3<float>(Extent3{n, n, n}, v); }
 
 object::Volume Noise(int64_t n = 32, uint32_t index = 0) {
-  const Config c = study::LoadConfig(std::nullopt, {"volume.size=" + std::to_string(n),
-                                                    "signal.type=none"});
+  const Config c =
+      study::LoadConfig(std::nullopt, {"volume.size=" + std::to_string(n), "signal.type=none"});
   return object::CreateObjectModel(c).Generate({object::Hypothesis::kAbsent, index});
 }
 
@@ -207,6 +209,51 @@ TEST(RayCaster, counters_count_rays_and_samples) {
   EXPECT_EQ(c.samples, samples);
 }
 
+TEST(RayCaster, simd_packets_equal_the_scalar_loop_bit_for_bit) {
+  // Noise deep enough for early termination, rays that miss, odd image widths (partial
+  // packets), both eyes.
+  const object::Volume volume = Noise(96, 4);
+  for (int64_t width : {48, 37}) {
+    RigParams p = SmallRig(14);
+    p.width = width;
+    const StereoRig rig(p);
+    RenderSettings fast = Settings(CompositeMode::kFrontToBack, 1e-4), slow = fast;
+    slow.simd = false;
+    RenderCounters fast_counters, slow_counters;
+    const auto tf = std::make_shared<PaperTransfer>(0.05f);
+    const StereoPair a = RayCaster(fast, tf).RenderStereo(volume, rig, &fast_counters);
+    const StereoPair b = RayCaster(slow, tf).RenderStereo(volume, rig, &slow_counters);
+    EXPECT_EQ(a.left, b.left) << width;
+    EXPECT_EQ(a.right, b.right) << width;
+    EXPECT_EQ(fast_counters.samples, slow_counters.samples);
+    EXPECT_EQ(fast_counters.samples_saved, slow_counters.samples_saved);
+    EXPECT_GT(fast_counters.samples_saved, 0);
+  }
+}
+
+TEST(RayCaster, every_simd_target_equals_the_scalar_loop) {
+  // The packets are compiled for several instruction sets; each one the processor has must give
+  // the scalar loop's pixels.
+  const object::Volume volume = Noise(64, 2);
+  const StereoRig rig(SmallRig(8));
+  RenderSettings fast = Settings(CompositeMode::kFrontToBack, 1e-6), slow = fast;
+  slow.simd = false;
+  const auto tf = std::make_shared<PaperTransfer>(0.05f);
+  const StereoPair reference = RayCaster(slow, tf).RenderStereo(volume, rig);
+  const int64_t supported = hwy::SupportedTargets();
+  int tried = 0;
+  for (int64_t target = 1; target != 0 && target <= supported; target <<= 1) {
+    if ((supported & target) == 0) continue;
+    hwy::SetSupportedTargetsForTest(target);
+    const StereoPair a = RayCaster(fast, tf).RenderStereo(volume, rig);
+    EXPECT_EQ(a.left, reference.left) << PacketTarget();
+    EXPECT_EQ(a.right, reference.right) << PacketTarget();
+    ++tried;
+  }
+  hwy::SetSupportedTargetsForTest(0);
+  EXPECT_GE(tried, 2);  // at least one SIMD target and the portable fallback
+}
+
 TEST(RayCaster, images_are_identical_on_one_and_two_threads) {
   const object::Volume volume = Noise();
   const RayCaster caster(Settings(CompositeMode::kFrontToBack, 1e-6),
@@ -227,19 +274,21 @@ TEST(RayCaster, images_are_identical_on_one_and_two_threads) {
 
 TEST(RayCaster, a_signal_in_front_raises_the_pixels_where_it_projects) {
   const std::vector<std::string> sets = {
-      "volume.size=32",        "background.white.stddev=0", "background.white.mean=100",
-      "signal.type=sphere",    "signal.amplitude=100",      "signal.size=3",
-      "signal.depth=6",        "signal.offset_x=5",         "camera.width=48",
-      "camera.height=48",      "camera.fov_y=30",           "camera.focal_distance=96",
+      "volume.size=32",          "background.white.stddev=0", "background.white.mean=100",
+      "signal.type=sphere",      "signal.amplitude=100",      "signal.size=3",
+      "signal.depth=6",          "signal.offset_x=5",         "camera.width=48",
+      "camera.height=48",        "camera.fov_y=30",           "camera.focal_distance=96",
       "camera.eye_separation=10"};
   const Config config = study::LoadConfig(std::nullopt, sets);
   const object::ObjectModel model = object::CreateObjectModel(config);
   const RenderSetup setup = CreateRenderSetup(config, model.extent());
-  const StereoPair with = setup.caster.RenderStereo(model.Generate({object::Hypothesis::kPresent, 0}), setup.rig);
-  const StereoPair without = setup.caster.RenderStereo(model.Generate({object::Hypothesis::kAbsent, 0}), setup.rig);
+  const StereoPair with =
+      setup.caster.RenderStereo(model.Generate({object::Hypothesis::kPresent, 0}), setup.rig);
+  const StereoPair without =
+      setup.caster.RenderStereo(model.Generate({object::Hypothesis::kAbsent, 0}), setup.rig);
   const Vec3 centre{5.0, 0.0, -16.0 + 6.0};  // world: offset_x 5, depth 6 from z = -16
-  for (const auto& [eye, present, absent] :
-       {std::tuple{Eye::kLeft, &with.left, &without.left}, {Eye::kRight, &with.right, &without.right}}) {
+  for (const auto& [eye, present, absent] : {std::tuple{Eye::kLeft, &with.left, &without.left},
+                                             {Eye::kRight, &with.right, &without.right}}) {
     const auto p = setup.rig.OffAxisEye(eye).Project(centre);
     const int64_t x = static_cast<int64_t>(p[0]), y = static_cast<int64_t>(p[1]);
     EXPECT_GT((*present)(x, y), (*absent)(x, y) + 0.05f);
@@ -287,7 +336,9 @@ TEST(RenderConfig, bad_cameras_and_steps_are_errors_naming_the_field) {
     });
   };
   std::string m = error({"camera.focal_distance=100"});
-  EXPECT_NE(m.find("camera.focal_distance = 100.0: the eyes at z = -100 would be inside"), std::string::npos) << m;
+  EXPECT_NE(m.find("camera.focal_distance = 100.0: the eyes at z = -100 would be inside"),
+            std::string::npos)
+      << m;
   m = error({"render.step=0.0001"});
   EXPECT_NE(m.find("render.step"), std::string::npos) << m;
   EXPECT_NE(m.find("samples per ray"), std::string::npos) << m;

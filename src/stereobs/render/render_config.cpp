@@ -12,16 +12,20 @@ void AddRenderKeys(Schema& s) {
   s.Int("camera.width", rig.width, "Image width of each eye, pixels").AtLeast(1).AtMost(16384);
   s.Int("camera.height", rig.height, "Image height of each eye, pixels").AtLeast(1).AtMost(16384);
   s.Float("camera.fov_y", Degrees(rig.fov_y), "Vertical field of view of each eye, degrees")
-      .Above(0).Below(180);
+      .Above(0)
+      .Below(180);
   s.Float("camera.focal_distance", rig.focal_distance,
-          "f: distance from the eyes to the plane of zero parallax, voxels").Above(0);
+          "f: distance from the eyes to the plane of zero parallax, voxels")
+      .Above(0);
   s.Float("camera.convergence_z", rig.convergence_z,
           "World z of the plane of zero parallax (0: through the volume's centre), voxels");
   s.Float("camera.eye_separation", rig.eye_separation,
-          "e: distance between the eyes, voxels; 0 is a mono camera").AtLeast(0);
+          "e: distance between the eyes, voxels; 0 is a mono camera")
+      .AtLeast(0);
   s.Float("camera.stereo_angle", 0.0,
           "Stereo angle 2 atan(e / 2f), degrees; above 0 it sets e instead of eye_separation")
-      .AtLeast(0).Below(180);
+      .AtLeast(0)
+      .Below(180);
   s.String("camera.method", "off_axis",
            "Stereo method: asymmetric off-axis frusta, or parallel frusta trimmed by delta (eq 10)")
       .OneOf({"off_axis", "parallel_trim"});
@@ -35,17 +39,26 @@ void AddRenderKeys(Schema& s) {
       .OneOf({"composite", "mip", "xray"});
   s.Float("render.termination", r.termination,
           "Early ray termination once the remaining transmittance is below this; 0: off")
-      .AtLeast(0).Below(1);
+      .AtLeast(0)
+      .Below(1);
+
+  s.Bool("render.simd", true,
+         "SIMD ray packets for 8-bit trilinear compositing with the paper's transfer function "
+         "(bit-identical to the scalar loop); false forces the scalar loop");
 
   s.String("transfer.type", "paper",
            "Transfer function: the paper's (c = v/255, alpha = alpha0 v/255) or a table")
       .OneOf({"paper", "table"});
   s.Float("transfer.alpha0", 0.05, "alpha0 of the paper's transfer function").AtLeast(0).AtMost(1);
   s.FloatList("transfer.table_values", {0.0, 255.0}, "Gray levels of the table's control points")
-      .AtLeast(0).AtMost(255);
-  s.FloatList("transfer.table_colors", {0.0, 1.0}, "Colors at the control points").AtLeast(0).AtMost(1);
+      .AtLeast(0)
+      .AtMost(255);
+  s.FloatList("transfer.table_colors", {0.0, 1.0}, "Colors at the control points")
+      .AtLeast(0)
+      .AtMost(1);
   s.FloatList("transfer.table_opacities", {0.0, 0.05}, "Opacities at the control points")
-      .AtLeast(0).AtMost(1);
+      .AtLeast(0)
+      .AtMost(1);
   s.Bool("transfer.opacity_correction", false,
          "Correct opacity for the step: alpha' = 1 - (1 - alpha)^(step / reference_step)");
   s.Float("transfer.reference_step", 0.25, "The step the transfer function's opacities are for")
@@ -64,7 +77,8 @@ std::shared_ptr<const TransferFunction> CreateTransfer(const Config& c, double s
     const auto& op = c.GetFloatList("transfer.table_opacities");
     if (v.empty()) c.Fail("transfer.table_values", "the table needs at least one control point");
     if (col.size() != v.size())
-      c.Fail("transfer.table_colors", "needs one color per value (" + std::to_string(v.size()) + ")");
+      c.Fail("transfer.table_colors",
+             "needs one color per value (" + std::to_string(v.size()) + ")");
     if (op.size() != v.size())
       c.Fail("transfer.table_opacities",
              "needs one opacity per value (" + std::to_string(v.size()) + ")");
@@ -104,8 +118,9 @@ RenderSetup CreateRenderSetup(const Config& c, const Extent3& e) {
   const double eye_z = p.convergence_z - p.focal_distance;
   if (!(eye_z < front)) {
     std::ostringstream m;
-    m << "the eyes at z = " << eye_z << " would be inside or behind the volume (front face at z = "
-      << front << "); focal_distance must exceed " << p.convergence_z - front;
+    m << "the eyes at z = " << eye_z
+      << " would be inside or behind the volume (front face at z = " << front
+      << "); focal_distance must exceed " << p.convergence_z - front;
     c.Fail("camera.focal_distance", m.str());
   }
   const StereoRig rig(p);
@@ -124,11 +139,14 @@ RenderSetup CreateRenderSetup(const Config& c, const Extent3& e) {
 
   RenderSettings r;
   r.step = c.GetFloat("render.step");
-  r.sampling = c.GetString("render.sampling") == "nearest" ? Sampling::kNearest : Sampling::kTrilinear;
+  r.sampling =
+      c.GetString("render.sampling") == "nearest" ? Sampling::kNearest : Sampling::kTrilinear;
   r.mode = ParseCompositeMode(c.GetString("render.mode"));
   r.termination = c.GetFloat("render.termination");
+  r.simd = c.GetBool("render.simd");
   const double diagonal = std::sqrt(static_cast<double>(e.nx * e.nx + e.ny * e.ny + e.nz * e.nz));
-  if (static_cast<double>(SampleCount(diagonal, r.step)) > static_cast<double>(RayCaster::kMaxSamplesPerRay))
+  if (static_cast<double>(SampleCount(diagonal, r.step)) >
+      static_cast<double>(RayCaster::kMaxSamplesPerRay))
     c.Fail("render.step", "the volume's diagonal would need " +
                               std::to_string(SampleCount(diagonal, r.step)) +
                               " samples per ray, more than the " +

@@ -19,8 +19,8 @@ TableTransfer::TableTransfer(std::vector<float> values, std::vector<float> color
 ColorOpacity TableTransfer::operator()(float v) const {
   if (v <= values_.front()) return {colors_.front(), opacities_.front()};
   if (v >= values_.back()) return {colors_.back(), opacities_.back()};
-  const size_t i = static_cast<size_t>(
-      std::upper_bound(values_.begin(), values_.end(), v) - values_.begin());
+  const size_t i =
+      static_cast<size_t>(std::upper_bound(values_.begin(), values_.end(), v) - values_.begin());
   const float w = (v - values_[i - 1]) / (values_[i] - values_[i - 1]);
   return {colors_[i - 1] + w * (colors_[i] - colors_[i - 1]),
           opacities_[i - 1] + w * (opacities_[i] - opacities_[i - 1])};

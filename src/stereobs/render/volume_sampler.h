@@ -1,55 +1,81 @@
 // Reading a volume between voxel centres, as a GPU reads a 3D texture: trilinear or nearest,
 // clamp-to-edge. Coordinates are voxel coordinates (voxel (i, j, k) at (i, j, k)).
 //
-//   VolumeSampler sampler(grid);
-//   float v = sampler.Trilinear(10.25f, 3.5f, 0.0f);
+// The sampler reads a copy of the volume padded by one voxel on every side with the edge voxels
+// repeated, which is clamp-to-edge exactly, so the inner loop needs no clamping.
+//
+//   const PaddedVolume padded = Pad(volume);
+//   std::visit([](const auto& p) { VolumeSampler s(p); s.Trilinear(10.25f, 3.5f, 0.0f); }, padded);
 #pragma once
 
-#include <algorithm>
-#include <cmath>
+#include <array>
 #include <cstdint>
+#include <type_traits>
+#include <variant>
+#include <vector>
 
 #include "stereobs/core/grid.h"
+#include "stereobs/object/volume.h"
 
 namespace stereobs::render {
 
 template <typename T>
+struct PaddedGrid {
+  using value_type = T;
+  Extent3 extent;       // of the volume itself
+  std::vector<T> data;  // (nx + 2) (ny + 2) (nz + 2) voxels, x fastest, then 8 of slack
+};
+
+using PaddedVolume = std::variant<PaddedGrid<uint8_t>, PaddedGrid<float>>;
+
+PaddedVolume Pad(const object::Volume& volume);
+
+// Gray level to float by table: a load instead of a conversion on the inner loop.
+inline const auto kGrayToFloat = [] {
+  std::array<float, 256> t{};
+  for (int i = 0; i < 256; ++i) t[static_cast<size_t>(i)] = static_cast<float>(i);
+  return t;
+}();
+
+template <typename T>
 struct VolumeSampler {
-  const T* data;
-  int nx, ny, nz;
+  const T* origin;  // voxel (0, 0, 0)
   int64_t sy, sz;
 
-  explicit VolumeSampler(const Grid3<T>& g)
-      : data(g.data()),
-        nx(static_cast<int>(g.extent().nx)),
-        ny(static_cast<int>(g.extent().ny)),
-        nz(static_cast<int>(g.extent().nz)),
-        sy(g.extent().nx),
-        sz(g.extent().nx * g.extent().ny) {}
-
-  float At(int i, int j, int k) const {
-    return static_cast<float>(data[i + sy * j + sz * k]);
+  explicit VolumeSampler(const PaddedGrid<T>& g)
+      : sy(g.extent.nx + 2), sz((g.extent.nx + 2) * (g.extent.ny + 2)) {
+    origin = g.data.data() + 1 + sy + sz;
   }
 
+  // Valid for i, j, k in [-1, n]: the padding.
+  float At(int64_t i, int64_t j, int64_t k) const {
+    return static_cast<float>(origin[i + sy * j + sz * k]);
+  }
+
+  // Samples lie inside the volume's box (coordinates in [-1/2, n - 1/2]), so coordinates are
+  // above -1 and truncation after adding 1 is floor.
+  static int Floor(float u) { return static_cast<int>(u + 1.0f) - 1; }
+
   float Nearest(float u, float v, float w) const {
-    const int i = std::clamp(static_cast<int>(std::floor(u + 0.5f)), 0, nx - 1);
-    const int j = std::clamp(static_cast<int>(std::floor(v + 0.5f)), 0, ny - 1);
-    const int k = std::clamp(static_cast<int>(std::floor(w + 0.5f)), 0, nz - 1);
-    return At(i, j, k);
+    return At(Floor(u + 0.5f), Floor(v + 0.5f), Floor(w + 0.5f));
   }
 
   float Trilinear(float u, float v, float w) const {
-    const float fu = std::floor(u), fv = std::floor(v), fw = std::floor(w);
-    const float ax = u - fu, ay = v - fv, az = w - fw;
-    const int i = static_cast<int>(fu), j = static_cast<int>(fv), k = static_cast<int>(fw);
-    const int i0 = std::max(i, 0), i1 = std::min(i + 1, nx - 1);
-    const int j0 = std::max(j, 0), j1 = std::min(j + 1, ny - 1);
-    const int k0 = std::max(k, 0), k1 = std::min(k + 1, nz - 1);
+    const int i = Floor(u), j = Floor(v), k = Floor(w);
+    const float ax = u - static_cast<float>(i), ay = v - static_cast<float>(j),
+                az = w - static_cast<float>(k);
+    const T* p = origin + i + sy * j + sz * k;
+    auto f = [](T x) {
+      if constexpr (std::is_same_v<T, uint8_t>)
+        return kGrayToFloat[x];
+      else
+        return static_cast<float>(x);
+    };
     auto lerp = [](float a, float b, float t) { return a + t * (b - a); };
-    const float c00 = lerp(At(i0, j0, k0), At(i1, j0, k0), ax);
-    const float c10 = lerp(At(i0, j1, k0), At(i1, j1, k0), ax);
-    const float c01 = lerp(At(i0, j0, k1), At(i1, j0, k1), ax);
-    const float c11 = lerp(At(i0, j1, k1), At(i1, j1, k1), ax);
+    const float c00 = lerp(f(p[0]), f(p[1]), ax);
+    const float c10 = lerp(f(p[sy]), f(p[sy + 1]), ax);
+    const float c01 = lerp(f(p[sz]), f(p[sz + 1]), ax);
+    const float c11 = lerp(f(p[sz + sy]), f(p[sz + sy + 1]), ax);
     return lerp(lerp(c00, c10, ay), lerp(c01, c11, ay), az);
   }
 };

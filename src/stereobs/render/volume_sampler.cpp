@@ -1,0 +1,36 @@
+#include "stereobs/render/volume_sampler.h"
+
+#include <algorithm>
+
+#include "stereobs/core/parallel.h"
+
+namespace stereobs::render {
+namespace {
+
+template <typename T>
+PaddedGrid<T> PadGrid(const Grid3<T>& g) {
+  const Extent3 e = g.extent();
+  // Eight elements of slack at the end: the packet caster reads four bytes at a time.
+  PaddedGrid<T> p{e, std::vector<T>(static_cast<size_t>((e.nx + 2) * (e.ny + 2) * (e.nz + 2) + 8))};
+  const int64_t sy = e.nx + 2, sz = sy * (e.ny + 2);
+  ParallelFor(0, e.nz + 2, [&](int64_t pk) {
+    const int64_t k = std::clamp<int64_t>(pk - 1, 0, e.nz - 1);
+    for (int64_t pj = 0; pj < e.ny + 2; ++pj) {
+      const int64_t j = std::clamp<int64_t>(pj - 1, 0, e.ny - 1);
+      T* row = p.data.data() + pk * sz + pj * sy;
+      const T* src = &g(0, j, k);
+      row[0] = src[0];
+      std::copy(src, src + e.nx, row + 1);
+      row[e.nx + 1] = src[e.nx - 1];
+    }
+  });
+  return p;
+}
+
+}  // namespace
+
+PaddedVolume Pad(const object::Volume& volume) {
+  return std::visit([](const auto& g) -> PaddedVolume { return PadGrid(g); }, volume);
+}
+
+}  // namespace stereobs::render
