@@ -300,7 +300,7 @@ TEST(RayCaster, transmittance_of_a_constant_volume_is_the_power_law) {
   const RenderSettings s = Settings();
   const PaperTransfer tf(0.05f);
   const TransmittanceProfile t =
-      MeasureTransmittance(Constant(128), StereoRig(SmallRig()).Mono(), s, tf, 4);
+      MeasureTransmittance(Constant(128, 64), StereoRig(SmallRig()).Mono(), s, tf, 4);
   const double tau = 1 - 0.05 * 128 / 255.0;
   EXPECT_NEAR(t.per_sample, tau, 1e-7);
   ASSERT_GT(t.depth.size(), 30u);
@@ -310,6 +310,8 @@ TEST(RayCaster, transmittance_of_a_constant_volume_is_the_power_law) {
   }
   // 1/e after -1 / (4 ln tau) = 9.8 voxels: the first whole depth below is 10.
   EXPECT_EQ(t.depth_1_over_e, 10);
+  // 1 % after -ln(100) / (4 ln tau) = 45.3 voxels (docs/rendering.md).
+  EXPECT_EQ(t.depth_1_percent, 46);
   EXPECT_EQ(t.rays, 16);
 }
 
