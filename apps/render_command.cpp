@@ -8,6 +8,7 @@
 #include "commands.h"
 #include "stereobs/core/error.h"
 #include "stereobs/core/parallel.h"
+#include "stereobs/display/display_config.h"
 #include "stereobs/io/config_json.h"
 #include "stereobs/io/npy.h"
 #include "stereobs/io/png.h"
@@ -75,6 +76,7 @@ void RunRender(const RenderOptions& o) {
   ThreadLimit threads(o.common.threads);
   const object::ObjectModel model = object::CreateObjectModel(config);
   const render::RenderSetup setup = render::CreateRenderSetup(config, model.extent());
+  const display::DisplayModel display = display::CreateDisplayModel(config);
   const object::ImageKey key{
       o.hypothesis == "present" ? object::Hypothesis::kPresent : object::Hypothesis::kAbsent,
       static_cast<uint32_t>(o.index)};
@@ -109,6 +111,24 @@ void RunRender(const RenderOptions& o) {
                   SideBySide(left, right));
   io::WritePngRgb((dir / "anaglyph.png").string(), left.width(), left.height(),
                   Anaglyph(left, right));
+
+  nlohmann::json displayed_files = nlohmann::json::array();
+  if (!display.IsIdentity()) {
+    // What reaches each eye. PNGs show luminance relative to Lmax, or gray levels as they are.
+    const render::StereoPair shown = display.Apply(pair, key);
+    const auto& lum = display.params().luminance;
+    const float display_scale = lum ? static_cast<float>(1.0 / lum->white()) : 1.0f;
+    const Image<uint8_t> dl = ToGray(shown.left, display_scale),
+                         dr = ToGray(shown.right, display_scale);
+    io::WritePngGray((dir / "displayed_left.png").string(), dl);
+    io::WritePngGray((dir / "displayed_right.png").string(), dr);
+    WriteImageNpy((dir / "displayed_left.npy").string(), shown.left);
+    WriteImageNpy((dir / "displayed_right.npy").string(), shown.right);
+    io::WritePngRgb((dir / "displayed_anaglyph.png").string(), dl.width(), dl.height(),
+                    Anaglyph(dl, dr));
+    displayed_files = {"displayed_left.png", "displayed_right.png", "displayed_left.npy",
+                       "displayed_right.npy", "displayed_anaglyph.png"};
+  }
 
   const render::StereoRig& rig = setup.rig;
   const render::RigParams& p = rig.params();
@@ -169,6 +189,8 @@ void RunRender(const RenderOptions& o) {
                           {"depth_1_over_e", t.depth_1_over_e},
                           {"depth_1_percent", t.depth_1_percent},
                           {"rays", t.rays}};
+  doc["display"] = {{"chain", display.Describe()},
+                    {"units", display.params().luminance ? "cd/m^2" : "gray level fraction"}};
   doc["files"] = {"left.png",
                   "right.png",
                   "left.npy",
@@ -176,6 +198,7 @@ void RunRender(const RenderOptions& o) {
                   "side_by_side_cross.png",
                   "side_by_side_parallel.png",
                   "anaglyph.png"};
+  for (const auto& f : displayed_files) doc["files"].push_back(f);
   doc["config"] = io::ConfigToJson(config);
   io::WriteJson((dir / "meta.json").string(), doc);
 

@@ -7,6 +7,9 @@ add_library(stereobs
   stereobs/core/portable_math.cpp
   stereobs/core/progress.cpp
   stereobs/core/random.cpp
+  stereobs/display/display_config.cpp
+  stereobs/display/display_model.cpp
+  stereobs/display/luminance.cpp
   stereobs/io/config_json.cpp
   stereobs/io/nifti.cpp
   stereobs/io/npy.cpp

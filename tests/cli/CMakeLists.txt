@@ -89,3 +89,13 @@ cli_test(render_refuses_a_camera_inside_the_volume 1 "camera.focal_distance.*ins
          ${STEREOBS_BIN} render --set camera.focal_distance=50 --out ${TMP}/x)
 cli_test(render_refuses_a_fractional_trim 1 "parallel_trim needs a whole number of pixels"
          ${STEREOBS_BIN} render --set camera.method=parallel_trim --out ${TMP}/x)
+add_test(NAME cli.render_writes_the_displayed_pair_when_a_display_is_set
+         COMMAND bash -c "set -e; rm -rf ${TMP}/rd; \
+                          ${STEREOBS_BIN} render $<JOIN:${SMALL_SCENE}, > --set display.crosstalk=0.1 \
+                            --set display.luminance=gsdf --out ${TMP}/rd; \
+                          test -s ${TMP}/rd/displayed_left.npy; test -s ${TMP}/rd/displayed_anaglyph.png; \
+                          grep -q 'crosstalk 0.1/0.1 in luminance' ${TMP}/rd/meta.json; \
+                          ${STEREOBS_BIN} render $<JOIN:${SMALL_SCENE}, > --out ${TMP}/ri; \
+                          test ! -e ${TMP}/ri/displayed_left.npy")
+cli_test(render_refuses_an_unsupported_bit_depth 1 "display.bits = 9: supported bit depths"
+         ${STEREOBS_BIN} render --set display.bits=9 --out ${TMP}/x)

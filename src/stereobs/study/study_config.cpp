@@ -1,5 +1,6 @@
 #include "stereobs/study/study_config.h"
 
+#include "stereobs/display/display_config.h"
 #include "stereobs/object/object_config.h"
 #include "stereobs/render/render_config.h"
 
@@ -15,6 +16,7 @@ const Schema& StudySchema() {
         .OneOf({"philox", "mt19937"});
     object::AddObjectKeys(s);
     render::AddRenderKeys(s);
+    display::AddDisplayKeys(s);
     return s;
   }();
   return schema;

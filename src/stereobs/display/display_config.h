@@ -1,0 +1,15 @@
+// The configuration keys of the display stage ([display]) and the factory that reads them.
+#pragma once
+
+#include "stereobs/core/config.h"
+#include "stereobs/display/display_model.h"
+
+namespace stereobs::display {
+
+void AddDisplayKeys(Schema& schema);
+
+// Checks what single keys cannot: Lmin below Lmax, a supported bit depth, one way of giving
+// the crosstalk.
+DisplayModel CreateDisplayModel(const Config& config);
+
+}  // namespace stereobs::display

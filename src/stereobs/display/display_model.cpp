@@ -1,0 +1,142 @@
+#include "stereobs/display/display_model.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "stereobs/core/check.h"
+#include "stereobs/core/parallel.h"
+#include "stereobs/core/random.h"
+
+namespace stereobs::display {
+
+void ApplyCrosstalk(render::StereoPair& pair, double beta_left, double beta_right, double black) {
+  STEREOBS_CHECK(pair.left.width() == pair.right.width() &&
+                 pair.left.height() == pair.right.height());
+  const auto bl = static_cast<float>(beta_left), br = static_cast<float>(beta_right),
+             k = static_cast<float>(black);
+  float* l = pair.left.data();
+  float* r = pair.right.data();
+  for (int64_t n = 0; n < pair.left.size(); ++n) {
+    const float gl = l[n], gr = r[n];
+    l[n] = gl + bl * (gr - k);
+    r[n] = gr + br * (gl - k);
+  }
+}
+
+void QuantizeToBits(Image<float>& image, int bits) {
+  STEREOBS_CHECK(bits >= 1 && bits <= 16);
+  const double levels = std::ldexp(1.0, bits) - 1;
+  float* p = image.data();
+  for (int64_t n = 0; n < image.size(); ++n) {
+    const double x = std::clamp(static_cast<double>(p[n]), 0.0, 1.0);
+    // Round to nearest, halves up, as QuantizeGray does for voxels.
+    p[n] = static_cast<float>(std::floor(x * levels + 0.5) / levels);
+  }
+}
+
+void ApplyLuminance(Image<float>& image, const LuminanceResponse& response) {
+  float* p = image.data();
+  for (int64_t n = 0; n < image.size(); ++n) p[n] = static_cast<float>(response(p[n]));
+}
+
+void ApplyPassive(render::StereoPair& pair, PassiveFill fill, float black) {
+  for (auto [image, kept] : {std::pair{&pair.left, 0}, std::pair{&pair.right, 1}}) {
+    for (int64_t y = 0; y < image->height(); ++y) {
+      if (y % 2 == kept) continue;
+      // Row y belongs to the other eye: dark, or a copy of this eye's neighbouring row.
+      const int64_t source = kept == 0 ? y - 1 : std::min(y + 1, image->height() - 1);
+      for (int64_t x = 0; x < image->width(); ++x) {
+        const bool has_source = source >= 0 && source % 2 == kept;
+        (*image)(x, y) = fill == PassiveFill::kRepeat && has_source ? (*image)(x, source) : black;
+      }
+    }
+  }
+}
+
+void ApplyActive(render::StereoPair& pair, double duty) {
+  const auto d = static_cast<float>(duty);
+  for (Image<float>* image : {&pair.left, &pair.right}) {
+    float* p = image->data();
+    for (int64_t n = 0; n < image->size(); ++n) p[n] *= d;
+  }
+}
+
+void AddDisplayNoise(render::StereoPair& pair, double noise_stddev, uint64_t seed,
+                     const object::ImageKey& key) {
+  const RandomStream stream{seed, Stream::kDisplayNoise, static_cast<uint32_t>(key.hypothesis),
+                            key.index};
+  const int64_t w = pair.left.width(), h = pair.left.height();
+  ParallelFor(0, 2 * h, [&](int64_t row) {
+    Image<float>& image = row < h ? pair.left : pair.right;
+    const int64_t y = row % h;
+    const uint64_t first = static_cast<uint64_t>((row < h ? 0 : w * h) + y * w);
+    for (int64_t x = 0; x < w; ++x)
+      image(x, y) +=
+          static_cast<float>(noise_stddev * stream.NormalAt(first + static_cast<uint64_t>(x)));
+  });
+}
+
+DisplayModel::DisplayModel(DisplayParams params, uint64_t seed)
+    : params_(std::move(params)), seed_(seed) {
+  STEREOBS_CHECK(params_.crosstalk_left >= 0 && params_.crosstalk_left <= 1);
+  STEREOBS_CHECK(params_.crosstalk_right >= 0 && params_.crosstalk_right <= 1);
+  STEREOBS_CHECK(params_.bits == 0 || (params_.bits >= 1 && params_.bits <= 16));
+}
+
+bool DisplayModel::IsIdentity() const {
+  const DisplayParams& p = params_;
+  return p.crosstalk_left == 0 && p.crosstalk_right == 0 && p.bits == 0 && !p.luminance &&
+         p.technology == Technology::kNone && p.noise_stddev == 0;
+}
+
+render::StereoPair DisplayModel::Apply(const render::StereoPair& rendered,
+                                       const object::ImageKey& key) const {
+  render::StereoPair pair = rendered;
+  if (IsIdentity()) return pair;
+  const DisplayParams& p = params_;
+  const bool crosstalk = p.crosstalk_left != 0 || p.crosstalk_right != 0;
+  if (crosstalk && !p.luminance) ApplyCrosstalk(pair, p.crosstalk_left, p.crosstalk_right);
+  if (p.bits > 0) {
+    QuantizeToBits(pair.left, p.bits);
+    QuantizeToBits(pair.right, p.bits);
+  }
+  float black = 0;
+  if (p.luminance) {
+    ApplyLuminance(pair.left, *p.luminance);
+    ApplyLuminance(pair.right, *p.luminance);
+    black = static_cast<float>(p.luminance->black());
+    // Light from the other eye's image adds above the display's black level.
+    if (crosstalk) ApplyCrosstalk(pair, p.crosstalk_left, p.crosstalk_right, black);
+  }
+  if (p.technology == Technology::kPassive) ApplyPassive(pair, p.passive_fill, black);
+  if (p.technology == Technology::kActive) ApplyActive(pair, p.duty);
+  if (p.noise_stddev > 0) AddDisplayNoise(pair, p.noise_stddev, seed_, key);
+  return pair;
+}
+
+std::string DisplayModel::Describe() const {
+  if (IsIdentity()) return "identity";
+  const DisplayParams& p = params_;
+  std::ostringstream os;
+  const char* sep = "";
+  auto next = [&]() -> std::ostream& {
+    os << sep;
+    sep = ", ";
+    return os;
+  };
+  if (p.crosstalk_left != 0 || p.crosstalk_right != 0)
+    next() << "crosstalk " << p.crosstalk_left << "/" << p.crosstalk_right
+           << (p.luminance ? " in luminance" : " in gray levels");
+  if (p.bits > 0) next() << p.bits << " bits";
+  if (p.luminance)
+    next() << "luminance " << p.luminance->black() << "-" << p.luminance->white() << " cd/m^2";
+  if (p.technology == Technology::kPassive)
+    next() << "passive (" << (p.passive_fill == PassiveFill::kBlack ? "black" : "repeated")
+           << " rows)";
+  if (p.technology == Technology::kActive) next() << "active (duty " << p.duty << ")";
+  if (p.noise_stddev > 0) next() << "noise " << p.noise_stddev;
+  return os.str();
+}
+
+}  // namespace stereobs::display
