@@ -1,3 +1,3 @@
-add_executable(stereobs_cli stereobs.cpp config_command.cpp volume_command.cpp render_command.cpp)
+add_executable(stereobs_cli stereobs.cpp config_command.cpp volume_command.cpp render_command.cpp run_command.cpp)
 set_target_properties(stereobs_cli PROPERTIES OUTPUT_NAME stereobs)
 target_link_libraries(stereobs_cli PRIVATE stereobs stereobs_warnings CLI11::CLI11)

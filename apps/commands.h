@@ -24,5 +24,6 @@ struct CommonOptions {
 void AddConfigCommand(CLI::App& app);
 void AddVolumeCommand(CLI::App& app);
 void AddRenderCommand(CLI::App& app);
+void AddRunCommand(CLI::App& app);
 
 }  // namespace stereobs::app

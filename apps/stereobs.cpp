@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
   stereobs::app::AddConfigCommand(app);
   stereobs::app::AddVolumeCommand(app);
   stereobs::app::AddRenderCommand(app);
+  stereobs::app::AddRunCommand(app);
   stereobs::ProgressReporter::SetEnabled(true);
   try {
     app.parse(argc, argv);

@@ -5,7 +5,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build pkg-config
-  libtbb-dev librandom123-dev libhwy-dev libtomlplusplus-dev nlohmann-json3-dev libcli11-dev
+  libtbb-dev librandom123-dev libhwy-dev libeigen3-dev libboost-math-dev libtomlplusplus-dev nlohmann-json3-dev libcli11-dev
   zlib1g-dev libpng-dev libniftiio-dev libnifti2-dev
   libgtest-dev libbenchmark-dev
 )

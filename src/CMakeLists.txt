@@ -30,12 +30,20 @@ add_library(stereobs
   stereobs/render/volume_sampler.cpp
   stereobs/render/voxel_ray.cpp
   stereobs/io/png.cpp
+  stereobs/observer/channels.cpp
+  stereobs/observer/hotelling.cpp
+  stereobs/observer/observer_config.cpp
+  stereobs/observer/observer_set.cpp
+  stereobs/observer/roi.cpp
+  stereobs/stats/moments.cpp
+  stereobs/stats/snr.cpp
+  stereobs/study/pipeline.cpp
   stereobs/study/study_config.cpp
 )
 target_include_directories(stereobs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(stereobs SYSTEM PRIVATE ${RANDOM123_INCLUDE_DIR} ${NIFTI_INCLUDE_DIR})
 target_link_libraries(stereobs
-  PUBLIC TBB::tbb nlohmann_json::nlohmann_json hwy::hwy
+  PUBLIC TBB::tbb nlohmann_json::nlohmann_json hwy::hwy Eigen3::Eigen Boost::headers
   PRIVATE stereobs_warnings tomlplusplus::tomlplusplus ${NIFTI_IO_LIBRARY} ${NIFTI_ZNZ_LIBRARY}
           ZLIB::ZLIB PNG::PNG)
 target_compile_definitions(stereobs PUBLIC STEREOBS_VERSION="${PROJECT_VERSION}")

@@ -28,6 +28,8 @@ const char* TypeName(ValueType t) {
       return "a list of integers";
     case ValueType::kFloatList:
       return "a list of numbers";
+    case ValueType::kStringList:
+      return "a list of strings";
   }
   return "?";
 }
@@ -109,6 +111,11 @@ std::string FormatConfigValue(const ConfigValue& value) {
       for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + FormatDouble(v[i]);
       return s + "]";
     }
+    std::string operator()(const std::vector<std::string>& v) const {
+      std::string s = "[";
+      for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + QuoteString(v[i]);
+      return s + "]";
+    }
   };
   return std::visit(Visitor{}, value);
 }
@@ -116,6 +123,11 @@ std::string FormatConfigValue(const ConfigValue& value) {
 std::string KeySpec::Describe() const {
   std::string s = TypeName(type);
   if (length) s += " of length " + std::to_string(*length);
+  if (!choices.empty() && type == ValueType::kStringList) {
+    s += ", each one of";
+    for (size_t i = 0; i < choices.size(); ++i) s += (i ? ", \"" : " \"") + choices[i] + "\"";
+    return s;
+  }
   if (!choices.empty()) {
     s = "one of";
     for (size_t i = 0; i < choices.size(); ++i) s += (i ? ", \"" : " \"") + choices[i] + "\"";
@@ -169,6 +181,10 @@ KeySpec& Schema::IntList(const std::string& key, std::vector<int64_t> def, const
 KeySpec& Schema::FloatList(const std::string& key, std::vector<double> def,
                            const std::string& doc) {
   return Add(MakeSpec(key, ValueType::kFloatList, std::move(def), doc));
+}
+KeySpec& Schema::StringList(const std::string& key, std::vector<std::string> def,
+                            const std::string& doc) {
+  return Add(MakeSpec(key, ValueType::kStringList, std::move(def), doc));
 }
 
 const KeySpec* Schema::Find(std::string_view key) const {
@@ -247,6 +263,17 @@ class ConfigMerger {
         std::string v = *node.value<std::string>();
         CheckChoice(spec, v, where);
         return v;
+      }
+      case ValueType::kStringList: {
+        const toml::array* array = node.as_array();
+        if (!array) throw wrong_type();
+        std::vector<std::string> strings;
+        for (const toml::node& element : *array) {
+          if (!element.is_string()) throw wrong_type();
+          strings.push_back(*element.value<std::string>());
+          CheckChoice(spec, strings.back(), where);
+        }
+        return strings;
       }
       case ValueType::kIntList:
       case ValueType::kFloatList: {
@@ -354,7 +381,7 @@ class ConfigMerger {
     if (spec.choices.empty() ||
         std::find(spec.choices.begin(), spec.choices.end(), v) != spec.choices.end())
       return;
-    throw Error(where, spec.key + " must be " + spec.Describe() + ", got \"" + v + "\"");
+    throw Error(where, spec.key + " must be " + spec.Describe() + ", got " + QuoteString(v));
   }
 
   Config& config_;
@@ -443,6 +470,9 @@ const std::vector<int64_t>& Config::GetIntList(std::string_view key) const {
 }
 const std::vector<double>& Config::GetFloatList(std::string_view key) const {
   return std::get<std::vector<double>>(EntryOf(key, ValueType::kFloatList).value);
+}
+const std::vector<std::string>& Config::GetStringList(std::string_view key) const {
+  return std::get<std::vector<std::string>>(EntryOf(key, ValueType::kStringList).value);
 }
 
 const ConfigValue& Config::Get(std::string_view key) const {

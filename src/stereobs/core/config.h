@@ -25,10 +25,10 @@
 
 namespace stereobs {
 
-enum class ValueType { kBool, kInt, kFloat, kString, kIntList, kFloatList };
+enum class ValueType { kBool, kInt, kFloat, kString, kIntList, kFloatList, kStringList };
 
-using ConfigValue =
-    std::variant<bool, int64_t, double, std::string, std::vector<int64_t>, std::vector<double>>;
+using ConfigValue = std::variant<bool, int64_t, double, std::string, std::vector<int64_t>,
+                                 std::vector<double>, std::vector<std::string>>;
 
 // One configuration key: what it means and which values are valid.
 struct KeySpec {
@@ -38,7 +38,7 @@ struct KeySpec {
   std::string doc;
   std::optional<double> min, max;  // for numbers and the elements of lists
   bool min_exclusive = false, max_exclusive = false;
-  std::vector<std::string> choices;  // for strings; empty: any string
+  std::vector<std::string> choices;  // for strings and string lists; empty: any string
   std::optional<size_t> length;      // for lists: the required number of elements
 
   KeySpec& AtLeast(double v) { return min = v, min_exclusive = false, *this; }
@@ -60,6 +60,7 @@ class Schema {
   KeySpec& String(const std::string& key, const std::string& def, const std::string& doc);
   KeySpec& IntList(const std::string& key, std::vector<int64_t> def, const std::string& doc);
   KeySpec& FloatList(const std::string& key, std::vector<double> def, const std::string& doc);
+  KeySpec& StringList(const std::string& key, std::vector<std::string> def, const std::string& doc);
 
   const KeySpec* Find(std::string_view key) const;
   // True when some key lies below this table name ("background" for "background.mean").
@@ -91,6 +92,7 @@ class Config {
   const std::string& GetString(std::string_view key) const;
   const std::vector<int64_t>& GetIntList(std::string_view key) const;
   const std::vector<double>& GetFloatList(std::string_view key) const;
+  const std::vector<std::string>& GetStringList(std::string_view key) const;
 
   const ConfigValue& Get(std::string_view key) const;
   const SourceLocation& OriginOf(std::string_view key) const;

@@ -26,6 +26,7 @@ enum class Stream : uint32_t {
   kClusters = 3,
   kImagingNoise = 4,
   kDisplayNoise = 5,
+  kInternalNoise = 6,
 };
 
 struct RandomStream {

@@ -40,14 +40,14 @@ void ApplyLuminance(Image<float>& image, const LuminanceResponse& response) {
   for (int64_t n = 0; n < image.size(); ++n) p[n] = static_cast<float>(response(p[n]));
 }
 
-void ApplyPassive(render::StereoPair& pair, PassiveFill fill, float black) {
+void ApplyPassive(render::StereoPair& pair, PassiveFill fill, float black, int64_t row0) {
   for (auto [image, kept] : {std::pair{&pair.left, 0}, std::pair{&pair.right, 1}}) {
     for (int64_t y = 0; y < image->height(); ++y) {
-      if (y % 2 == kept) continue;
+      if ((row0 + y) % 2 == kept) continue;
       // Row y belongs to the other eye: dark, or a copy of this eye's neighbouring row.
       const int64_t source = kept == 0 ? y - 1 : std::min(y + 1, image->height() - 1);
       for (int64_t x = 0; x < image->width(); ++x) {
-        const bool has_source = source >= 0 && source % 2 == kept;
+        const bool has_source = source >= 0 && (row0 + source) % 2 == kept;
         (*image)(x, y) = fill == PassiveFill::kRepeat && has_source ? (*image)(x, source) : black;
       }
     }
@@ -63,17 +63,17 @@ void ApplyActive(render::StereoPair& pair, double duty) {
 }
 
 void AddDisplayNoise(render::StereoPair& pair, double noise_stddev, uint64_t seed,
-                     const object::ImageKey& key) {
+                     const object::ImageKey& key, const DisplayWindow& window) {
   const RandomStream stream{seed, Stream::kDisplayNoise, static_cast<uint32_t>(key.hypothesis),
                             key.index};
   const int64_t w = pair.left.width(), h = pair.left.height();
-  ParallelFor(0, 2 * h, [&](int64_t row) {
-    Image<float>& image = row < h ? pair.left : pair.right;
-    const int64_t y = row % h;
-    const uint64_t first = static_cast<uint64_t>((row < h ? 0 : w * h) + y * w);
-    for (int64_t x = 0; x < w; ++x)
-      image(x, y) +=
-          static_cast<float>(noise_stddev * stream.NormalAt(first + static_cast<uint64_t>(x)));
+  const int64_t frame_width = window.full_width > 0 ? window.full_width : w;
+  ParallelFor(0, h, [&](int64_t y) {
+    for (int64_t x = 0; x < w; ++x) {
+      const auto pixel = static_cast<uint64_t>(window.x0 + x + frame_width * (window.y0 + y));
+      pair.left(x, y) += static_cast<float>(noise_stddev * stream.NormalAt(2 * pixel));
+      pair.right(x, y) += static_cast<float>(noise_stddev * stream.NormalAt(2 * pixel + 1));
+    }
   });
 }
 
@@ -91,7 +91,8 @@ bool DisplayModel::IsIdentity() const {
 }
 
 render::StereoPair DisplayModel::Apply(const render::StereoPair& rendered,
-                                       const object::ImageKey& key) const {
+                                       const object::ImageKey& key,
+                                       const DisplayWindow& window) const {
   render::StereoPair pair = rendered;
   if (IsIdentity()) return pair;
   const DisplayParams& p = params_;
@@ -109,9 +110,9 @@ render::StereoPair DisplayModel::Apply(const render::StereoPair& rendered,
     // Light from the other eye's image adds above the display's black level.
     if (crosstalk) ApplyCrosstalk(pair, p.crosstalk_left, p.crosstalk_right, black);
   }
-  if (p.technology == Technology::kPassive) ApplyPassive(pair, p.passive_fill, black);
+  if (p.technology == Technology::kPassive) ApplyPassive(pair, p.passive_fill, black, window.y0);
   if (p.technology == Technology::kActive) ApplyActive(pair, p.duty);
-  if (p.noise_stddev > 0) AddDisplayNoise(pair, p.noise_stddev, seed_, key);
+  if (p.noise_stddev > 0) AddDisplayNoise(pair, p.noise_stddev, seed_, key, window);
   return pair;
 }
 

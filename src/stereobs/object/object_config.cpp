@@ -73,7 +73,7 @@ void AddObjectKeys(Schema& s) {
 
   s.String("signal.type", "sphere", "The signal s added under H1")
       .OneOf({"sphere", "gaussian", "cube", "none"});
-  s.Float("signal.amplitude", 20.0, "Signal amplitude A in gray levels");
+  s.Float("signal.amplitude", 8.0, "Signal amplitude A in gray levels");
   s.Float("signal.size", 4.0, "Sphere radius, Gaussian sigma, or half the cube's edge, voxels")
       .Above(0)
       .AtMost(4096);

@@ -235,19 +235,26 @@ Image<float> RayCaster::Render(const PaddedVolume& volume, const Camera& camera,
 
 StereoPair RayCaster::RenderStereo(const object::Volume& volume, const StereoRig& rig,
                                    RenderCounters* counters) const {
-  const PaddedVolume padded = Pad(volume);
+  const RigParams& p = rig.params();
+  return RenderStereo(Pad(volume), rig, {0, 0, p.width, p.height}, counters);
+}
+
+StereoPair RayCaster::RenderStereo(const PaddedVolume& padded, const StereoRig& rig,
+                                   const PixelWindow& window, RenderCounters* counters) const {
   const RigParams& p = rig.params();
   if (p.method == StereoMethod::kOffAxis) {
-    const PixelWindow all{0, 0, p.width, p.height};
-    return {Render(padded, rig.OffAxisEye(Eye::kLeft), all, counters),
-            Render(padded, rig.OffAxisEye(Eye::kRight), all, counters)};
+    return {Render(padded, rig.OffAxisEye(Eye::kLeft), window, counters),
+            Render(padded, rig.OffAxisEye(Eye::kRight), window, counters)};
   }
   const double delta = rig.Delta();
   const int64_t d = std::llround(delta);
   STEREOBS_CHECK(std::fabs(delta - static_cast<double>(d)) < 1e-6);
-  // The widened parallel frusta; keep columns [delta, delta + w) of the left, [0, w) of the right.
-  return {Render(padded, rig.ParallelEye(Eye::kLeft), {d, 0, p.width, p.height}, counters),
-          Render(padded, rig.ParallelEye(Eye::kRight), {0, 0, p.width, p.height}, counters)};
+  // The widened parallel frusta: the left image drops its first delta columns, the right its
+  // last delta, so column x of the final left image is column x + delta of its frustum.
+  PixelWindow left = window;
+  left.x0 += d;
+  return {Render(padded, rig.ParallelEye(Eye::kLeft), left, counters),
+          Render(padded, rig.ParallelEye(Eye::kRight), window, counters)};
 }
 
 }  // namespace stereobs::render

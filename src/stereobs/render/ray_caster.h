@@ -78,6 +78,9 @@ class RayCaster {
   // Both eyes by the rig's method; for parallel + trim, delta must be a whole number of pixels.
   StereoPair RenderStereo(const object::Volume& volume, const StereoRig& rig,
                           RenderCounters* counters = nullptr) const;
+  // The same pixel window of both eyes' final images (after the trim, for parallel + trim).
+  StereoPair RenderStereo(const PaddedVolume& volume, const StereoRig& rig,
+                          const PixelWindow& window, RenderCounters* counters = nullptr) const;
   // One ray's value.
   float CastRay(const object::Volume& volume, const Ray& ray,
                 RenderCounters* counters = nullptr) const;

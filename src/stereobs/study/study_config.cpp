@@ -2,6 +2,7 @@
 
 #include "stereobs/display/display_config.h"
 #include "stereobs/object/object_config.h"
+#include "stereobs/observer/observer_config.h"
 #include "stereobs/render/render_config.h"
 
 namespace stereobs::study {
@@ -14,9 +15,14 @@ const Schema& StudySchema() {
              "Random engine: counter-based Philox, or the paper's Mersenne Twister (sequential, "
              "for comparison only)")
         .OneOf({"philox", "mt19937"});
+    s.Int("study.images_per_class", 3500,
+          "Images of each class (signal present, absent); the paper used 3500 (7000 in all)")
+        .AtLeast(2)
+        .AtMost(100000000);
     object::AddObjectKeys(s);
     render::AddRenderKeys(s);
     display::AddDisplayKeys(s);
+    observer::AddObserverKeys(s);
     return s;
   }();
   return schema;

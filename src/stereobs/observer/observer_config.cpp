@@ -1,0 +1,79 @@
+#include "stereobs/observer/observer_config.h"
+
+#include <cmath>
+
+#include "stereobs/observer/channels.h"
+
+namespace stereobs::observer {
+
+void AddObserverKeys(Schema& s) {
+  s.StringList("observer.list",
+               {"hotelling:stereo", "hotelling:left", "hotelling:right", "hotelling:volume",
+                "cho:stereo", "cho:left"},
+               "The observers, as kind:view")
+      .OneOf(ObserverNames());
+  s.Int("observer.roi_size", 16, "Side of the square region of interest in each eye, pixels")
+      .AtLeast(1)
+      .AtMost(256);
+  s.Int("observer.volume_roi_size", 6,
+        "Side of the cube of voxels around the signal that the volume observer reads")
+      .AtLeast(1)
+      .AtMost(64);
+  s.Float("observer.train_fraction", 0.5,
+          "Fraction of each class's images that trains the templates; the rest tests them")
+      .Above(0)
+      .Below(1);
+  s.Bool("observer.resubstitution", false,
+         "Test on the training images themselves (optimistic) instead of held-out ones");
+  s.Float("observer.confidence", 0.95, "Confidence level of the intervals").Above(0).Below(1);
+  s.String("observer.channels", "lg",
+           "CHO channels: Laguerre-Gauss, Gabor, or difference of Gaussians")
+      .OneOf({"lg", "gabor", "dog"});
+  s.Int("observer.channel_count", 5, "Number of Laguerre-Gauss or DOG channels")
+      .AtLeast(1)
+      .AtMost(64);
+  s.Float("observer.lg_width", 8.0, "Laguerre-Gauss width a, pixels").Above(0);
+  s.FloatList("observer.gabor_frequencies", {1.0 / 32, 1.0 / 16, 1.0 / 8},
+              "Gabor channel frequencies, cycles per pixel")
+      .Above(0)
+      .AtMost(0.5);
+  s.FloatList("observer.gabor_orientations", {0.0, 45.0, 90.0, 135.0},
+              "Gabor channel orientations, degrees");
+  s.Float("observer.gabor_width_factor", 0.56, "Gabor envelope width times frequency").Above(0);
+  s.Float("observer.dog_sigma0", 0.5, "DOG: smallest scale s0, pixels").Above(0);
+  s.Float("observer.dog_alpha", 1.67, "DOG: ratio of successive scales").Above(1);
+  s.Float("observer.dog_q", 1.67, "DOG: ratio of the two Gaussians of a channel").Above(1);
+  s.Float("observer.internal_noise", 0.0,
+          "Internal noise of the CHO: added channel variance as a fraction of the channel's "
+          "variance; 0: none")
+      .AtLeast(0);
+}
+
+ObserverSet CreateObserverSet(const Config& c) {
+  std::vector<ObserverSpec> specs;
+  for (const std::string& name : c.GetStringList("observer.list"))
+    specs.push_back(ParseObserver(name));
+  if (specs.empty()) c.Fail("observer.list", "name at least one observer");
+  const int64_t size = c.GetInt("observer.roi_size");
+  const std::string& type = c.GetString("observer.channels");
+  const int count = static_cast<int>(c.GetInt("observer.channel_count"));
+  Eigen::MatrixXd channels;
+  if (type == "lg") {
+    channels = LaguerreGaussChannels(size, count, c.GetFloat("observer.lg_width"));
+  } else if (type == "gabor") {
+    std::vector<double> orientations;
+    for (double d : c.GetFloatList("observer.gabor_orientations"))
+      orientations.push_back(d * M_PI / 180);
+    if (orientations.empty() || c.GetFloatList("observer.gabor_frequencies").empty())
+      c.Fail("observer.gabor_frequencies", "Gabor channels need frequencies and orientations");
+    channels = GaborChannels(size, c.GetFloatList("observer.gabor_frequencies"), orientations,
+                             c.GetFloat("observer.gabor_width_factor"));
+  } else {
+    channels = DogChannels(size, count, c.GetFloat("observer.dog_sigma0"),
+                           c.GetFloat("observer.dog_alpha"), c.GetFloat("observer.dog_q"));
+  }
+  const int64_t cube = c.GetInt("observer.volume_roi_size");
+  return ObserverSet(std::move(specs), std::move(channels), size * size, cube * cube * cube);
+}
+
+}  // namespace stereobs::observer

@@ -1,0 +1,61 @@
+#include "stereobs/observer/roi.h"
+
+#include <cmath>
+#include <string>
+
+#include "stereobs/core/check.h"
+#include "stereobs/core/error.h"
+
+namespace stereobs::observer {
+
+Roi RoiAround(double px, double py, int64_t size, int64_t width, int64_t height, const char* eye) {
+  STEREOBS_CHECK_GT(size, 0);
+  const Roi roi{static_cast<int64_t>(std::llround(px - static_cast<double>(size) / 2)),
+                static_cast<int64_t>(std::llround(py - static_cast<double>(size) / 2)), size};
+  if (roi.x0 < 0 || roi.y0 < 0 || roi.x0 + size > width || roi.y0 + size > height)
+    throw Error("the " + std::to_string(size) + " x " + std::to_string(size) + " region of " +
+                "interest around the signal's projection in the " + eye + " eye (pixel " +
+                std::to_string(px) + ", " + std::to_string(py) + ") does not fit in the " +
+                std::to_string(width) + " x " + std::to_string(height) +
+                " image; move the signal (signal.offset_x, signal.offset_y) or shrink "
+                "observer.roi_size");
+  return roi;
+}
+
+Eigen::VectorXd ExtractRoi(const Image<float>& image, const Roi& roi, int64_t origin_x,
+                           int64_t origin_y) {
+  Eigen::VectorXd v(roi.size * roi.size);
+  for (int64_t y = 0; y < roi.size; ++y)
+    for (int64_t x = 0; x < roi.size; ++x)
+      v[y * roi.size + x] = image(roi.x0 - origin_x + x, roi.y0 - origin_y + y);
+  return v;
+}
+
+VoxelCube CubeAround(const std::array<double, 3>& c, int64_t size, const Extent3& e) {
+  const auto start = [&](double centre, int64_t n) {
+    const int64_t s =
+        static_cast<int64_t>(std::llround(centre - static_cast<double>(size - 1) / 2));
+    if (s < 0 || s + size > n)
+      throw Error("the " + std::to_string(size) +
+                  "^3 voxel region of interest around the "
+                  "signal does not fit in the volume; shrink observer.volume_roi_size");
+    return s;
+  };
+  return {start(c[0], e.nx), start(c[1], e.ny), start(c[2], e.nz), size};
+}
+
+Eigen::VectorXd ExtractCube(const object::Volume& volume, const VoxelCube& c) {
+  Eigen::VectorXd v(c.size * c.size * c.size);
+  std::visit(
+      [&](const auto& g) {
+        int64_t n = 0;
+        for (int64_t k = 0; k < c.size; ++k)
+          for (int64_t j = 0; j < c.size; ++j)
+            for (int64_t i = 0; i < c.size; ++i)
+              v[n++] = static_cast<double>(g(c.i0 + i, c.j0 + j, c.k0 + k));
+      },
+      volume);
+  return v;
+}
+
+}  // namespace stereobs::observer

@@ -1,0 +1,35 @@
+// Regions of interest: the square of pixels around the signal's projection in each eye, and
+// the cube of voxels around the signal itself (the information before visualization).
+#pragma once
+
+#include <Eigen/Dense>
+#include <array>
+#include <cstdint>
+
+#include "stereobs/core/image.h"
+#include "stereobs/object/volume.h"
+
+namespace stereobs::observer {
+
+// size x size pixels with top-left pixel (x0, y0).
+struct Roi {
+  int64_t x0 = 0, y0 = 0, size = 0;
+};
+
+// The ROI whose centre is nearest the continuous pixel position (px, py) (pixel c spans
+// [c, c + 1)); an Error naming the eye when it does not fit in a width x height image.
+Roi RoiAround(double px, double py, int64_t size, int64_t width, int64_t height, const char* eye);
+
+// The ROI's pixels of `image` whose top-left pixel is (origin_x, origin_y) of the full frame,
+// row by row.
+Eigen::VectorXd ExtractRoi(const Image<float>& image, const Roi& roi, int64_t origin_x = 0,
+                           int64_t origin_y = 0);
+
+// A cube of size^3 voxels centred on voxel coordinates c (nearest voxel corner), x fastest.
+struct VoxelCube {
+  int64_t i0 = 0, j0 = 0, k0 = 0, size = 0;
+};
+VoxelCube CubeAround(const std::array<double, 3>& centre, int64_t size, const Extent3& extent);
+Eigen::VectorXd ExtractCube(const object::Volume& volume, const VoxelCube& cube);
+
+}  // namespace stereobs::observer

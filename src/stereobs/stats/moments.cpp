@@ -1,0 +1,45 @@
+#include "stereobs/stats/moments.h"
+
+#include "stereobs/core/check.h"
+
+namespace stereobs::stats {
+
+ClassMoments::ClassMoments(Eigen::Index dimension)
+    : mean_(Eigen::VectorXd::Zero(dimension)),
+      scatter_(Eigen::MatrixXd::Zero(dimension, dimension)) {}
+
+void ClassMoments::Add(const Eigen::VectorXd& x) {
+  STEREOBS_CHECK_EQ(x.size(), mean_.size());
+  ++count_;
+  const Eigen::VectorXd delta = x - mean_;
+  mean_ += delta / static_cast<double>(count_);
+  // Welford: S += (x - old mean)(x - new mean)^T = (1 - 1/n) delta delta^T.
+  scatter_.noalias() += (1.0 - 1.0 / static_cast<double>(count_)) * delta * delta.transpose();
+}
+
+void ClassMoments::Merge(const ClassMoments& o) {
+  if (o.count_ == 0) return;
+  if (count_ == 0) {
+    *this = o;
+    return;
+  }
+  STEREOBS_CHECK_EQ(o.dimension(), dimension());
+  const double n1 = static_cast<double>(count_), n2 = static_cast<double>(o.count_), n = n1 + n2;
+  const Eigen::VectorXd delta = o.mean_ - mean_;
+  mean_ += delta * (n2 / n);
+  scatter_ += o.scatter_ + (n1 * n2 / n) * delta * delta.transpose();
+  count_ += o.count_;
+}
+
+Eigen::MatrixXd ClassMoments::Covariance() const {
+  STEREOBS_CHECK_GT(count_, 1);
+  return scatter_ / static_cast<double>(count_ - 1);
+}
+
+Eigen::MatrixXd PooledCovariance(const ClassMoments& a, const ClassMoments& b) {
+  STEREOBS_CHECK_EQ(a.dimension(), b.dimension());
+  STEREOBS_CHECK_GT(a.count() + b.count(), 2);
+  return (a.scatter() + b.scatter()) / static_cast<double>(a.count() + b.count() - 2);
+}
+
+}  // namespace stereobs::stats

@@ -1,0 +1,204 @@
+#include "stereobs/study/pipeline.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "stereobs/core/check.h"
+#include "stereobs/core/error.h"
+#include "stereobs/core/random.h"
+#include "stereobs/display/display_config.h"
+#include "stereobs/object/object_config.h"
+#include "stereobs/observer/hotelling.h"
+#include "stereobs/observer/observer_config.h"
+
+namespace stereobs::study {
+namespace {
+
+constexpr std::array<object::Hypothesis, 2> kClasses = {object::Hypothesis::kAbsent,
+                                                        object::Hypothesis::kPresent};
+
+Eigen::VectorXd Concat(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  Eigen::VectorXd v(a.size() + b.size());
+  v << a, b;
+  return v;
+}
+
+}  // namespace
+
+StudyPipeline::StudyPipeline(const Config& c)
+    : model_(object::CreateObjectModel(c)),
+      render_(render::CreateRenderSetup(c, model_.extent())),
+      display_(display::CreateDisplayModel(c)),
+      observers_(observer::CreateObserverSet(c)),
+      seed_(static_cast<uint64_t>(c.GetInt("study.seed"))),
+      images_per_class_(c.GetInt("study.images_per_class")),
+      resubstitution_(c.GetBool("observer.resubstitution")),
+      confidence_(c.GetFloat("observer.confidence")),
+      internal_noise_(c.GetFloat("observer.internal_noise")) {
+  const object::Signal* signal = model_.signal();
+  if (!signal) c.Fail("signal.type", "observers need a signal to detect");
+  train_per_class_ = resubstitution_
+                         ? images_per_class_
+                         : static_cast<int64_t>(std::floor(c.GetFloat("observer.train_fraction") *
+                                                           static_cast<double>(images_per_class_)));
+  const int64_t test_per_class =
+      resubstitution_ ? images_per_class_ : images_per_class_ - train_per_class_;
+  if (test_per_class < 2 || train_per_class_ < 2)
+    c.Fail("study.images_per_class", "leaves fewer than 2 training or test images per class");
+  for (size_t o = 0; o < observers_.size(); ++o) {
+    const int64_t needed = stats::MinimumTrainingImages(observers_.Dimension(o));
+    if (2 * train_per_class_ < needed)
+      c.Fail("study.images_per_class",
+             "observer '" + observers_.spec(o).name + "' has " +
+                 std::to_string(observers_.Dimension(o)) + " dimensions and needs at least " +
+                 std::to_string(needed) + " training images (" + std::to_string(needed / 2) +
+                 " per class), it would have " + std::to_string(2 * train_per_class_) +
+                 "; raise study.images_per_class to at least " +
+                 std::to_string(static_cast<int64_t>(
+                     std::ceil(static_cast<double>(needed / 2) /
+                               (resubstitution_ ? 1.0 : c.GetFloat("observer.train_fraction"))))) +
+                 " or shrink observer.roi_size");
+  }
+
+  // Where the signal's centre projects in each eye.
+  const auto centre = signal->Centre();
+  const Extent3 e = model_.extent();
+  const Vec3 world{centre[0] + 0.5 - static_cast<double>(e.nx) / 2,
+                   centre[1] + 0.5 - static_cast<double>(e.ny) / 2,
+                   centre[2] + 0.5 - static_cast<double>(e.nz) / 2};
+  const render::RigParams& rig = render_.rig.params();
+  const int64_t size = c.GetInt("observer.roi_size");
+  const char* names[2] = {"left", "right"};
+  for (int eye = 0; eye < 2; ++eye) {
+    const auto p =
+        render_.rig.OffAxisEye(eye == 0 ? render::Eye::kLeft : render::Eye::kRight).Project(world);
+    signal_px_[eye] = p[0];
+    signal_py_[eye] = p[1];
+    try {
+      roi_[eye] = observer::RoiAround(p[0], p[1], size, rig.width, rig.height, names[eye]);
+    } catch (const Error& err) {
+      c.Fail("observer.roi_size", err.what());
+    }
+  }
+  // One window holding both ROIs (crosstalk brings each eye's pixels at the other's ROI), a row
+  // larger above and below for the passive display's neighbouring rows.
+  const int64_t x0 = std::min(roi_[0].x0, roi_[1].x0),
+                y0 = std::max<int64_t>(0, std::min(roi_[0].y0, roi_[1].y0) - 1);
+  const int64_t x1 = std::max(roi_[0].x0, roi_[1].x0) + size;
+  const int64_t y1 = std::min<int64_t>(rig.height, std::max(roi_[0].y0, roi_[1].y0) + size + 1);
+  window_ = {x0, y0, x1 - x0, y1 - y0};
+  if (observers_.NeedsVolume()) {
+    try {
+      cube_ = observer::CubeAround(centre, c.GetInt("observer.volume_roi_size"), e);
+    } catch (const Error& err) {
+      c.Fail("observer.volume_roi_size", err.what());
+    }
+  }
+}
+
+observer::ObserverInputs StudyPipeline::Inputs(const object::ImageKey& key) const {
+  const object::Volume volume = model_.Generate(key);
+  const render::StereoPair rendered =
+      render_.caster.RenderStereo(render::Pad(volume), render_.rig, window_);
+  const render::StereoPair shown =
+      display_.Apply(rendered, key, {window_.x0, window_.y0, render_.rig.params().width});
+  observer::ObserverInputs in;
+  in.left = observer::ExtractRoi(shown.left, roi_[0], window_.x0, window_.y0);
+  in.right = observer::ExtractRoi(shown.right, roi_[1], window_.x0, window_.y0);
+  if (observers_.NeedsVolume()) in.volume = observer::ExtractCube(volume, cube_);
+  return in;
+}
+
+StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<bool>* stop) const {
+  StudyResult result;
+  result.roi = roi_;
+  result.signal_pixel_x = signal_px_;
+  result.signal_pixel_y = signal_py_;
+  const size_t n_obs = observers_.size();
+  const Eigen::Index roi_pixels = roi_[0].size * roi_[0].size;
+  std::vector<std::array<stats::ClassMoments, 2>> moments;
+  for (size_t o = 0; o < n_obs; ++o)
+    moments.push_back({stats::ClassMoments(observers_.Dimension(o)),
+                       stats::ClassMoments(observers_.Dimension(o))});
+  stats::ClassMoments left_absent(roi_pixels), stereo_absent(2 * roi_pixels),
+      volume_absent(cube_.size * cube_.size * cube_.size);
+  auto stopped = [&] { return stop && stop->load(); };
+
+  for (int64_t i = 0; i < train_per_class_; ++i) {
+    for (object::Hypothesis h : kClasses) {
+      if (stopped()) return result.complete = false, result;
+      const observer::ObserverInputs in = Inputs({h, static_cast<uint32_t>(i)});
+      for (size_t o = 0; o < n_obs; ++o)
+        moments[o][static_cast<size_t>(h)].Add(observers_.Features(o, in));
+      if (h == object::Hypothesis::kAbsent) {
+        left_absent.Add(in.left);
+        stereo_absent.Add(Concat(in.left, in.right));
+        if (observers_.NeedsVolume()) volume_absent.Add(in.volume);
+      }
+      ++result.images;
+      if (progress) progress->Add(1);
+    }
+  }
+
+  std::vector<observer::HotellingTemplate> templates;
+  std::vector<double> noise_sd(n_obs, 0.0);
+  for (size_t o = 0; o < n_obs; ++o) {
+    const bool cho = observers_.spec(o).kind == observer::Kind::kCho;
+    const double internal = cho ? internal_noise_ : 0.0;
+    templates.push_back(
+        observer::TrainHotelling(moments[o][0], moments[o][1], observers_.spec(o).name, internal));
+    if (internal > 0) {
+      // The internal noise n ~ N(0, internal diag K) seen through the template.
+      const Eigen::VectorXd k = stats::PooledCovariance(moments[o][0], moments[o][1]).diagonal();
+      noise_sd[o] = std::sqrt(internal * templates[o].w.cwiseAbs2().dot(k));
+    }
+  }
+
+  std::vector<std::array<std::vector<double>, 2>> statistics(n_obs);
+  const int64_t first_test = resubstitution_ ? 0 : train_per_class_;
+  for (int64_t i = first_test; i < images_per_class_; ++i) {
+    for (object::Hypothesis h : kClasses) {
+      if (stopped()) return result.complete = false, result;
+      const object::ImageKey key{h, static_cast<uint32_t>(i)};
+      const observer::ObserverInputs in = Inputs(key);
+      const RandomStream noise{seed_, Stream::kInternalNoise, static_cast<uint32_t>(h), key.index};
+      for (size_t o = 0; o < n_obs; ++o) {
+        double t = templates[o].w.dot(observers_.Features(o, in));
+        if (noise_sd[o] > 0) t += noise_sd[o] * noise.NormalAt(o);
+        statistics[o][static_cast<size_t>(h)].push_back(t);
+      }
+      ++result.images;
+      if (progress) progress->Add(1);
+    }
+  }
+
+  for (size_t o = 0; o < n_obs; ++o) {
+    ObserverResult r;
+    r.spec = observers_.spec(o);
+    r.dimension = observers_.Dimension(o);
+    r.train = {moments[o][0].count(), moments[o][1].count()};
+    r.test = {static_cast<int64_t>(statistics[o][0].size()),
+              static_cast<int64_t>(statistics[o][1].size())};
+    r.snr = stats::EstimateHotellingSnr(templates[o].d2, r.train[0], r.train[1], r.dimension,
+                                        confidence_);
+    r.auc = stats::EstimateAuc(statistics[o][1], statistics[o][0], confidence_);
+    r.statistic_snr = stats::StatisticSnr(statistics[o][1], statistics[o][0]);
+    r.auc_from_snr = stats::AucFromSnr(r.statistic_snr);
+    r.statistics = std::move(statistics[o]);
+    r.covariance = stats::PooledCovariance(moments[o][0], moments[o][1]);
+    result.observers.push_back(std::move(r));
+  }
+
+  Diagnostics& d = result.diagnostics;
+  d.pixel_mean = left_absent.mean().mean();
+  d.left_covariance = left_absent.Covariance();
+  d.pixel_variance = d.left_covariance.diagonal().mean();
+  d.stereo_covariance = stereo_absent.Covariance();
+  if (observers_.NeedsVolume()) {
+    d.volume_mean = volume_absent.mean().mean();
+    d.volume_variance = volume_absent.Covariance().diagonal().mean();
+  }
+  return result;
+}
+
+}  // namespace stereobs::study

@@ -1,0 +1,89 @@
+// The study pipeline: every image is generated, rendered (only the pixels the observers read),
+// passed through the display, reduced to each observer's inputs, and dropped. Training images
+// come first and accumulate mergeable moments; the templates are then fixed and the test images
+// give the test statistics. Memory stays bounded whatever the number of images, and the results
+// are the same bits for any thread count.
+//
+//   StudyPipeline pipeline(config);
+//   StudyResult result = pipeline.Run(&progress);
+#pragma once
+
+#include <Eigen/Dense>
+#include <array>
+#include <atomic>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "stereobs/core/config.h"
+#include "stereobs/core/progress.h"
+#include "stereobs/display/display_model.h"
+#include "stereobs/object/object_model.h"
+#include "stereobs/observer/observer_set.h"
+#include "stereobs/observer/roi.h"
+#include "stereobs/render/render_config.h"
+#include "stereobs/stats/moments.h"
+#include "stereobs/stats/snr.h"
+
+namespace stereobs::study {
+
+struct ObserverResult {
+  observer::ObserverSpec spec;
+  Eigen::Index dimension = 0;
+  std::array<int64_t, 2> train{}, test{};         // [absent, present]
+  stats::SnrEstimate snr;                         // of the trained template (Hotelling D^2)
+  stats::AucEstimate auc;                         // from the test statistics
+  double statistic_snr = 0;                       // SNR of the test statistics
+  double auc_from_snr = 0;                        // Phi(statistic_snr / sqrt 2)
+  std::array<std::vector<double>, 2> statistics;  // test statistics [absent, present]
+  Eigen::MatrixXd covariance;                     // pooled covariance of the training inputs
+};
+
+// The paper's Fig. 3 and Fig. 4: the data before and after S_g, over the signal-absent
+// training images.
+struct Diagnostics {
+  double volume_mean = 0, volume_variance = 0;  // voxels of the cube around the signal
+  double pixel_mean = 0, pixel_variance = 0;    // left-eye ROI pixels (after S_v)
+  Eigen::MatrixXd left_covariance;              // of the left ROI pixels, g_l (or L_l)
+  Eigen::MatrixXd stereo_covariance;  // of both ROIs (L_g): its off-diagonal blocks are the
+                                      // left-right cross-covariance
+};
+
+struct StudyResult {
+  std::vector<ObserverResult> observers;
+  Diagnostics diagnostics;
+  int64_t images = 0;
+  bool complete = true;                // false when stopped early
+  std::array<observer::Roi, 2> roi{};  // [left, right]
+  std::array<double, 2> signal_pixel_x{}, signal_pixel_y{};
+};
+
+class StudyPipeline {
+ public:
+  explicit StudyPipeline(const Config& config);
+
+  // With `stop`, returns early (complete = false) once it is set.
+  StudyResult Run(ProgressReporter* progress = nullptr,
+                  const std::atomic<bool>* stop = nullptr) const;
+  // The inputs of one image, for tests.
+  observer::ObserverInputs Inputs(const object::ImageKey& key) const;
+
+  int64_t images_per_class() const { return images_per_class_; }
+  const observer::ObserverSet& observers() const { return observers_; }
+
+ private:
+  object::ObjectModel model_;
+  render::RenderSetup render_;
+  display::DisplayModel display_;
+  observer::ObserverSet observers_;
+  uint64_t seed_;
+  int64_t images_per_class_, train_per_class_;
+  bool resubstitution_;
+  double confidence_, internal_noise_;
+  std::array<observer::Roi, 2> roi_;
+  render::PixelWindow window_;  // covers both ROIs, in both eyes
+  observer::VoxelCube cube_;
+  std::array<double, 2> signal_px_{}, signal_py_{};
+};
+
+}  // namespace stereobs::study
