@@ -99,3 +99,36 @@ add_test(NAME cli.render_writes_the_displayed_pair_when_a_display_is_set
                           test ! -e ${TMP}/ri/displayed_left.npy")
 cli_test(render_refuses_an_unsupported_bit_depth 1 "display.bits = 9: supported bit depths"
          ${STEREOBS_BIN} render --set display.bits=9 --out ${TMP}/x)
+
+# stereobs run on a small study.
+set(SMALL_STUDY --set volume.size=32 --set signal.depth=6 --set signal.size=3 --set camera.width=48
+                --set camera.height=48 --set camera.fov_y=30 --set camera.focal_distance=96
+                --set camera.eye_separation=12 --set observer.roi_size=5
+                --set observer.volume_roi_size=3 --set study.images_per_class=150)
+add_test(NAME cli.run_writes_results_statistics_and_covariances
+         COMMAND bash -c "set -e; rm -rf ${TMP}/s; \
+                          ${STEREOBS_BIN} run $<JOIN:${SMALL_STUDY}, > --out ${TMP}/s | tee ${TMP}/s.log; \
+                          grep -q 'hotelling:stereo' ${TMP}/s.log; \
+                          test -s ${TMP}/s/results.json; test -s ${TMP}/s/summary.csv; \
+                          test -s ${TMP}/s/statistics_hotelling_stereo_present.npy; \
+                          test -s ${TMP}/s/covariance_stereo.png; \
+                          grep -q '\"complete\": true' ${TMP}/s/results.json")
+add_test(NAME cli.run_results_are_identical_on_one_and_two_threads
+         COMMAND bash -c "set -e; \
+                          ${STEREOBS_BIN} run $<JOIN:${SMALL_STUDY}, > --threads 1 --out ${TMP}/s1 --force; \
+                          ${STEREOBS_BIN} run $<JOIN:${SMALL_STUDY}, > --threads 2 --out ${TMP}/s2 --force; \
+                          grep -v -e seconds -e threads ${TMP}/s1/results.json > ${TMP}/s1.json; \
+                          grep -v -e seconds -e threads ${TMP}/s2/results.json > ${TMP}/s2.json; \
+                          cmp ${TMP}/s1.json ${TMP}/s2.json; \
+                          cmp ${TMP}/s1/statistics_cho_left_absent.npy ${TMP}/s2/statistics_cho_left_absent.npy")
+set_tests_properties(cli.run_results_are_identical_on_one_and_two_threads PROPERTIES DEPENDS
+                     cli.run_writes_results_statistics_and_covariances)
+add_test(NAME cli.run_refuses_an_existing_study_without_force
+         COMMAND ${EXPECT} 1 "already holds a study.*--force" --
+                 ${STEREOBS_BIN} run ${SMALL_STUDY} --out ${TMP}/s)
+set_tests_properties(cli.run_refuses_an_existing_study_without_force PROPERTIES DEPENDS
+                     cli.run_writes_results_statistics_and_covariances)
+cli_test(run_says_how_many_images_an_observer_needs 1 "needs at least 1032 training images"
+         ${STEREOBS_BIN} run --set study.images_per_class=100 --out ${TMP}/few)
+cli_test(run_refuses_an_unknown_observer 1 "observer.list must be a list of strings, each one of"
+         ${STEREOBS_BIN} run --set "observer.list=[\"ideal:stereo\"]" --out ${TMP}/bad)

@@ -45,21 +45,6 @@ StudyPipeline::StudyPipeline(const Config& c)
       resubstitution_ ? images_per_class_ : images_per_class_ - train_per_class_;
   if (test_per_class < 2 || train_per_class_ < 2)
     c.Fail("study.images_per_class", "leaves fewer than 2 training or test images per class");
-  for (size_t o = 0; o < observers_.size(); ++o) {
-    const int64_t needed = stats::MinimumTrainingImages(observers_.Dimension(o));
-    if (2 * train_per_class_ < needed)
-      c.Fail("study.images_per_class",
-             "observer '" + observers_.spec(o).name + "' has " +
-                 std::to_string(observers_.Dimension(o)) + " dimensions and needs at least " +
-                 std::to_string(needed) + " training images (" + std::to_string(needed / 2) +
-                 " per class), it would have " + std::to_string(2 * train_per_class_) +
-                 "; raise study.images_per_class to at least " +
-                 std::to_string(static_cast<int64_t>(
-                     std::ceil(static_cast<double>(needed / 2) /
-                               (resubstitution_ ? 1.0 : c.GetFloat("observer.train_fraction"))))) +
-                 " or shrink observer.roi_size");
-  }
-
   // Where the signal's centre projects in each eye.
   const auto centre = signal->Centre();
   const Extent3 e = model_.extent();
@@ -80,6 +65,21 @@ StudyPipeline::StudyPipeline(const Config& c)
       c.Fail("observer.roi_size", err.what());
     }
   }
+  for (size_t o = 0; o < observers_.size(); ++o) {
+    const int64_t needed = stats::MinimumTrainingImages(observers_.Dimension(o));
+    if (2 * train_per_class_ < needed)
+      c.Fail("study.images_per_class",
+             "observer '" + observers_.spec(o).name + "' has " +
+                 std::to_string(observers_.Dimension(o)) + " dimensions and needs at least " +
+                 std::to_string(needed) + " training images (" + std::to_string(needed / 2) +
+                 " per class), it would have " + std::to_string(2 * train_per_class_) +
+                 "; raise study.images_per_class to at least " +
+                 std::to_string(static_cast<int64_t>(
+                     std::ceil(static_cast<double>(needed / 2) /
+                               (resubstitution_ ? 1.0 : c.GetFloat("observer.train_fraction"))))) +
+                 " or shrink observer.roi_size");
+  }
+
   // One window holding both ROIs (crosstalk brings each eye's pixels at the other's ROI), a row
   // larger above and below for the passive display's neighbouring rows.
   const int64_t x0 = std::min(roi_[0].x0, roi_[1].x0),

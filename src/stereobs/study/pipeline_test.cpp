@@ -1,0 +1,174 @@
+#include "stereobs/study/pipeline.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "stereobs/core/parallel.h"
+#include "stereobs/core/test_support.h"
+#include "stereobs/object/object_config.h"
+#include "stereobs/render/render_config.h"
+#include "stereobs/study/study_config.h"
+
+namespace stereobs::study {
+namespace {
+
+using stereobs::testing::ErrorOf;
+
+// A small scene: 32^3 volume, 48 x 48 eyes, small ROIs.
+std::vector<std::string> Small(std::vector<std::string> extra = {}) {
+  std::vector<std::string> s = {
+      "volume.size=32",
+      "signal.depth=6",
+      "signal.size=3",
+      "camera.width=48",
+      "camera.height=48",
+      "camera.fov_y=30",
+      "camera.focal_distance=96",
+      "camera.eye_separation=12",
+      "observer.roi_size=5",
+      "observer.volume_roi_size=3",
+      "observer.list=[\"hotelling:stereo\", \"hotelling:left\", \"hotelling:right\"]"};
+  s.insert(s.end(), extra.begin(), extra.end());
+  return s;
+}
+
+StudyResult RunSmall(const std::vector<std::string>& sets) {
+  return StudyPipeline(LoadConfig(std::nullopt, sets)).Run();
+}
+
+const ObserverResult& Find(const StudyResult& r, const std::string& name) {
+  for (const ObserverResult& o : r.observers)
+    if (o.spec.name == name) return o;
+  throw std::runtime_error("no observer " + name);
+}
+
+TEST(Pipeline, stereo_observer_is_never_below_the_left_only_one_on_the_same_data) {
+  // The stereo input contains the left one, so its plug-in D^2 cannot be smaller.
+  const StudyResult r = RunSmall(Small({"study.images_per_class=200"}));
+  EXPECT_GE(Find(r, "hotelling:stereo").snr.d2, Find(r, "hotelling:left").snr.d2);
+  EXPECT_GE(Find(r, "hotelling:stereo").snr.d2, Find(r, "hotelling:right").snr.d2);
+  for (const ObserverResult& o : r.observers) {
+    EXPECT_LE(o.snr.ci_low, o.snr.snr_corrected + 1e-12) << o.spec.name;
+    EXPECT_GE(o.snr.ci_high, o.snr.snr_corrected) << o.spec.name;
+    EXPECT_LE(o.auc.ci_low, o.auc.auc);
+    EXPECT_GE(o.auc.ci_high, o.auc.auc);
+    EXPECT_EQ(o.train[0], 100);
+    EXPECT_EQ(o.test[1], 100);
+  }
+}
+
+TEST(Pipeline, results_are_identical_on_one_and_two_threads) {
+  const std::vector<std::string> sets = Small({"study.images_per_class=120"});
+  StudyResult one, two;
+  {
+    ThreadLimit limit(1);
+    one = RunSmall(sets);
+  }
+  {
+    ThreadLimit limit(2);
+    two = RunSmall(sets);
+  }
+  ASSERT_EQ(one.observers.size(), two.observers.size());
+  for (size_t o = 0; o < one.observers.size(); ++o) {
+    EXPECT_EQ(one.observers[o].snr.d2, two.observers[o].snr.d2);
+    EXPECT_EQ(one.observers[o].statistics, two.observers[o].statistics);
+  }
+}
+
+// The analytic SNR of the linear x-ray render: pixel values are A f, with A the images of unit
+// impulses, so for white voxel noise of variance s^2 the pixels have covariance s^2 A A^T and
+// the mean difference is A s (the rendered signal).
+TEST(Pipeline, xray_snr_from_rendered_images_matches_the_render_operator) {
+  std::vector<std::string> sets =
+      Small({"render.mode=xray", "volume.voxel_type=float32", "signal.amplitude=8",
+             "study.images_per_class=600", "observer.roi_size=3"});
+  const Config config = LoadConfig(std::nullopt, sets);
+  const StudyPipeline pipeline(config);
+  const StudyResult r = pipeline.Run();
+  // A: render each unit impulse (over a zero background) into the observers' windows.
+  const object::ObjectModel model = object::CreateObjectModel(config);
+  const render::RenderSetup setup = render::CreateRenderSetup(config, model.extent());
+  const Extent3 e = model.extent();
+  const Eigen::Index p = 2 * 9;
+  Eigen::MatrixXd a(p, e.Count());
+  // Only the window holding both ROIs is rendered for each impulse.
+  const int64_t x0 = std::min(r.roi[0].x0, r.roi[1].x0), y0 = std::min(r.roi[0].y0, r.roi[1].y0);
+  const render::PixelWindow window{x0, y0, std::max(r.roi[0].x0, r.roi[1].x0) + 3 - x0,
+                                   std::max(r.roi[0].y0, r.roi[1].y0) + 3 - y0};
+  Grid3<float> impulse(e, 0.0f);
+  for (int64_t n = 0; n < e.Count(); ++n) {
+    impulse[n] = 1.0f;
+    const render::StereoPair pair =
+        setup.caster.RenderStereo(render::Pad(object::Volume(impulse)), setup.rig, window);
+    for (int eye = 0; eye < 2; ++eye) {
+      const Image<float>& img = eye == 0 ? pair.left : pair.right;
+      const observer::Roi& roi = r.roi[static_cast<size_t>(eye)];
+      for (int64_t y = 0; y < 3; ++y)
+        for (int64_t x = 0; x < 3; ++x)
+          a(eye * 9 + y * 3 + x, n) = img(roi.x0 - x0 + x, roi.y0 - y0 + y);
+    }
+    impulse[n] = 0.0f;
+  }
+  Eigen::VectorXd s(e.Count());
+  for (int64_t k = 0; k < e.nz; ++k)
+    for (int64_t j = 0; j < e.ny; ++j)
+      for (int64_t i = 0; i < e.nx; ++i)
+        s[i + e.nx * (j + e.ny * k)] = model.signal()->ValueAt(i, j, k);
+  const Eigen::VectorXd ds = a * s;
+  const Eigen::MatrixXd k = 32.0 * 32.0 * a * a.transpose();
+  const double analytic = std::sqrt(ds.dot(k.ldlt().solve(ds)));
+  const ObserverResult& stereo = Find(r, "hotelling:stereo");
+  EXPECT_GE(analytic, stereo.snr.ci_low) << "estimated " << stereo.snr.snr_corrected;
+  EXPECT_LE(analytic, stereo.snr.ci_high) << "estimated " << stereo.snr.snr_corrected;
+  EXPECT_GT(analytic, 0.5);  // a signal the study can see
+}
+
+TEST(Pipeline, crosstalk_leaves_stereo_snr_unchanged_on_the_zero_parallax_plane) {
+  // Signal centred on the plane of zero parallax (depth = n/2): both ROIs sit at the same
+  // pixels and crosstalk is an invertible map of the ROI pair.
+  const std::vector<std::string> base =
+      Small({"study.images_per_class=200", "signal.depth=16", "signal.amplitude=30",
+             "render.termination=0", "transfer.alpha0=0.02"});
+  const StudyResult clean = RunSmall(base);
+  std::vector<std::string> mixed = base;
+  mixed.push_back("display.crosstalk=0.2");
+  const StudyResult ghost = RunSmall(mixed);
+  ASSERT_EQ(clean.roi[0].x0, clean.roi[1].x0);
+  const double d0 = Find(clean, "hotelling:stereo").snr.d2,
+               d1 = Find(ghost, "hotelling:stereo").snr.d2;
+  EXPECT_NEAR(d1, d0, 1e-6 * d0);
+  // The left-only observer does see a change: it now receives right-image pixels.
+  EXPECT_GT(std::fabs(Find(ghost, "hotelling:left").snr.d2 - Find(clean, "hotelling:left").snr.d2),
+            1e-3 * Find(clean, "hotelling:left").snr.d2);
+}
+
+TEST(Pipeline, crosstalk_with_disparity_changes_the_roi_observer) {
+  const std::vector<std::string> base =
+      Small({"study.images_per_class=200", "signal.amplitude=30", "camera.eye_separation=30"});
+  const StudyResult clean = RunSmall(base);
+  ASSERT_NE(clean.roi[0].x0, clean.roi[1].x0);  // the signal has disparity
+  std::vector<std::string> mixed = base;
+  mixed.push_back("display.crosstalk=0.3");
+  const StudyResult ghost = RunSmall(mixed);
+  const double d0 = Find(clean, "hotelling:stereo").snr.d2,
+               d1 = Find(ghost, "hotelling:stereo").snr.d2;
+  EXPECT_GT(std::fabs(d1 - d0), 1e-3 * d0);
+}
+
+TEST(Pipeline, bad_studies_are_errors_naming_the_field) {
+  std::string m = ErrorOf(
+      [] { StudyPipeline(LoadConfig(std::nullopt, Small({"study.images_per_class=20"}))); });
+  EXPECT_NE(m.find("study.images_per_class"), std::string::npos) << m;
+  EXPECT_NE(m.find("needs at least"), std::string::npos) << m;
+  m = ErrorOf([] { StudyPipeline(LoadConfig(std::nullopt, Small({"signal.type=none"}))); });
+  EXPECT_NE(m.find("observers need a signal"), std::string::npos) << m;
+  m = ErrorOf([] { StudyPipeline(LoadConfig(std::nullopt, Small({"observer.roi_size=60"}))); });
+  EXPECT_NE(m.find("does not fit"), std::string::npos) << m;
+  // A noiseless background has zero variance everywhere: no Hotelling template.
+  m = ErrorOf([] { RunSmall(Small({"study.images_per_class=200", "background.white.stddev=0"})); });
+  EXPECT_NE(m.find("singular"), std::string::npos) << m;
+}
+
+}  // namespace
+}  // namespace stereobs::study
