@@ -25,5 +25,6 @@ void AddConfigCommand(CLI::App& app);
 void AddVolumeCommand(CLI::App& app);
 void AddRenderCommand(CLI::App& app);
 void AddRunCommand(CLI::App& app);
+void AddReportCommand(CLI::App& app);
 
 }  // namespace stereobs::app

@@ -12,6 +12,7 @@
 #include "stereobs/io/config_json.h"
 #include "stereobs/io/npy.h"
 #include "stereobs/io/png.h"
+#include "stereobs/io/stereo_images.h"
 #include "stereobs/object/object_config.h"
 #include "stereobs/render/render_config.h"
 #include "stereobs/render/transmittance.h"
@@ -25,45 +26,6 @@ struct RenderOptions {
   std::string hypothesis = "present";
   int64_t index = 0;
 };
-
-// Rendered values to 8-bit gray levels as a display shows them: round(255 C), C clipped to
-// [0, 1]. The x-ray mode's line integrals are scaled by their maximum first.
-Image<uint8_t> ToGray(const Image<float>& image, float scale) {
-  Image<uint8_t> out(image.width(), image.height());
-  for (int64_t y = 0; y < image.height(); ++y)
-    for (int64_t x = 0; x < image.width(); ++x)
-      out(x, y) =
-          static_cast<uint8_t>(std::lround(255.0f * std::clamp(image(x, y) * scale, 0.0f, 1.0f)));
-  return out;
-}
-
-void WriteImageNpy(const std::string& path, const Image<float>& image) {
-  io::WriteNpy(path, "<f4", {image.height(), image.width()}, image.data(),
-               static_cast<size_t>(image.size()) * sizeof(float));
-}
-
-// a | b side by side.
-std::vector<uint8_t> SideBySide(const Image<uint8_t>& a, const Image<uint8_t>& b) {
-  const int64_t w = a.width(), h = a.height();
-  std::vector<uint8_t> rgb(static_cast<size_t>(2 * w * h * 3));
-  for (int64_t y = 0; y < h; ++y)
-    for (int64_t x = 0; x < 2 * w; ++x) {
-      const uint8_t g = x < w ? a(x, y) : b(x - w, y);
-      for (int c = 0; c < 3; ++c) rgb[static_cast<size_t>((y * 2 * w + x) * 3 + c)] = g;
-    }
-  return rgb;
-}
-
-// Red from the left eye, green and blue (cyan) from the right.
-std::vector<uint8_t> Anaglyph(const Image<uint8_t>& left, const Image<uint8_t>& right) {
-  std::vector<uint8_t> rgb(static_cast<size_t>(left.size() * 3));
-  for (int64_t n = 0; n < left.size(); ++n) {
-    rgb[static_cast<size_t>(3 * n)] = left.data()[n];
-    rgb[static_cast<size_t>(3 * n + 1)] = right.data()[n];
-    rgb[static_cast<size_t>(3 * n + 2)] = right.data()[n];
-  }
-  return rgb;
-}
 
 nlohmann::json MatrixJson(const Mat4& m) {
   nlohmann::json rows = nlohmann::json::array();
@@ -99,18 +61,9 @@ void RunRender(const RenderOptions& o) {
       for (int64_t n = 0; n < img->size(); ++n) peak = std::max(peak, img->data()[n]);
     scale = peak > 0 ? 1.0f / peak : 1.0f;
   }
-  const Image<uint8_t> left = ToGray(pair.left, scale), right = ToGray(pair.right, scale);
-  io::WritePngGray((dir / "left.png").string(), left);
-  io::WritePngGray((dir / "right.png").string(), right);
-  WriteImageNpy((dir / "left.npy").string(), pair.left);
-  WriteImageNpy((dir / "right.npy").string(), pair.right);
-  // Cross-eyed viewing puts the right eye's image on the left.
-  io::WritePngRgb((dir / "side_by_side_cross.png").string(), 2 * left.width(), left.height(),
-                  SideBySide(right, left));
-  io::WritePngRgb((dir / "side_by_side_parallel.png").string(), 2 * left.width(), left.height(),
-                  SideBySide(left, right));
-  io::WritePngRgb((dir / "anaglyph.png").string(), left.width(), left.height(),
-                  Anaglyph(left, right));
+  io::WriteStereoPngs((dir / "").string(), pair.left, pair.right, scale);
+  io::WriteImageNpy((dir / "left.npy").string(), pair.left);
+  io::WriteImageNpy((dir / "right.npy").string(), pair.right);
 
   nlohmann::json displayed_files = nlohmann::json::array();
   if (!display.IsIdentity()) {
@@ -118,16 +71,16 @@ void RunRender(const RenderOptions& o) {
     const render::StereoPair shown = display.Apply(pair, key);
     const auto& lum = display.params().luminance;
     const float display_scale = lum ? static_cast<float>(1.0 / lum->white()) : 1.0f;
-    const Image<uint8_t> dl = ToGray(shown.left, display_scale),
-                         dr = ToGray(shown.right, display_scale);
-    io::WritePngGray((dir / "displayed_left.png").string(), dl);
-    io::WritePngGray((dir / "displayed_right.png").string(), dr);
-    WriteImageNpy((dir / "displayed_left.npy").string(), shown.left);
-    WriteImageNpy((dir / "displayed_right.npy").string(), shown.right);
-    io::WritePngRgb((dir / "displayed_anaglyph.png").string(), dl.width(), dl.height(),
-                    Anaglyph(dl, dr));
-    displayed_files = {"displayed_left.png", "displayed_right.png", "displayed_left.npy",
-                       "displayed_right.npy", "displayed_anaglyph.png"};
+    io::WriteStereoPngs((dir / "displayed_").string(), shown.left, shown.right, display_scale);
+    io::WriteImageNpy((dir / "displayed_left.npy").string(), shown.left);
+    io::WriteImageNpy((dir / "displayed_right.npy").string(), shown.right);
+    displayed_files = {"displayed_left.png",
+                       "displayed_right.png",
+                       "displayed_side_by_side_cross.png",
+                       "displayed_side_by_side_parallel.png",
+                       "displayed_anaglyph.png",
+                       "displayed_left.npy",
+                       "displayed_right.npy"};
   }
 
   const render::StereoRig& rig = setup.rig;

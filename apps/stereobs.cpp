@@ -33,6 +33,7 @@ int main(int argc, char** argv) {
   stereobs::app::AddVolumeCommand(app);
   stereobs::app::AddRenderCommand(app);
   stereobs::app::AddRunCommand(app);
+  stereobs::app::AddReportCommand(app);
   stereobs::ProgressReporter::SetEnabled(true);
   try {
     app.parse(argc, argv);

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Installs the Debian packages stereobs needs, only those that are missing.
+# Installs the Debian packages stereobs needs, only those that are missing. The report uses
+# Debian's /usr/bin/python3 with its numpy and matplotlib.
 # Runs as root directly, otherwise through sudo.
 set -euo pipefail
 
@@ -8,6 +9,7 @@ packages=(
   libtbb-dev librandom123-dev libhwy-dev libeigen3-dev libboost-math-dev libtomlplusplus-dev nlohmann-json3-dev libcli11-dev
   zlib1g-dev libpng-dev libniftiio-dev libnifti2-dev
   libgtest-dev libbenchmark-dev
+  python3 python3-numpy python3-matplotlib
 )
 
 missing=()

@@ -13,6 +13,7 @@ add_library(stereobs
   stereobs/io/config_json.cpp
   stereobs/io/nifti.cpp
   stereobs/io/npy.cpp
+  stereobs/io/stereo_images.cpp
   stereobs/io/volume_file.cpp
   stereobs/object/backgrounds.cpp
   stereobs/object/imaging_system.cpp

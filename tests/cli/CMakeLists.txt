@@ -110,8 +110,9 @@ add_test(NAME cli.run_writes_results_statistics_and_covariances
                           ${STEREOBS_BIN} run $<JOIN:${SMALL_STUDY}, > --out ${TMP}/s | tee ${TMP}/s.log; \
                           grep -q 'hotelling:stereo' ${TMP}/s.log; \
                           test -s ${TMP}/s/results.json; test -s ${TMP}/s/summary.csv; \
-                          test -s ${TMP}/s/statistics_hotelling_stereo_present.npy; \
-                          test -s ${TMP}/s/covariance_stereo.png; \
+                          test -s ${TMP}/s/points/000/statistics_hotelling_stereo_present.npy; \
+                          test -s ${TMP}/s/points/000/covariance_stereo.png; \
+                          test -s ${TMP}/s/points/000/example_anaglyph.png; \
                           grep -q '\"complete\": true' ${TMP}/s/results.json")
 add_test(NAME cli.run_results_are_identical_on_one_and_two_threads
          COMMAND bash -c "set -e; \
@@ -120,7 +121,8 @@ add_test(NAME cli.run_results_are_identical_on_one_and_two_threads
                           grep -v -e seconds -e threads ${TMP}/s1/results.json > ${TMP}/s1.json; \
                           grep -v -e seconds -e threads ${TMP}/s2/results.json > ${TMP}/s2.json; \
                           cmp ${TMP}/s1.json ${TMP}/s2.json; \
-                          cmp ${TMP}/s1/statistics_cho_left_absent.npy ${TMP}/s2/statistics_cho_left_absent.npy")
+                          cmp ${TMP}/s1/points/000/statistics_cho_left_absent.npy \
+                              ${TMP}/s2/points/000/statistics_cho_left_absent.npy")
 set_tests_properties(cli.run_results_are_identical_on_one_and_two_threads PROPERTIES DEPENDS
                      cli.run_writes_results_statistics_and_covariances)
 add_test(NAME cli.run_refuses_an_existing_study_without_force
@@ -132,3 +134,35 @@ cli_test(run_says_how_many_images_an_observer_needs 1 "needs at least 1032 train
          ${STEREOBS_BIN} run --set study.images_per_class=100 --out ${TMP}/few)
 cli_test(run_refuses_an_unknown_observer 1 "observer.list must be a list of strings, each one of"
          ${STEREOBS_BIN} run --set "observer.list=[\"ideal:stereo\"]" --out ${TMP}/bad)
+
+# Sweeps and the report.
+add_test(NAME cli.crosstalk_sweep_on_the_zero_parallax_plane_keeps_the_stereo_snr
+         COMMAND bash -c "set -e; \
+                          ${STEREOBS_BIN} run $<JOIN:${SMALL_STUDY}, > --set signal.depth=16 \
+                            --set signal.amplitude=30 --set render.termination=0 --set transfer.alpha0=0.02 \
+                            --set 'sweep.display.crosstalk=[0, 0.1, 0.3]' --out ${TMP}/zp --force; \
+                          /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_sweep.py ${TMP}/zp same")
+add_test(NAME cli.crosstalk_sweep_with_disparity_and_clipping_changes_the_stereo_snr
+         COMMAND bash -c "set -e; \
+                          ${STEREOBS_BIN} run $<JOIN:${SMALL_STUDY}, > --set signal.amplitude=30 \
+                            --set camera.eye_separation=30 --set display.bits=8 \
+                            --set 'sweep.display.crosstalk=[0, 0.3]' --out ${TMP}/dc --force; \
+                          /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_sweep.py ${TMP}/dc different")
+add_test(NAME cli.report_builds_and_every_figure_it_references_exists
+         COMMAND bash -c "set -e; rm -f ${TMP}/zp/report.html; ${STEREOBS_BIN} report ${TMP}/zp; \
+                          test -s ${TMP}/zp/report.html; n=0; \
+                          for f in $(grep -o 'src=\"[^\"]*\"' ${TMP}/zp/report.html | sed 's/src=\"//; s/\"$//'); do \
+                            test -s ${TMP}/zp/$f || { echo missing $f; exit 1; }; n=$((n+1)); done; \
+                          echo $n figures; test $n -ge 10")
+set_tests_properties(cli.report_builds_and_every_figure_it_references_exists PROPERTIES DEPENDS
+                     cli.crosstalk_sweep_on_the_zero_parallax_plane_keeps_the_stereo_snr)
+cli_test(sweep_over_a_non_numeric_field_is_an_error 1 "cannot sweep background.type: only numeric fields"
+         ${STEREOBS_BIN} run "--set" "sweep.background.type=[1, 2]" --out ${TMP}/bad)
+cli_test(sweep_over_an_unknown_key_is_an_error 1 "sweep over an unknown key"
+         ${STEREOBS_BIN} run "--set" "sweep.display.crosstalkk=[0, 1]" --out ${TMP}/bad)
+cli_test(sweep_value_out_of_range_is_an_error 1 "display.crosstalk must be a number in \\[0, 1\\], got 1.5"
+         ${STEREOBS_BIN} run "--set" "sweep.display.crosstalk=[0, 1.5]" --out ${TMP}/bad)
+foreach(example paper lumpy crosstalk_sweep stereo_angle_sweep)
+  add_test(NAME cli.example_${example}_loads
+           COMMAND ${STEREOBS_BIN} config --config ${PROJECT_SOURCE_DIR}/examples/${example}.toml)
+endforeach()

@@ -223,6 +223,11 @@ class ConfigMerger {
           prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
       const SourceLocation where = At(node);
       const Schema& schema = config_.schema();
+      if (prefix.empty() && key == "sweep") {
+        if (!node.is_table()) throw Error(where, "[sweep] must be a table of \"key\" = [values]");
+        MergeSweeps(*node.as_table(), "");
+        continue;
+      }
       if (const KeySpec* spec = schema.Find(key)) {
         config_.Assign(*spec, Convert(*spec, node, where), where);
       } else if (schema.IsTable(key)) {
@@ -235,6 +240,19 @@ class ConfigMerger {
       } else {
         throw Error(where, UnknownKeyMessage(key));
       }
+    }
+  }
+
+  // [sweep] entries: quoted dotted keys, or nested tables that spell the same key.
+  void MergeSweeps(const toml::table& table, const std::string& prefix) {
+    for (auto&& [k, node] : table) {
+      const std::string key =
+          prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+      if (node.is_table() && !config_.schema().Find(key)) {
+        MergeSweeps(*node.as_table(), key);
+        continue;
+      }
+      config_.AddSweep(key, node, At(node));
     }
   }
 
@@ -420,6 +438,17 @@ void Config::Set(std::string_view assignment) {
   std::string key(assignment.substr(0, eq));
   key.erase(key.find_last_not_of(" \t") + 1);
   std::string text(assignment.substr(eq + 1));
+  if (key.rfind("sweep.", 0) == 0) {
+    toml::table parsed;
+    try {
+      parsed = toml::parse("v = " + text);
+    } catch (const toml::parse_error&) {
+      throw Error(where,
+                  "a sweep needs a list of numbers, e.g. --set sweep.display.crosstalk=[0, 0.1]");
+    }
+    AddSweep(key.substr(6), *parsed.get("v"), where);
+    return;
+  }
   const KeySpec* spec = schema_->Find(key);
   ConfigMerger merger(*this, where.source);
   if (!spec) throw Error(where, merger.UnknownKeyMessage(key));
@@ -436,6 +465,85 @@ void Config::Set(std::string_view assignment) {
     parsed.insert_or_assign("v", text);  // a bare word for a string key
   }
   Assign(*spec, merger.Convert(*spec, *parsed.get("v"), where), where);
+}
+
+void Config::AddSweep(const std::string& key, const toml::node& node, const SourceLocation& where) {
+  const KeySpec* spec = schema_->Find(key);
+  if (!spec)
+    throw Error(where, "sweep over an unknown key: " +
+                           ConfigMerger(*this, where.source).UnknownKeyMessage(key));
+  if (spec->type != ValueType::kInt && spec->type != ValueType::kFloat)
+    throw Error(where, "cannot sweep " + key + ": only numeric fields can be swept, it is " +
+                           spec->Describe());
+  std::vector<double> values;
+  if (const toml::array* array = node.as_array()) {
+    for (const toml::node& element : *array) {
+      if (!element.is_number()) throw Error(where, "sweep " + key + " must be a list of numbers");
+      values.push_back(*element.value<double>());
+    }
+  } else if (const toml::table* range = node.as_table()) {
+    const auto from = (*range)["from"].value<double>(), to = (*range)["to"].value<double>();
+    const auto steps = (*range)["steps"].value<int64_t>();
+    if (!from || !to || !steps || *steps < 2 || range->size() != 3)
+      throw Error(where, "sweep " + key + " as a range is {from = a, to = b, steps = n}, n >= 2");
+    for (int64_t i = 0; i < *steps; ++i)
+      values.push_back(*from +
+                       (*to - *from) * static_cast<double>(i) / static_cast<double>(*steps - 1));
+  } else {
+    throw Error(where, "sweep " + key + " must be a list of numbers or {from, to, steps}");
+  }
+  if (values.empty()) throw Error(where, "sweep " + key + " has no values");
+  for (double v : values) {
+    // Each value must be valid for its key, as if set alone.
+    toml::table t;
+    if (spec->type == ValueType::kInt) {
+      if (v != std::floor(v))
+        throw Error(where,
+                    "sweep " + key + ": " + key + " must be an integer, got " + FormatDouble(v));
+      t.insert_or_assign("v", static_cast<int64_t>(v));
+    } else {
+      t.insert_or_assign("v", v);
+    }
+    ConfigMerger(*this, where.source).Convert(*spec, *t.get("v"), where);
+  }
+  for (Sweep& s : sweeps_)
+    if (s.key == key) {
+      s = {key, values, where};
+      return;
+    }
+  sweeps_.push_back({key, std::move(values), where});
+}
+
+std::vector<SweepPoint> Config::SweepPoints() const {
+  std::vector<SweepPoint> points{{}};
+  for (const Sweep& s : sweeps_) {
+    std::vector<SweepPoint> next;
+    for (const SweepPoint& p : points)
+      for (double v : s.values) {
+        SweepPoint q = p;
+        q.emplace_back(s.key, v);
+        next.push_back(std::move(q));
+      }
+    points = std::move(next);
+  }
+  return points;
+}
+
+Config Config::AtPoint(const SweepPoint& point) const {
+  Config c = *this;
+  c.sweeps_.clear();
+  for (const auto& [key, value] : point) {
+    const KeySpec* spec = schema_->Find(key);
+    STEREOBS_CHECK(spec != nullptr);
+    SourceLocation where{"sweep", 0};
+    for (const Sweep& s : sweeps_)
+      if (s.key == key) where = s.origin;
+    if (spec->type == ValueType::kInt)
+      c.Assign(*spec, static_cast<int64_t>(value), where);
+    else
+      c.Assign(*spec, value, where);
+  }
+  return c;
 }
 
 void Config::Assign(const KeySpec& spec, ConfigValue value, const SourceLocation& where) {
@@ -515,6 +623,11 @@ std::string Config::ToToml() const {
       out << "# " << spec.doc << " (" << spec.Describe() << ")\n";
       out << LeafOf(spec.key) << " = " << FormatConfigValue(Get(spec.key)) << "\n";
     }
+  }
+  if (!sweeps_.empty()) {
+    out << "\n# Each combination of these values is one study.\n[sweep]\n";
+    for (const Sweep& s : sweeps_)
+      out << QuoteString(s.key) << " = " << FormatConfigValue(s.values) << "\n";
   }
   return out.str();
 }

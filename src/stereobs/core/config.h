@@ -23,6 +23,12 @@
 
 #include "stereobs/core/error.h"
 
+namespace toml {
+inline namespace v3 {
+class node;
+}
+}  // namespace toml
+
 namespace stereobs {
 
 enum class ValueType { kBool, kInt, kFloat, kString, kIntList, kFloatList, kStringList };
@@ -74,6 +80,16 @@ class Schema {
   std::vector<KeySpec> keys_;
 };
 
+// One swept field: each value makes one study (a sweep point).
+struct Sweep {
+  std::string key;
+  std::vector<double> values;
+  SourceLocation origin;
+};
+
+// The values of one sweep point: (key, value) for every sweep.
+using SweepPoint = std::vector<std::pair<std::string, double>>;
+
 class Config {
  public:
   // All keys at their defaults.
@@ -99,6 +115,16 @@ class Config {
   bool IsDefault(std::string_view key) const;
   const Schema& schema() const { return *schema_; }
 
+  // Sweeps, from a [sweep] table ("display.crosstalk" = [0, 0.1] or
+  // {from = 0, to = 0.2, steps = 5}) or --set sweep.display.crosstalk=[0, 0.1]. Only numeric
+  // fields can be swept.
+  const std::vector<Sweep>& sweeps() const { return sweeps_; }
+  // Every combination of the sweeps' values, the first sweep varying slowest; one empty point
+  // when there is no sweep.
+  std::vector<SweepPoint> SweepPoints() const;
+  // This configuration with one point's values set (and no sweeps).
+  Config AtPoint(const SweepPoint& point) const;
+
   // An error about a valid-looking value that does not fit with the rest (e.g. a signal outside
   // the volume): names the key, its value and where it came from.
   [[noreturn]] void Fail(std::string_view key, const std::string& message) const;
@@ -115,8 +141,11 @@ class Config {
   const Entry& EntryOf(std::string_view key, ValueType type) const;
   void Assign(const KeySpec& spec, ConfigValue value, const SourceLocation& where);
 
+  void AddSweep(const std::string& key, const toml::node& node, const SourceLocation& where);
+
   const Schema* schema_;
   std::map<std::string, Entry, std::less<>> entries_;
+  std::vector<Sweep> sweeps_;
 
   friend class ConfigMerger;
 };

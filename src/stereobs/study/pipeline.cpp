@@ -109,6 +109,16 @@ observer::ObserverInputs StudyPipeline::Inputs(const object::ImageKey& key) cons
   return in;
 }
 
+ExamplePair StudyPipeline::Example(const object::ImageKey& key) const {
+  const render::StereoPair rendered =
+      render_.caster.RenderStereo(model_.Generate(key), render_.rig);
+  ExamplePair e;
+  e.shown = display_.Apply(rendered, key);
+  if (display_.params().luminance)
+    e.png_scale = static_cast<float>(1 / display_.params().luminance->white());
+  return e;
+}
+
 StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<bool>* stop) const {
   StudyResult result;
   result.roi = roi_;

@@ -58,6 +58,12 @@ struct StudyResult {
   std::array<double, 2> signal_pixel_x{}, signal_pixel_y{};
 };
 
+// One full stereo pair as the observers' display shows it, for the report.
+struct ExamplePair {
+  render::StereoPair shown;
+  float png_scale = 1;  // 1 / Lmax when the display is in luminance
+};
+
 class StudyPipeline {
  public:
   explicit StudyPipeline(const Config& config);
@@ -67,6 +73,8 @@ class StudyPipeline {
                   const std::atomic<bool>* stop = nullptr) const;
   // The inputs of one image, for tests.
   observer::ObserverInputs Inputs(const object::ImageKey& key) const;
+  // The whole displayed frame of one image.
+  ExamplePair Example(const object::ImageKey& key) const;
 
   int64_t images_per_class() const { return images_per_class_; }
   const observer::ObserverSet& observers() const { return observers_; }

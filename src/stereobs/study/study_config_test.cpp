@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "stereobs/core/test_support.h"
+
 namespace stereobs::study {
 namespace {
 
@@ -32,6 +34,59 @@ TEST(StudyConfig, set_applies_after_the_file_in_order) {
   std::ofstream(path) << "[volume]\nsize = 64\n";
   const Config c = LoadConfig(path.string(), {"volume.size=32", "volume.size=48"});
   EXPECT_EQ(c.GetInt("volume.size"), 48);
+}
+
+std::string Write(const std::string& name, const std::string& text) {
+  const auto path = std::filesystem::temp_directory_path() / name;
+  std::ofstream(path) << text;
+  return path.string();
+}
+
+TEST(StudyConfig, sweeps_from_a_file_make_every_combination) {
+  const Config c = LoadConfig(Write("stereobs_sweep.toml",
+                                    "[sweep]\n\"display.crosstalk\" = [0, 0.05, 0.1]\n"
+                                    "camera.eye_separation = {from = 40, to = 80, steps = 3}\n"),
+                              {});
+  // A TOML table has no order: a file's sweeps come sorted by key.
+  ASSERT_EQ(c.sweeps().size(), 2u);
+  EXPECT_EQ(c.sweeps()[0].key, "camera.eye_separation");
+  EXPECT_EQ(c.sweeps()[0].values, (std::vector<double>{40, 60, 80}));
+  const std::vector<SweepPoint> points = c.SweepPoints();
+  ASSERT_EQ(points.size(), 9u);
+  EXPECT_EQ(points[4], (SweepPoint{{"camera.eye_separation", 60}, {"display.crosstalk", 0.05}}));
+  const Config at = c.AtPoint(points[8]);
+  EXPECT_EQ(at.GetFloat("display.crosstalk"), 0.1);
+  EXPECT_EQ(at.GetFloat("camera.eye_separation"), 80);
+  EXPECT_TRUE(at.sweeps().empty());
+  EXPECT_NE(at.OriginOf("display.crosstalk").ToString().find("stereobs_sweep.toml:2"),
+            std::string::npos);
+}
+
+TEST(StudyConfig, a_plain_study_is_one_point_and_sweeps_print_back) {
+  EXPECT_EQ(LoadConfig(std::nullopt, {}).SweepPoints().size(), 1u);
+  const Config c = LoadConfig(std::nullopt, {"sweep.study.images_per_class=[100, 200]"});
+  const Config back = LoadConfig(Write("stereobs_sweep_back.toml", c.ToToml()), {});
+  ASSERT_EQ(back.sweeps().size(), 1u);
+  EXPECT_EQ(back.sweeps()[0].key, "study.images_per_class");
+  EXPECT_EQ(back.SweepPoints()[1][0].second, 200);
+  EXPECT_EQ(back.AtPoint(back.SweepPoints()[1]).GetInt("study.images_per_class"), 200);
+}
+
+TEST(StudyConfig, bad_sweeps_are_errors) {
+  using stereobs::testing::ErrorOf;
+  EXPECT_NE(ErrorOf([] {
+              LoadConfig(std::nullopt, {"sweep.camera.method=[1]"});
+            }).find("only numeric fields can be swept"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([] {
+              LoadConfig(std::nullopt, {"sweep.volume.size=[32, 40.5]"});
+            }).find("must be an integer"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf([] {
+              LoadConfig(
+                  Write("stereobs_bad_sweep.toml", "[sweep]\n\"display.crosstalk\" = \"x\"\n"), {});
+            }).find("stereobs_bad_sweep.toml:2"),
+            std::string::npos);
 }
 
 TEST(StudyConfig, every_key_is_documented) {
