@@ -113,7 +113,8 @@ add_test(NAME cli.run_writes_results_statistics_and_covariances
                           test -s ${TMP}/s/points/000/statistics_hotelling_stereo_present.npy; \
                           test -s ${TMP}/s/points/000/covariance_stereo.png; \
                           test -s ${TMP}/s/points/000/example_anaglyph.png; \
-                          grep -q '\"complete\": true' ${TMP}/s/results.json")
+                          grep -q '\"complete\": true' ${TMP}/s/results.json; \
+                          /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_results.py ${TMP}/s")
 add_test(NAME cli.run_results_are_identical_on_one_and_two_threads
          COMMAND bash -c "set -e; \
                           ${STEREOBS_BIN} run $<JOIN:${SMALL_STUDY}, > --threads 1 --out ${TMP}/s1 --force; \
@@ -148,6 +149,12 @@ add_test(NAME cli.crosstalk_sweep_with_disparity_and_clipping_changes_the_stereo
                             --set camera.eye_separation=30 --set display.bits=8 \
                             --set 'sweep.display.crosstalk=[0, 0.3]' --out ${TMP}/dc --force; \
                           /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_sweep.py ${TMP}/dc different")
+add_test(NAME cli.crosstalk_sweep_on_a_display_that_clips_changes_the_stereo_snr
+         COMMAND bash -c "set -e; \
+                          ${STEREOBS_BIN} run $<JOIN:${SMALL_STUDY}, > --set signal.depth=16 \
+                            --set signal.amplitude=30 --set render.termination=0 --set transfer.alpha0=0.2 \
+                            --set display.bits=8 --set 'sweep.display.crosstalk=[0, 0.6]' --out ${TMP}/cl --force; \
+                          /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_sweep.py ${TMP}/cl different")
 add_test(NAME cli.report_builds_and_every_figure_it_references_exists
          COMMAND bash -c "set -e; rm -f ${TMP}/zp/report.html; ${STEREOBS_BIN} report ${TMP}/zp; \
                           test -s ${TMP}/zp/report.html; n=0; \
