@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "stereobs/core/config.h"
+#include "stereobs/object/image_key.h"
 
 namespace stereobs::app {
 
@@ -20,6 +21,20 @@ struct CommonOptions {
   void AddTo(CLI::App& command);
   Config Load() const;
 };
+
+// The options of a command about one image: --out DIR, --class and --index.
+struct ImageOptions {
+  CommonOptions common;
+  std::string out;
+  std::string hypothesis = "present";
+  int64_t index = 0;
+
+  void AddTo(CLI::App& command);
+  object::ImageKey Key() const;
+};
+
+// Creates `dir` (and its parents); an Error saying why when it cannot.
+void CreateOutputDirectory(const std::string& dir);
 
 void AddConfigCommand(CLI::App& app);
 void AddVolumeCommand(CLI::App& app);

@@ -20,12 +20,7 @@
 namespace stereobs::app {
 namespace {
 
-struct RenderOptions {
-  CommonOptions common;
-  std::string out;
-  std::string hypothesis = "present";
-  int64_t index = 0;
-};
+using RenderOptions = ImageOptions;
 
 nlohmann::json MatrixJson(const Mat4& m) {
   nlohmann::json rows = nlohmann::json::array();
@@ -39,12 +34,8 @@ void RunRender(const RenderOptions& o) {
   const object::ObjectModel model = object::CreateObjectModel(config);
   const render::RenderSetup setup = render::CreateRenderSetup(config, model.extent());
   const display::DisplayModel display = display::CreateDisplayModel(config);
-  const object::ImageKey key{
-      o.hypothesis == "present" ? object::Hypothesis::kPresent : object::Hypothesis::kAbsent,
-      static_cast<uint32_t>(o.index)};
-  std::error_code ec;
-  std::filesystem::create_directories(o.out, ec);
-  if (ec) throw Error("cannot create output directory '" + o.out + "': " + ec.message());
+  const object::ImageKey key = o.Key();
+  CreateOutputDirectory(o.out);
   const std::filesystem::path dir(o.out);
 
   const object::Volume volume = model.Generate(key);
@@ -170,12 +161,7 @@ void AddRenderCommand(CLI::App& app) {
       app.add_subcommand("render",
                          "Generate one volume and render its stereo pair (PNG, NPY, side by side, "
                          "anaglyph) with meta.json");
-  o->common.AddTo(*command);
-  command->add_option("--out", o->out, "Output directory")->required();
-  command->add_option("--class", o->hypothesis, "Signal present (H1) or absent (H2)")
-      ->check(CLI::IsMember({"present", "absent"}));
-  command->add_option("--index", o->index, "Image index within its class")
-      ->check(CLI::Range(int64_t{0}, int64_t{4294967295}));
+  o->AddTo(*command);
   command->final_callback([o] { RunRender(*o); });
 }
 

@@ -187,9 +187,8 @@ void RunStudy(const RunOptions& o) {
     throw Error("'" + o.out +
                 "' already holds a study (results.json); choose another --out or "
                 "pass --force to replace it");
+  CreateOutputDirectory(o.out);
   std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw Error("cannot create output directory '" + o.out + "': " + ec.message());
   std::filesystem::remove(dir / "results.json", ec);
   std::filesystem::remove_all(dir / "points", ec);
   // The outputs are small (statistics, covariance images, example pairs): ask for 64 MiB per

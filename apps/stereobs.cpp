@@ -1,5 +1,6 @@
 // stereobs: a computational stereo observer for stereoscopic displays of 3D medical images.
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 #include "commands.h"
@@ -20,6 +21,26 @@ void CommonOptions::AddTo(CLI::App& command) {
 }
 
 Config CommonOptions::Load() const { return study::LoadConfig(config_path, sets); }
+
+void ImageOptions::AddTo(CLI::App& command) {
+  common.AddTo(command);
+  command.add_option("--out", out, "Output directory")->required();
+  command.add_option("--class", hypothesis, "Signal present (H1) or absent (H2)")
+      ->check(CLI::IsMember({"present", "absent"}));
+  command.add_option("--index", index, "Image index within its class")
+      ->check(CLI::Range(int64_t{0}, int64_t{4294967295}));
+}
+
+object::ImageKey ImageOptions::Key() const {
+  return {hypothesis == "present" ? object::Hypothesis::kPresent : object::Hypothesis::kAbsent,
+          static_cast<uint32_t>(index)};
+}
+
+void CreateOutputDirectory(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw Error("cannot create output directory '" + dir + "': " + ec.message());
+}
 
 }  // namespace stereobs::app
 

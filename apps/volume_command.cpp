@@ -15,24 +15,15 @@
 namespace stereobs::app {
 namespace {
 
-struct VolumeOptions {
-  CommonOptions common;
-  std::string out;
-  std::string hypothesis = "present";
-  int64_t index = 0;
-};
+using VolumeOptions = ImageOptions;
 
 void RunVolume(const VolumeOptions& o) {
   const Config config = o.common.Load();
   ThreadLimit threads(o.common.threads);
   const object::ObjectModel model = object::CreateObjectModel(config);
-  const object::ImageKey key{
-      o.hypothesis == "present" ? object::Hypothesis::kPresent : object::Hypothesis::kAbsent,
-      static_cast<uint32_t>(o.index)};
+  const object::ImageKey key = o.Key();
 
-  std::error_code ec;
-  std::filesystem::create_directories(o.out, ec);
-  if (ec) throw Error("cannot create output directory '" + o.out + "': " + ec.message());
+  CreateOutputDirectory(o.out);
 
   const auto start = std::chrono::steady_clock::now();
   ProgressReporter progress(model.extent().nz, "volume");
@@ -89,12 +80,7 @@ void AddVolumeCommand(CLI::App& app) {
   auto o = std::make_shared<VolumeOptions>();
   CLI::App* command = app.add_subcommand(
       "volume", "Generate one volume g and write it as NIfTI, NPY and JSON with its statistics");
-  o->common.AddTo(*command);
-  command->add_option("--out", o->out, "Output directory")->required();
-  command->add_option("--class", o->hypothesis, "Signal present (H1) or absent (H2)")
-      ->check(CLI::IsMember({"present", "absent"}));
-  command->add_option("--index", o->index, "Image index within its class")
-      ->check(CLI::Range(int64_t{0}, int64_t{4294967295}));
+  o->AddTo(*command);
   command->final_callback([o] { RunVolume(*o); });
 }
 
