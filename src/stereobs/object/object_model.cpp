@@ -37,6 +37,53 @@ Volume ObjectModel::Generate(const ImageKey& key, ProgressReporter* progress) co
   return GenerateReference(key, progress);
 }
 
+namespace {
+
+template <typename T>
+Grid3<T> Crop(const Grid3<T>& g, const VoxelBox& b) {
+  Grid3<T> out(Extent3{b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]});
+  for (int64_t k = b.lo[2]; k < b.hi[2]; ++k)
+    for (int64_t j = b.lo[1]; j < b.hi[1]; ++j)
+      std::copy(&g(b.lo[0], j, k), &g(b.lo[0], j, k) + (b.hi[0] - b.lo[0]),
+                &out(0, j - b.lo[1], k - b.lo[2]));
+  return out;
+}
+
+}  // namespace
+
+Volume ObjectModel::GenerateRegion(const ImageKey& key, const VoxelBox& box) const {
+  STEREOBS_CHECK(!box.empty());
+  for (int a = 0; a < 3; ++a)
+    STEREOBS_CHECK(box.lo[a] >= 0 && box.hi[a] <= (a == 0   ? extent_.nx
+                                                   : a == 1 ? extent_.ny
+                                                            : extent_.nz));
+  if (!UsesGrayFastPath())
+    return std::visit([&](const auto& g) -> Volume { return Crop(g, box); }, Generate(key));
+  const auto& white = static_cast<const WhiteNoise&>(*background_);
+  const RandomStream stream = white.StreamFor(key);
+  const bool with_signal = signal_ && key.hypothesis == Hypothesis::kPresent;
+  const int64_t w = box.hi[0] - box.lo[0], h = box.hi[1] - box.lo[1];
+  Grid3<uint8_t> out(Extent3{w, h, box.hi[2] - box.lo[2]});
+  ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
+    std::vector<uint32_t> words(static_cast<size_t>(4 * (w / 4 + 2)));
+    for (int64_t j = box.lo[1]; j < box.hi[1]; ++j) {
+      // Voxel (i, j, k) takes word i + nx (j + ny k) of the stream, as in the whole volume.
+      const uint64_t first = static_cast<uint64_t>(box.lo[0] + extent_.nx * (j + extent_.ny * k));
+      const uint64_t block0 = first / 4, block1 = (first + static_cast<uint64_t>(w) + 3) / 4;
+      stream.Words(block0, static_cast<size_t>(block1 - block0), words.data());
+      uint8_t* row = &out(0, j - box.lo[1], k - box.lo[2]);
+      for (int64_t i = 0; i < w; ++i) {
+        const uint32_t word =
+            words[static_cast<size_t>(first - 4 * block0) + static_cast<size_t>(i)];
+        const int64_t gi = box.lo[0] + i;
+        const double s = with_signal ? signal_->ValueAt(gi, j, k) : 0.0;
+        row[i] = s == 0.0 ? white.GrayFromWord(word) : QuantizeGray(white.ValueFromWord(word) + s);
+      }
+    }
+  });
+  return out;
+}
+
 Grid3<uint8_t> ObjectModel::GenerateWhiteGray(const ImageKey& key,
                                               ProgressReporter* progress) const {
   const auto& white = static_cast<const WhiteNoise&>(*background_);

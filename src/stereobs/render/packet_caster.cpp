@@ -29,18 +29,26 @@ void CompositePackets(const PacketVolume& volume, const VoxelRay* rays, size_t c
   const auto threshold = hn::Set(df, termination);
   const auto sy = hn::Set(di, volume.sy), sz = hn::Set(di, volume.sz);
   const auto syz = hn::Set(di, volume.sy + volume.sz);
+  const auto shift = hn::Set(di, volume.shift);
 
   for (size_t first = 0; first < count; first += lanes) {
     const size_t k = std::min(lanes, count - first);
     alignas(64) float u0[kMaxLanes] = {}, v0[kMaxLanes] = {}, w0[kMaxLanes] = {};
     alignas(64) float du[kMaxLanes] = {}, dv[kMaxLanes] = {}, dw[kMaxLanes] = {};
     alignas(64) int32_t samples_in[kMaxLanes];
+    // Lanes without samples (rays that miss, or no ray) still read memory: give them the first
+    // sample of a ray that has some, so that every read stays inside the (region's) volume.
+    const VoxelRay* valid = nullptr;
+    for (size_t l = 0; l < k && !valid; ++l)
+      if (rays[first + l].n > 0) valid = &rays[first + l];
+    if (!valid) {
+      for (size_t l = 0; l < k; ++l) out[first + l] = 0, taken[first + l] = 0;
+      continue;
+    }
     for (size_t l = 0; l < lanes; ++l) {
-      samples_in[l] = 0;
-      if (l >= k) continue;
-      const VoxelRay& r = rays[first + l];
+      const VoxelRay& r = l < k && rays[first + l].n > 0 ? rays[first + l] : *valid;
       u0[l] = r.u, v0[l] = r.v, w0[l] = r.w, du[l] = r.du, dv[l] = r.dv, dw[l] = r.dw;
-      samples_in[l] = static_cast<int32_t>(r.n);
+      samples_in[l] = l < k ? static_cast<int32_t>(rays[first + l].n) : 0;
     }
     const auto U0 = hn::Load(df, u0), V0 = hn::Load(df, v0), W0 = hn::Load(df, w0);
     const auto DU = hn::Load(df, du), DV = hn::Load(df, dv), DW = hn::Load(df, dw);
@@ -66,7 +74,7 @@ void CompositePackets(const PacketVolume& volume, const VoxelRay* rays, size_t c
       const auto ax = hn::Sub(u, hn::ConvertTo(df, i));
       const auto ay = hn::Sub(v, hn::ConvertTo(df, j));
       const auto az = hn::Sub(w, hn::ConvertTo(df, kk));
-      const auto offset = hn::Add(i, hn::Add(hn::Mul(sy, j), hn::Mul(sz, kk)));
+      const auto offset = hn::Add(shift, hn::Add(i, hn::Add(hn::Mul(sy, j), hn::Mul(sz, kk))));
       // Four 4-byte reads per lane give the eight corners: bytes 0 and 1 of each are the
       // voxels at x and x + 1.
       const auto g00 = hn::GatherOffset(di, base, offset);

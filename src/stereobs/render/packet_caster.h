@@ -18,6 +18,7 @@ namespace stereobs::render {
 struct PacketVolume {
   const uint8_t* origin;  // voxel (0, 0, 0) of a padded volume (volume_sampler.h)
   int32_t sy, sz;         // strides of the padded volume, in voxels
+  int32_t shift = 0;      // added to every voxel offset (VolumeSampler::shift)
 };
 
 // Composites `count` rays; writes out[r] and taken[r] (samples taken) for each.

@@ -176,7 +176,7 @@ Image<float> RayCaster::Render(const PaddedVolume& volume, const Camera& camera,
   const int64_t tiles_x = (window.width + kTile - 1) / kTile;
   const int64_t tiles = tiles_x * ((window.height + kTile - 1) / kTile);
   std::vector<RenderCounters> tile_counters(static_cast<size_t>(tiles));
-  const Extent3 extent = std::visit([](const auto& g) { return g.extent; }, volume);
+  const Extent3 extent = std::visit([](const auto& g) { return g.volume_extent; }, volume);
   std::visit(
       [&](const auto& grid) {
         const VolumeSampler reader(grid);
@@ -205,7 +205,8 @@ Image<float> RayCaster::Render(const PaddedVolume& volume, const Camera& camera,
             if constexpr (std::is_same_v<Voxel, uint8_t>) {
               if (packets) {
                 const PacketVolume pv{reader.origin, static_cast<int32_t>(reader.sy),
-                                      static_cast<int32_t>(reader.sz)};
+                                      static_cast<int32_t>(reader.sz),
+                                      static_cast<int32_t>(reader.shift)};
                 float colors[kTile];
                 int64_t taken[kTile];
                 CompositePackets(pv, rays, count, paper->alpha0(),
@@ -231,6 +232,42 @@ Image<float> RayCaster::Render(const PaddedVolume& volume, const Camera& camera,
   if (counters)
     for (const RenderCounters& c : tile_counters) *counters += c;
   return image;
+}
+
+object::VoxelBox RayCaster::Footprint(const StereoRig& rig, const PixelWindow& window,
+                                      const Extent3& e) const {
+  const RigParams& p = rig.params();
+  std::array<float, 3> lo{1e30f, 1e30f, 1e30f}, hi{-1e30f, -1e30f, -1e30f};
+  const int64_t d = p.method == StereoMethod::kParallelTrim ? std::llround(rig.Delta()) : 0;
+  for (const Eye eye : {Eye::kLeft, Eye::kRight}) {
+    const Camera camera =
+        p.method == StereoMethod::kOffAxis ? rig.OffAxisEye(eye) : rig.ParallelEye(eye);
+    const int64_t x0 = window.x0 + (eye == Eye::kLeft ? d : 0);
+    for (int64_t y = window.y0; y < window.y0 + window.height; ++y)
+      for (int64_t x = x0; x < x0 + window.width; ++x) {
+        const VoxelRay r =
+            ToVoxelRay(camera.PixelRay(static_cast<double>(x) + 0.5, static_cast<double>(y) + 0.5),
+                       e, settings_.step);
+        if (r.n == 0) continue;
+        // Samples lie on the segment from the first to the last.
+        const float last = static_cast<float>(r.n - 1);
+        const std::array<float, 3> a{r.u, r.v, r.w},
+            b{r.u + last * r.du, r.v + last * r.dv, r.w + last * r.dw};
+        for (int i = 0; i < 3; ++i) {
+          lo[i] = std::min({lo[i], a[i], b[i]});
+          hi[i] = std::max({hi[i], a[i], b[i]});
+        }
+      }
+  }
+  object::VoxelBox box;
+  const std::array<int64_t, 3> n{e.nx, e.ny, e.nz};
+  for (int i = 0; i < 3; ++i) {
+    if (lo[i] > hi[i]) return {};  // no ray meets the volume
+    // Reads are at floor(u) and floor(u) + 1; one voxel more each way for rounding.
+    box.lo[i] = std::clamp<int64_t>(static_cast<int64_t>(std::floor(lo[i])) - 1, 0, n[i]);
+    box.hi[i] = std::clamp<int64_t>(static_cast<int64_t>(std::floor(hi[i])) + 3, 0, n[i]);
+  }
+  return box;
 }
 
 StereoPair RayCaster::RenderStereo(const object::Volume& volume, const StereoRig& rig,

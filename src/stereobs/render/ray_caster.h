@@ -17,6 +17,7 @@
 #include <string>
 
 #include "stereobs/core/image.h"
+#include "stereobs/object/signal.h"
 #include "stereobs/object/volume.h"
 #include "stereobs/render/camera.h"
 #include "stereobs/render/transfer_function.h"
@@ -81,6 +82,11 @@ class RayCaster {
   // The same pixel window of both eyes' final images (after the trim, for parallel + trim).
   StereoPair RenderStereo(const PaddedVolume& volume, const StereoRig& rig,
                           const PixelWindow& window, RenderCounters* counters = nullptr) const;
+  // The voxels the rays of `window` (both eyes, the rig's method) can read, with a voxel to
+  // spare: a region generated and padded alone (PadRegion) renders those pixels exactly as the
+  // whole volume does.
+  object::VoxelBox Footprint(const StereoRig& rig, const PixelWindow& window,
+                             const Extent3& volume_extent) const;
   // One ray's value.
   float CastRay(const object::Volume& volume, const Ray& ray,
                 RenderCounters* counters = nullptr) const;

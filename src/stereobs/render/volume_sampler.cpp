@@ -11,7 +11,9 @@ template <typename T>
 PaddedGrid<T> PadGrid(const Grid3<T>& g) {
   const Extent3 e = g.extent();
   // Eight elements of slack at the end: the packet caster reads four bytes at a time.
-  PaddedGrid<T> p{e, std::vector<T>(static_cast<size_t>((e.nx + 2) * (e.ny + 2) * (e.nz + 2) + 8))};
+  PaddedGrid<T> p;
+  p.extent = p.volume_extent = e;
+  p.data.resize(static_cast<size_t>((e.nx + 2) * (e.ny + 2) * (e.nz + 2) + 8));
   const int64_t sy = e.nx + 2, sz = sy * (e.ny + 2);
   ParallelFor(0, e.nz + 2, [&](int64_t pk) {
     const int64_t k = std::clamp<int64_t>(pk - 1, 0, e.nz - 1);
@@ -31,6 +33,18 @@ PaddedGrid<T> PadGrid(const Grid3<T>& g) {
 
 PaddedVolume Pad(const object::Volume& volume) {
   return std::visit([](const auto& g) -> PaddedVolume { return PadGrid(g); }, volume);
+}
+
+PaddedVolume PadRegion(const object::Volume& region, std::array<int64_t, 3> offset,
+                       const Extent3& whole) {
+  PaddedVolume padded = Pad(region);
+  std::visit(
+      [&](auto& g) {
+        g.offset = offset;
+        g.volume_extent = whole;
+      },
+      padded);
+  return padded;
 }
 
 }  // namespace stereobs::render

@@ -22,13 +22,22 @@ namespace stereobs::render {
 template <typename T>
 struct PaddedGrid {
   using value_type = T;
-  Extent3 extent;       // of the volume itself
+  Extent3 extent;       // of the voxels held
   std::vector<T> data;  // (nx + 2) (ny + 2) (nz + 2) voxels, x fastest, then 8 of slack
+  // A region of a larger volume: the voxel index of the first voxel held, and the whole
+  // volume's extent (whose box the rays are clipped to).
+  std::array<int64_t, 3> offset{};
+  Extent3 volume_extent;
 };
 
 using PaddedVolume = std::variant<PaddedGrid<uint8_t>, PaddedGrid<float>>;
 
 PaddedVolume Pad(const object::Volume& volume);
+// A region of a larger volume, whose voxel (0, 0, 0) is voxel `offset` of a volume of extent
+// `whole`. Rays may only read voxels of the region (RayCaster::Footprint gives one that holds
+// every voxel a set of rays reads).
+PaddedVolume PadRegion(const object::Volume& region, std::array<int64_t, 3> offset,
+                       const Extent3& whole);
 
 // Gray level to float by table: a load instead of a conversion on the inner loop.
 inline const auto kGrayToFloat = [] {
@@ -39,17 +48,19 @@ inline const auto kGrayToFloat = [] {
 
 template <typename T>
 struct VolumeSampler {
-  const T* origin;  // voxel (0, 0, 0)
+  const T* origin;  // the first voxel held
   int64_t sy, sz;
+  int64_t shift;  // added to i + sy j + sz k: minus the offset of a region
 
   explicit VolumeSampler(const PaddedGrid<T>& g)
       : sy(g.extent.nx + 2), sz((g.extent.nx + 2) * (g.extent.ny + 2)) {
     origin = g.data.data() + 1 + sy + sz;
+    shift = -(g.offset[0] + sy * g.offset[1] + sz * g.offset[2]);
   }
 
-  // Valid for i, j, k in [-1, n]: the padding.
+  // Voxel (i, j, k) of the whole volume; valid within the region and its one-voxel padding.
   float At(int64_t i, int64_t j, int64_t k) const {
-    return static_cast<float>(origin[i + sy * j + sz * k]);
+    return static_cast<float>(origin[shift + i + sy * j + sz * k]);
   }
 
   // Samples lie inside the volume's box (coordinates in [-1/2, n - 1/2]), so coordinates are
@@ -64,7 +75,7 @@ struct VolumeSampler {
     const int i = Floor(u), j = Floor(v), k = Floor(w);
     const float ax = u - static_cast<float>(i), ay = v - static_cast<float>(j),
                 az = w - static_cast<float>(k);
-    const T* p = origin + i + sy * j + sz * k;
+    const T* p = origin + (shift + i + sy * j + sz * k);
     auto f = [](T x) {
       if constexpr (std::is_same_v<T, uint8_t>)
         return kGrayToFloat[x];

@@ -34,7 +34,8 @@ StudyPipeline::StudyPipeline(const Config& c)
       images_per_class_(c.GetInt("study.images_per_class")),
       resubstitution_(c.GetBool("observer.resubstitution")),
       confidence_(c.GetFloat("observer.confidence")),
-      internal_noise_(c.GetFloat("observer.internal_noise")) {
+      internal_noise_(c.GetFloat("observer.internal_noise")),
+      region_only_(c.GetBool("study.region_only")) {
   const object::Signal* signal = model_.signal();
   if (!signal) c.Fail("signal.type", "observers need a signal to detect");
   train_per_class_ = resubstitution_
@@ -94,18 +95,35 @@ StudyPipeline::StudyPipeline(const Config& c)
       c.Fail("observer.volume_roi_size", err.what());
     }
   }
+  region_ = render_.caster.Footprint(render_.rig, window_, e);
+  if (observers_.NeedsVolume()) {
+    const std::array<int64_t, 3> c0{cube_.i0, cube_.j0, cube_.k0};
+    for (int a = 0; a < 3; ++a) {
+      region_.lo[a] = std::min(region_.lo[a], c0[a]);
+      region_.hi[a] = std::max(region_.hi[a], c0[a] + cube_.size);
+    }
+  }
+  if (region_.empty()) region_only_ = false;  // no ray meets the volume: nothing to save
 }
 
 observer::ObserverInputs StudyPipeline::Inputs(const object::ImageKey& key) const {
-  const object::Volume volume = model_.Generate(key);
-  const render::StereoPair rendered =
-      render_.caster.RenderStereo(render::Pad(volume), render_.rig, window_);
+  // Only the voxels the rays and the volume observer read, unless asked for whole volumes:
+  // the same pixels either way (tested).
+  const object::Volume volume =
+      region_only_ ? model_.GenerateRegion(key, region_) : model_.Generate(key);
+  const std::array<int64_t, 3> offset = region_only_ ? region_.lo : std::array<int64_t, 3>{0, 0, 0};
+  const render::StereoPair rendered = render_.caster.RenderStereo(
+      render::PadRegion(volume, offset, model_.extent()), render_.rig, window_);
   const render::StereoPair shown =
       display_.Apply(rendered, key, {window_.x0, window_.y0, render_.rig.params().width});
   observer::ObserverInputs in;
   in.left = observer::ExtractRoi(shown.left, roi_[0], window_.x0, window_.y0);
   in.right = observer::ExtractRoi(shown.right, roi_[1], window_.x0, window_.y0);
-  if (observers_.NeedsVolume()) in.volume = observer::ExtractCube(volume, cube_);
+  if (observers_.NeedsVolume()) {
+    observer::VoxelCube local = cube_;
+    local.i0 -= offset[0], local.j0 -= offset[1], local.k0 -= offset[2];
+    in.volume = observer::ExtractCube(volume, local);
+  }
   return in;
 }
 

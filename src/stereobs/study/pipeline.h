@@ -91,6 +91,8 @@ class StudyPipeline {
   std::array<observer::Roi, 2> roi_;
   render::PixelWindow window_;  // covers both ROIs, in both eyes
   observer::VoxelCube cube_;
+  bool region_only_;
+  object::VoxelBox region_;  // the voxels the observers' rays and cube read
   std::array<double, 2> signal_px_{}, signal_py_{};
 };
 

@@ -19,6 +19,9 @@ const Schema& StudySchema() {
           "Images of each class (signal present, absent); the paper used 3500 (7000 in all)")
         .AtLeast(2)
         .AtMost(100000000);
+    s.Bool("study.region_only", true,
+           "Generate only the voxels the observers' rays can read (the same results, faster); "
+           "false generates every image's whole volume");
     object::AddObjectKeys(s);
     render::AddRenderKeys(s);
     display::AddDisplayKeys(s);
