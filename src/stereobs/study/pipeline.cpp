@@ -5,6 +5,7 @@
 
 #include "stereobs/core/check.h"
 #include "stereobs/core/error.h"
+#include "stereobs/core/parallel.h"
 #include "stereobs/core/random.h"
 #include "stereobs/display/display_config.h"
 #include "stereobs/object/object_config.h"
@@ -144,29 +145,62 @@ StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<boo
   result.signal_pixel_y = signal_py_;
   const size_t n_obs = observers_.size();
   const Eigen::Index roi_pixels = roi_[0].size * roi_[0].size;
-  std::vector<std::array<stats::ClassMoments, 2>> moments;
-  for (size_t o = 0; o < n_obs; ++o)
-    moments.push_back({stats::ClassMoments(observers_.Dimension(o)),
-                       stats::ClassMoments(observers_.Dimension(o))});
-  stats::ClassMoments left_absent(roi_pixels), stereo_absent(2 * roi_pixels),
-      volume_absent(cube_.size * cube_.size * cube_.size);
+  // The moments one group of training images contributes; groups are merged in index order.
+  struct Partial {
+    std::vector<std::array<stats::ClassMoments, 2>> moments;
+    stats::ClassMoments left_absent, stereo_absent, volume_absent;
+  };
+  auto make_partial = [&] {
+    Partial p;
+    for (size_t o = 0; o < n_obs; ++o)
+      p.moments.push_back({stats::ClassMoments(observers_.Dimension(o)),
+                           stats::ClassMoments(observers_.Dimension(o))});
+    p.left_absent = stats::ClassMoments(roi_pixels);
+    p.stereo_absent = stats::ClassMoments(2 * roi_pixels);
+    p.volume_absent = stats::ClassMoments(cube_.size * cube_.size * cube_.size);
+    return p;
+  };
   auto stopped = [&] { return stop && stop->load(); };
+  std::atomic<int64_t> images{0};
 
-  for (int64_t i = 0; i < train_per_class_; ++i) {
-    for (object::Hypothesis h : kClasses) {
-      if (stopped()) return result.complete = false, result;
-      const observer::ObserverInputs in = Inputs({h, static_cast<uint32_t>(i)});
-      for (size_t o = 0; o < n_obs; ++o)
-        moments[o][static_cast<size_t>(h)].Add(observers_.Features(o, in));
-      if (h == object::Hypothesis::kAbsent) {
-        left_absent.Add(in.left);
-        stereo_absent.Add(Concat(in.left, in.right));
-        if (observers_.NeedsVolume()) volume_absent.Add(in.volume);
+  // Images go in fixed groups of kGroup indices, kBatch groups at a time in parallel; each
+  // group accumulates its own moments and the batch is merged group by group in index order.
+  // The grouping does not depend on the thread count, so neither do the results.
+  constexpr int64_t kGroup = 16, kBatch = 8;
+  Partial total = make_partial();
+  const int64_t groups = (train_per_class_ + kGroup - 1) / kGroup;
+  for (int64_t first = 0; first < groups; first += kBatch) {
+    std::vector<Partial> batch;
+    for (int64_t g = first; g < std::min(groups, first + kBatch); ++g)
+      batch.push_back(make_partial());
+    ParallelFor(0, static_cast<int64_t>(batch.size()), [&](int64_t b) {
+      Partial& p = batch[static_cast<size_t>(b)];
+      const int64_t begin = (first + b) * kGroup, end = std::min(train_per_class_, begin + kGroup);
+      for (int64_t i = begin; i < end && !stopped(); ++i) {
+        for (object::Hypothesis h : kClasses) {
+          const observer::ObserverInputs in = Inputs({h, static_cast<uint32_t>(i)});
+          for (size_t o = 0; o < n_obs; ++o)
+            p.moments[o][static_cast<size_t>(h)].Add(observers_.Features(o, in));
+          if (h == object::Hypothesis::kAbsent) {
+            p.left_absent.Add(in.left);
+            p.stereo_absent.Add(Concat(in.left, in.right));
+            if (observers_.NeedsVolume()) p.volume_absent.Add(in.volume);
+          }
+          ++images;
+          if (progress) progress->Add(1);
+        }
       }
-      ++result.images;
-      if (progress) progress->Add(1);
+    });
+    if (stopped()) return result.images = images, result.complete = false, result;
+    for (const Partial& p : batch) {
+      for (size_t o = 0; o < n_obs; ++o)
+        for (size_t h = 0; h < 2; ++h) total.moments[o][h].Merge(p.moments[o][h]);
+      total.left_absent.Merge(p.left_absent);
+      total.stereo_absent.Merge(p.stereo_absent);
+      total.volume_absent.Merge(p.volume_absent);
     }
   }
+  const auto& moments = total.moments;
 
   std::vector<observer::HotellingTemplate> templates;
   std::vector<double> noise_sd(n_obs, 0.0);
@@ -182,23 +216,29 @@ StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<boo
     }
   }
 
-  std::vector<std::array<std::vector<double>, 2>> statistics(n_obs);
+  // Test images in parallel, each writing its own slot.
   const int64_t first_test = resubstitution_ ? 0 : train_per_class_;
-  for (int64_t i = first_test; i < images_per_class_; ++i) {
+  const int64_t n_test = images_per_class_ - first_test;
+  std::vector<std::array<std::vector<double>, 2>> statistics(
+      n_obs, {std::vector<double>(static_cast<size_t>(n_test)),
+              std::vector<double>(static_cast<size_t>(n_test))});
+  ParallelFor(0, n_test, [&](int64_t t) {
+    if (stopped()) return;
     for (object::Hypothesis h : kClasses) {
-      if (stopped()) return result.complete = false, result;
-      const object::ImageKey key{h, static_cast<uint32_t>(i)};
+      const object::ImageKey key{h, static_cast<uint32_t>(first_test + t)};
       const observer::ObserverInputs in = Inputs(key);
       const RandomStream noise{seed_, Stream::kInternalNoise, static_cast<uint32_t>(h), key.index};
       for (size_t o = 0; o < n_obs; ++o) {
-        double t = templates[o].w.dot(observers_.Features(o, in));
-        if (noise_sd[o] > 0) t += noise_sd[o] * noise.NormalAt(o);
-        statistics[o][static_cast<size_t>(h)].push_back(t);
+        double value = templates[o].w.dot(observers_.Features(o, in));
+        if (noise_sd[o] > 0) value += noise_sd[o] * noise.NormalAt(o);
+        statistics[o][static_cast<size_t>(h)][static_cast<size_t>(t)] = value;
       }
-      ++result.images;
+      ++images;
       if (progress) progress->Add(1);
     }
-  }
+  });
+  result.images = images;
+  if (stopped()) return result.complete = false, result;
 
   for (size_t o = 0; o < n_obs; ++o) {
     ObserverResult r;
@@ -218,13 +258,13 @@ StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<boo
   }
 
   Diagnostics& d = result.diagnostics;
-  d.pixel_mean = left_absent.mean().mean();
-  d.left_covariance = left_absent.Covariance();
+  d.pixel_mean = total.left_absent.mean().mean();
+  d.left_covariance = total.left_absent.Covariance();
   d.pixel_variance = d.left_covariance.diagonal().mean();
-  d.stereo_covariance = stereo_absent.Covariance();
+  d.stereo_covariance = total.stereo_absent.Covariance();
   if (observers_.NeedsVolume()) {
-    d.volume_mean = volume_absent.mean().mean();
-    d.volume_variance = volume_absent.Covariance().diagonal().mean();
+    d.volume_mean = total.volume_absent.mean().mean();
+    d.volume_variance = total.volume_absent.Covariance().diagonal().mean();
   }
   return result;
 }
