@@ -33,7 +33,9 @@ uint64_t ObjectModel::PeakBytes() const {
 }
 
 Volume ObjectModel::Generate(const ImageKey& key, ProgressReporter* progress) const {
-  if (UsesGrayFastPath()) return GenerateWhiteGray(key, progress);
+  if (UsesGrayFastPath())
+    return GenerateWhiteGray(key, VoxelBox{{0, 0, 0}, {extent_.nx, extent_.ny, extent_.nz}},
+                             progress);
   return GenerateReference(key, progress);
 }
 
@@ -57,70 +59,40 @@ Volume ObjectModel::GenerateRegion(const ImageKey& key, const VoxelBox& box) con
     STEREOBS_CHECK(box.lo[a] >= 0 && box.hi[a] <= (a == 0   ? extent_.nx
                                                    : a == 1 ? extent_.ny
                                                             : extent_.nz));
-  if (!UsesGrayFastPath())
-    return std::visit([&](const auto& g) -> Volume { return Crop(g, box); }, Generate(key));
-  const auto& white = static_cast<const WhiteNoise&>(*background_);
-  const RandomStream stream = white.StreamFor(key);
-  const bool with_signal = signal_ && key.hypothesis == Hypothesis::kPresent;
-  const int64_t w = box.hi[0] - box.lo[0], h = box.hi[1] - box.lo[1];
-  Grid3<uint8_t> out(Extent3{w, h, box.hi[2] - box.lo[2]});
-  ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
-    std::vector<uint32_t> words(static_cast<size_t>(4 * (w / 4 + 2)));
-    for (int64_t j = box.lo[1]; j < box.hi[1]; ++j) {
-      // Voxel (i, j, k) takes word i + nx (j + ny k) of the stream, as in the whole volume.
-      const uint64_t first = static_cast<uint64_t>(box.lo[0] + extent_.nx * (j + extent_.ny * k));
-      const uint64_t block0 = first / 4, block1 = (first + static_cast<uint64_t>(w) + 3) / 4;
-      stream.Words(block0, static_cast<size_t>(block1 - block0), words.data());
-      uint8_t* row = &out(0, j - box.lo[1], k - box.lo[2]);
-      for (int64_t i = 0; i < w; ++i) {
-        const uint32_t word =
-            words[static_cast<size_t>(first - 4 * block0) + static_cast<size_t>(i)];
-        const int64_t gi = box.lo[0] + i;
-        const double s = with_signal ? signal_->ValueAt(gi, j, k) : 0.0;
-        row[i] = s == 0.0 ? white.GrayFromWord(word) : QuantizeGray(white.ValueFromWord(word) + s);
-      }
-    }
-  });
-  return out;
+  if (UsesGrayFastPath()) return GenerateWhiteGray(key, box, nullptr);
+  return std::visit([&](const auto& g) -> Volume { return Crop(g, box); }, Generate(key));
 }
 
-Grid3<uint8_t> ObjectModel::GenerateWhiteGray(const ImageKey& key,
+Grid3<uint8_t> ObjectModel::GenerateWhiteGray(const ImageKey& key, const VoxelBox& box,
                                               ProgressReporter* progress) const {
   const auto& white = static_cast<const WhiteNoise&>(*background_);
   const RandomStream stream = white.StreamFor(key);
   const bool with_signal = signal_ && key.hypothesis == Hypothesis::kPresent;
   const VoxelBox support = with_signal ? signal_->Support(extent_) : VoxelBox{};
-  Grid3<uint8_t> out(extent_);
-  const int64_t nx = extent_.nx, ny = extent_.ny, per_slice = nx * ny;
-  ParallelFor(0, extent_.nz, [&](int64_t k) {
-    uint8_t* slice = out.Slice(k);
-    const uint64_t first = static_cast<uint64_t>(k * per_slice);
-    int64_t n = 0;
-    for (; (first + static_cast<uint64_t>(n)) % 4 != 0 && n < per_slice; ++n)
-      slice[n] = white.GrayFromWord(stream.WordAt(first + static_cast<uint64_t>(n)));
-    // Whole Philox blocks, a chunk at a time (small enough to stay in L1).
-    constexpr int64_t kChunkBlocks = 256;
-    uint32_t words[4 * kChunkBlocks];
-    while (n + 4 <= per_slice) {
-      const int64_t blocks = std::min<int64_t>(kChunkBlocks, (per_slice - n) / 4);
-      stream.Words((first + static_cast<uint64_t>(n)) / 4, static_cast<size_t>(blocks), words);
-      for (int64_t w = 0; w < 4 * blocks; ++w) slice[n + w] = white.GrayFromWord(words[w]);
-      n += 4 * blocks;
-    }
-    for (; n < per_slice; ++n)
-      slice[n] = white.GrayFromWord(stream.WordAt(first + static_cast<uint64_t>(n)));
-    if (progress) progress->Add(1);
-    if (!with_signal || k < support.lo[2] || k >= support.hi[2]) return;
-    // Inside the signal's support the gray level is quantize(b + s), from the same word.
-    for (int64_t j = support.lo[1]; j < support.hi[1]; ++j) {
-      for (int64_t i = support.lo[0]; i < support.hi[0]; ++i) {
-        const double s = signal_->ValueAt(i, j, k);
-        if (s == 0.0) continue;
-        const int64_t m = i + nx * j;
-        const double b = white.ValueFromWord(stream.WordAt(first + static_cast<uint64_t>(m)));
-        slice[m] = QuantizeGray(b + s);
+  const int64_t w = box.hi[0] - box.lo[0], h = box.hi[1] - box.lo[1];
+  Grid3<uint8_t> out(Extent3{w, h, box.hi[2] - box.lo[2]});
+  // Signal voxels of a row: the support's columns within the box.
+  const int64_t s0 = std::max(box.lo[0], support.lo[0]), s1 = std::min(box.hi[0], support.hi[0]);
+  ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
+    std::vector<uint32_t> words(static_cast<size_t>(4 * (w / 4 + 2)));
+    for (int64_t j = box.lo[1]; j < box.hi[1]; ++j) {
+      // Voxel (i, j, k) takes word i + nx (j + ny k) of the stream, whatever the box.
+      const uint64_t first = static_cast<uint64_t>(box.lo[0] + extent_.nx * (j + extent_.ny * k));
+      const uint64_t block0 = first / 4, block1 = (first + static_cast<uint64_t>(w) + 3) / 4;
+      stream.Words(block0, static_cast<size_t>(block1 - block0), words.data());
+      const uint32_t* row_words = words.data() + (first - 4 * block0);
+      uint8_t* row = &out(0, j - box.lo[1], k - box.lo[2]);
+      for (int64_t i = 0; i < w; ++i) row[i] = white.GrayFromWord(row_words[i]);
+      if (!with_signal || !support.Contains(s0, j, k) || s1 <= s0) continue;
+      // Inside the signal's support the gray level is quantize(b + s), from the same word.
+      for (int64_t i = s0; i < s1; ++i) {
+        const double sig = signal_->ValueAt(i, j, k);
+        if (sig == 0.0) continue;
+        const int64_t local = i - box.lo[0];
+        row[local] = QuantizeGray(white.ValueFromWord(row_words[local]) + sig);
       }
     }
+    if (progress) progress->Add(1);
   });
   return out;
 }

@@ -42,7 +42,9 @@ class ObjectModel {
 
  private:
   bool UsesGrayFastPath() const;
-  Grid3<uint8_t> GenerateWhiteGray(const ImageKey& key, ProgressReporter* progress) const;
+  // The 8-bit white-noise voxels of `box`, by the exact table (the default case).
+  Grid3<uint8_t> GenerateWhiteGray(const ImageKey& key, const VoxelBox& box,
+                                   ProgressReporter* progress) const;
 
   Extent3 extent_;
   VoxelType voxel_type_;
