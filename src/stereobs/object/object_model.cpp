@@ -73,23 +73,36 @@ Grid3<uint8_t> ObjectModel::GenerateWhiteGray(const ImageKey& key, const VoxelBo
   Grid3<uint8_t> out(Extent3{w, h, box.hi[2] - box.lo[2]});
   // Signal voxels of a row: the support's columns within the box.
   const int64_t s0 = std::max(box.lo[0], support.lo[0]), s1 = std::min(box.hi[0], support.hi[0]);
+  // Rows of full width lie one after another in the stream: one run per slice then.
+  const int64_t rows_per_run = w == extent_.nx ? h : 1, run = w * rows_per_run;
   ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
-    std::vector<uint32_t> words(static_cast<size_t>(4 * (w / 4 + 2)));
-    for (int64_t j = box.lo[1]; j < box.hi[1]; ++j) {
+    // Philox blocks a few at a time, so that the words stay in L1 until they are looked up.
+    constexpr uint64_t kChunkBlocks = 256;
+    uint32_t words[4 * kChunkBlocks];
+    for (int64_t j0 = box.lo[1]; j0 < box.hi[1]; j0 += rows_per_run) {
       // Voxel (i, j, k) takes word i + nx (j + ny k) of the stream, whatever the box.
-      const uint64_t first = static_cast<uint64_t>(box.lo[0] + extent_.nx * (j + extent_.ny * k));
-      const uint64_t block0 = first / 4, block1 = (first + static_cast<uint64_t>(w) + 3) / 4;
-      stream.Words(block0, static_cast<size_t>(block1 - block0), words.data());
-      const uint32_t* row_words = words.data() + (first - 4 * block0);
-      uint8_t* row = &out(0, j - box.lo[1], k - box.lo[2]);
-      for (int64_t i = 0; i < w; ++i) row[i] = white.GrayFromWord(row_words[i]);
-      if (!with_signal || !support.Contains(s0, j, k) || s1 <= s0) continue;
+      const uint64_t first = static_cast<uint64_t>(box.lo[0] + extent_.nx * (j0 + extent_.ny * k));
+      const uint64_t end = first + static_cast<uint64_t>(run);
+      uint8_t* run_out = &out(0, j0 - box.lo[1], k - box.lo[2]);
+      uint8_t* o = run_out;
+      for (uint64_t pos = first; pos < end;) {
+        const uint64_t b0 = pos / 4, b1 = std::min((end + 3) / 4, b0 + kChunkBlocks);
+        stream.Words(b0, static_cast<size_t>(b1 - b0), words);
+        const uint64_t stop = std::min(end, 4 * b1);
+        for (uint64_t p = pos; p < stop; ++p) *o++ = white.GrayFromWord(words[p - 4 * b0]);
+        pos = stop;
+      }
+      if (!with_signal || s1 <= s0) continue;
       // Inside the signal's support the gray level is quantize(b + s), from the same word.
-      for (int64_t i = s0; i < s1; ++i) {
-        const double sig = signal_->ValueAt(i, j, k);
-        if (sig == 0.0) continue;
-        const int64_t local = i - box.lo[0];
-        row[local] = QuantizeGray(white.ValueFromWord(row_words[local]) + sig);
+      for (int64_t j = j0; j < j0 + rows_per_run; ++j) {
+        if (!support.Contains(s0, j, k)) continue;
+        for (int64_t i = s0; i < s1; ++i) {
+          const double sig = signal_->ValueAt(i, j, k);
+          if (sig == 0.0) continue;
+          const uint64_t index = static_cast<uint64_t>(i + extent_.nx * (j + extent_.ny * k));
+          run_out[i - box.lo[0] + w * (j - j0)] =
+              QuantizeGray(white.ValueFromWord(stream.WordAt(index)) + sig);
+        }
       }
     }
     if (progress) progress->Add(1);
