@@ -53,21 +53,4 @@ void WritePngRgb(const std::string& path, int64_t width, int64_t height,
   Write(path, width, height, PNG_COLOR_TYPE_RGB, 3, rgb.data());
 }
 
-PngData ReadPng(const std::string& path) {
-  png_image image{};
-  image.version = PNG_IMAGE_VERSION;
-  if (!png_image_begin_read_from_file(&image, path.c_str()))
-    throw Error("cannot read PNG '" + path + "': " + image.message);
-  const bool gray = (image.format & PNG_FORMAT_FLAG_COLOR) == 0;
-  image.format = gray ? PNG_FORMAT_GRAY : PNG_FORMAT_RGB;
-  PngData out;
-  out.width = image.width;
-  out.height = image.height;
-  out.channels = gray ? 1 : 3;
-  out.pixels.resize(PNG_IMAGE_SIZE(image));
-  if (!png_image_finish_read(&image, nullptr, out.pixels.data(), 0, nullptr))
-    throw Error("cannot read PNG '" + path + "': " + image.message);
-  return out;
-}
-
 }  // namespace stereobs::io

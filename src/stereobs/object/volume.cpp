@@ -17,10 +17,6 @@ Extent3 ExtentOf(const Volume& volume) {
   return std::visit([](const auto& g) { return g.extent(); }, volume);
 }
 
-VoxelType VoxelTypeOf(const Volume& volume) {
-  return std::holds_alternative<Grid3<uint8_t>>(volume) ? VoxelType::kUint8 : VoxelType::kFloat32;
-}
-
 std::string_view VoxelTypeName(VoxelType type) {
   return type == VoxelType::kUint8 ? "uint8" : "float32";
 }

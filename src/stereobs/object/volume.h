@@ -15,7 +15,6 @@ enum class VoxelType { kUint8, kFloat32 };
 using Volume = std::variant<Grid3<uint8_t>, Grid3<float>>;
 
 Extent3 ExtentOf(const Volume& volume);
-VoxelType VoxelTypeOf(const Volume& volume);
 std::string_view VoxelTypeName(VoxelType type);  // "uint8", "float32"
 
 // The gray level a real value becomes: clipped to [0, 255], then rounded to nearest with halves

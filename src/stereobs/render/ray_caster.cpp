@@ -136,25 +136,6 @@ RayCaster::RayCaster(RenderSettings settings, std::shared_ptr<const TransferFunc
   STEREOBS_CHECK(settings_.termination >= 0 && settings_.termination < 1);
 }
 
-float RayCaster::CastRay(const object::Volume& volume, const Ray& ray,
-                         RenderCounters* counters) const {
-  RenderCounters local;
-  const VoxelRay vr = ToVoxelRay(ray, object::ExtentOf(volume), settings_.step);
-  local.rays = 1;
-  local.rays_hit = vr.n > 0;
-  const PaddedVolume padded = Pad(volume);
-  const float value = std::visit(
-      [&](const auto& grid) {
-        const VolumeSampler reader(grid);
-        if (const auto* paper = dynamic_cast<const PaperTransfer*>(transfer_.get()))
-          return MarchDispatch(reader, vr, *paper, settings_, local);
-        return MarchDispatch(reader, vr, *transfer_, settings_, local);
-      },
-      padded);
-  if (counters) *counters += local;
-  return value;
-}
-
 Image<float> RayCaster::Render(const object::Volume& volume, const Camera& camera,
                                RenderCounters* counters) const {
   return Render(Pad(volume), camera, {0, 0, camera.width(), camera.height()}, counters);

@@ -87,9 +87,6 @@ class RayCaster {
   // whole volume does.
   object::VoxelBox Footprint(const StereoRig& rig, const PixelWindow& window,
                              const Extent3& volume_extent) const;
-  // One ray's value.
-  float CastRay(const object::Volume& volume, const Ray& ray,
-                RenderCounters* counters = nullptr) const;
 
   const RenderSettings& settings() const { return settings_; }
   const TransferFunction& transfer() const { return *transfer_; }
