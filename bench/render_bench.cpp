@@ -16,17 +16,22 @@ namespace {
 
 using namespace stereobs;
 
-void RenderDefaultStereoPair(benchmark::State& state, int threads, bool simd = true) {
+void RenderDefaultStereoPair(benchmark::State& state, int threads, bool simd = true,
+                             bool prepared = false) {
   ThreadLimit limit(threads);
   const Config config =
       study::LoadConfig(std::nullopt, {std::string("render.simd=") + (simd ? "true" : "false")});
   const object::ObjectModel model = object::CreateObjectModel(config);
   const render::RenderSetup setup = render::CreateRenderSetup(config, model.extent());
   const object::Volume volume = model.Generate({object::Hypothesis::kPresent, 0});
+  const render::PaddedVolume padded = render::Pad(volume, simd);
+  const render::PixelWindow frame{0, 0, setup.rig.params().width, setup.rig.params().height};
   int64_t samples = 0;
   for (auto _ : state) {
     render::RenderCounters counters;
-    render::StereoPair pair = setup.caster.RenderStereo(volume, setup.rig, &counters);
+    render::StereoPair pair = prepared
+                                  ? setup.caster.RenderStereo(padded, setup.rig, frame, &counters)
+                                  : setup.caster.RenderStereo(volume, setup.rig, &counters);
     benchmark::DoNotOptimize(pair.left.data());
     samples += counters.samples;
   }
@@ -49,6 +54,22 @@ void BM_RenderDefaultStereoPairTwoThreads(benchmark::State& state) {
   RenderDefaultStereoPair(state, 2);
 }
 BENCHMARK(BM_RenderDefaultStereoPairTwoThreads)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The same from a volume padded (and laid out for the packets) once, as for several views.
+void BM_RenderPreparedStereoPair(benchmark::State& state) {
+  RenderDefaultStereoPair(state, 1, true, true);
+}
+BENCHMARK(BM_RenderPreparedStereoPair)->Unit(benchmark::kMillisecond);
+
+void BM_RenderPreparedStereoPairScalar(benchmark::State& state) {
+  RenderDefaultStereoPair(state, 1, false, true);
+}
+BENCHMARK(BM_RenderPreparedStereoPairScalar)->Unit(benchmark::kMillisecond);
+
+void BM_RenderPreparedStereoPairTwoThreads(benchmark::State& state) {
+  RenderDefaultStereoPair(state, 2, true, true);
+}
+BENCHMARK(BM_RenderPreparedStereoPairTwoThreads)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

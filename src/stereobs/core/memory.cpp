@@ -1,10 +1,33 @@
 #include "stereobs/core/memory.h"
 
+#include <sys/mman.h>
+
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
 namespace stereobs {
+
+namespace {
+constexpr size_t kHugePage = size_t{2} << 20;
+}
+
+void* AllocateLarge(size_t bytes) {
+  if (bytes < kHugePage) return ::operator new(bytes);
+  const size_t rounded = (bytes + kHugePage - 1) / kHugePage * kHugePage;
+  void* p = std::aligned_alloc(kHugePage, rounded);
+  if (p == nullptr) throw std::bad_alloc();
+  madvise(p, rounded, MADV_HUGEPAGE);  // a hint: without huge pages, ordinary ones
+  return p;
+}
+
+void FreeLarge(void* p, size_t bytes) noexcept {
+  if (bytes < kHugePage)
+    ::operator delete(p);
+  else
+    std::free(p);
+}
 
 uint64_t AvailableMemoryBytes() {
   std::ifstream in("/proc/meminfo");

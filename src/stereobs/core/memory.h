@@ -1,8 +1,12 @@
 // How much memory the machine can give us, to refuse a volume that cannot fit before trying.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <new>
 #include <string>
+#include <type_traits>
+#include <utility>
 
 namespace stereobs {
 
@@ -11,5 +15,34 @@ uint64_t AvailableMemoryBytes();
 
 // "1.5 GiB", "300.0 MiB".
 std::string FormatBytes(uint64_t bytes);
+
+// Memory for large arrays read at random (volumes the renderer samples): blocks of 2 MiB and
+// more are aligned to 2 MiB and offered to the kernel as huge pages, which spares the address
+// translation misses of reads spread over tens of megabytes. Elements are default-initialized
+// (not zeroed) on resize: every user writes all it reads.
+void* AllocateLarge(size_t bytes);
+void FreeLarge(void* p, size_t bytes) noexcept;
+
+template <typename T>
+struct LargeAllocator {
+  using value_type = T;
+  LargeAllocator() = default;
+  template <typename U>
+  LargeAllocator(const LargeAllocator<U>&) noexcept {}
+  T* allocate(size_t n) { return static_cast<T*>(AllocateLarge(n * sizeof(T))); }
+  void deallocate(T* p, size_t n) noexcept { FreeLarge(p, n * sizeof(T)); }
+  template <typename U>
+  void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <typename U, typename... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+  template <typename U>
+  bool operator==(const LargeAllocator<U>&) const noexcept {
+    return true;
+  }
+};
 
 }  // namespace stereobs

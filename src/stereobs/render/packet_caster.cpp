@@ -3,9 +3,13 @@
 #define HWY_TARGET_INCLUDE "stereobs/render/packet_caster.cpp"
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
 
+#include <hwy/cache_control.h>
 #include <hwy/highway.h>
 
 #include <algorithm>
+#include <type_traits>
+
+#include "stereobs/core/parallel.h"
 
 #include "stereobs/render/packet_caster.h"
 
@@ -14,27 +18,63 @@ namespace stereobs::render {
 namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
+// Corner words [begin, end) of an 8-bit padded volume (CornerWords in packet_caster.h): word p
+// holds the bytes of voxels p, p + sz, p + sy and p + sy + sz, in that order.
+void BuildCornerWords(const uint8_t* data, size_t begin, size_t end, int64_t sy, int64_t sz,
+                      uint32_t* words) {
+  const hn::ScalableTag<uint8_t> d8;
+  const size_t lanes = hn::Lanes(d8);
+  const size_t y = static_cast<size_t>(sy), z = static_cast<size_t>(sz);
+  uint8_t* out = reinterpret_cast<uint8_t*>(words);
+  size_t p = begin;
+  for (; p + lanes <= end; p += lanes) {
+    hn::StoreInterleaved4(hn::LoadU(d8, data + p), hn::LoadU(d8, data + p + z),
+                          hn::LoadU(d8, data + p + y), hn::LoadU(d8, data + p + y + z), d8,
+                          out + 4 * p);
+  }
+  for (; p < end; ++p) {
+    out[4 * p] = data[p];
+    out[4 * p + 1] = data[p + z];
+    out[4 * p + 2] = data[p + y];
+    out[4 * p + 3] = data[p + y + z];
+  }
+}
+
 void CompositePackets(const PacketVolume& volume, const VoxelRay* rays, size_t count, float alpha0,
                       float termination, float* out, int64_t* taken) {
   const hn::ScalableTag<float> df;
   const hn::RebindToSigned<decltype(df)> di;
+  const hn::RebindToUnsigned<decltype(df)> du;
+#if HWY_TARGET != HWY_SCALAR
+  const hn::Half<decltype(di)> dh;                  // half the offsets...
+  const hn::Repartition<int64_t, decltype(di)> dl;  // ...widened to 64 bits
+  const hn::Repartition<uint64_t, decltype(di)> dq;
+  const uint64_t* base = reinterpret_cast<const uint64_t*>(volume.words);
+#endif
   constexpr size_t kMaxLanes = HWY_MAX_BYTES / sizeof(float);
   const size_t lanes = hn::Lanes(df);
-  const int32_t* base = reinterpret_cast<const int32_t*>(volume.origin);
   const auto one = hn::Set(df, 1.0f);
   const auto one_i = hn::Set(di, 1);
-  const auto byte = hn::Set(di, 0xFF);
+  const auto byte = hn::Set(du, 0xFF);
   const auto inv255 = hn::Set(df, 1.0f / 255.0f);
   const auto a0 = hn::Set(df, alpha0);
   const auto threshold = hn::Set(df, termination);
   const auto sy = hn::Set(di, volume.sy), sz = hn::Set(di, volume.sz);
-  const auto syz = hn::Set(di, volume.sy + volume.sz);
   const auto shift = hn::Set(di, volume.shift);
+  constexpr int32_t kAhead = 16;  // steps: four voxels at the default step
+  const auto ahead = hn::Set(di, kAhead);
+  alignas(64) int32_t next[kMaxLanes];
+  // The word of the cell whose first corner is voxel (i, j, k) = (fu, fv, fw).
+  auto word_offset = [&](auto fu, auto fv, auto fw) {
+    return hn::Add(shift,
+                   hn::Add(hn::ConvertTo(di, fu), hn::Add(hn::Mul(sy, hn::ConvertTo(di, fv)),
+                                                          hn::Mul(sz, hn::ConvertTo(di, fw)))));
+  };
 
   for (size_t first = 0; first < count; first += lanes) {
     const size_t k = std::min(lanes, count - first);
     alignas(64) float u0[kMaxLanes] = {}, v0[kMaxLanes] = {}, w0[kMaxLanes] = {};
-    alignas(64) float du[kMaxLanes] = {}, dv[kMaxLanes] = {}, dw[kMaxLanes] = {};
+    alignas(64) float du0[kMaxLanes] = {}, dv0[kMaxLanes] = {}, dw0[kMaxLanes] = {};
     alignas(64) int32_t samples_in[kMaxLanes];
     // Lanes without samples (rays that miss, or no ray) still read memory: give them the first
     // sample of a ray that has some, so that every read stays inside the (region's) volume.
@@ -47,11 +87,11 @@ void CompositePackets(const PacketVolume& volume, const VoxelRay* rays, size_t c
     }
     for (size_t l = 0; l < lanes; ++l) {
       const VoxelRay& r = l < k && rays[first + l].n > 0 ? rays[first + l] : *valid;
-      u0[l] = r.u, v0[l] = r.v, w0[l] = r.w, du[l] = r.du, dv[l] = r.dv, dw[l] = r.dw;
+      u0[l] = r.u, v0[l] = r.v, w0[l] = r.w, du0[l] = r.du, dv0[l] = r.dv, dw0[l] = r.dw;
       samples_in[l] = l < k ? static_cast<int32_t>(rays[first + l].n) : 0;
     }
     const auto U0 = hn::Load(df, u0), V0 = hn::Load(df, v0), W0 = hn::Load(df, w0);
-    const auto DU = hn::Load(df, du), DV = hn::Load(df, dv), DW = hn::Load(df, dw);
+    const auto DU = hn::Load(df, du0), DV = hn::Load(df, dv0), DW = hn::Load(df, dw0);
     const auto n = hn::Load(di, samples_in);
     const auto clamp_m = hn::Max(hn::Sub(n, one_i), hn::Zero(di));
     auto color = hn::Zero(df), transmittance = one;
@@ -67,31 +107,60 @@ void CompositePackets(const PacketVolume& volume, const VoxelRay* rays, size_t c
       const auto u = hn::Add(U0, hn::Mul(fm, DU));
       const auto v = hn::Add(V0, hn::Mul(fm, DV));
       const auto w = hn::Add(W0, hn::Mul(fm, DW));
-      // floor(x) = int(x + 1) - 1 for x > -1, as VolumeSampler::Floor.
-      const auto i = hn::Sub(hn::ConvertTo(di, hn::Add(u, one)), one_i);
-      const auto j = hn::Sub(hn::ConvertTo(di, hn::Add(v, one)), one_i);
-      const auto kk = hn::Sub(hn::ConvertTo(di, hn::Add(w, one)), one_i);
-      const auto ax = hn::Sub(u, hn::ConvertTo(df, i));
-      const auto ay = hn::Sub(v, hn::ConvertTo(df, j));
-      const auto az = hn::Sub(w, hn::ConvertTo(df, kk));
-      const auto offset = hn::Add(shift, hn::Add(i, hn::Add(hn::Mul(sy, j), hn::Mul(sz, kk))));
-      // Four 4-byte reads per lane give the eight corners: bytes 0 and 1 of each are the
-      // voxels at x and x + 1.
-      const auto g00 = hn::GatherOffset(di, base, offset);
-      const auto g10 = hn::GatherOffset(di, base, hn::Add(offset, sy));
-      const auto g01 = hn::GatherOffset(di, base, hn::Add(offset, sz));
-      const auto g11 = hn::GatherOffset(di, base, hn::Add(offset, syz));
-      auto lo = [&](decltype(g00) g) { return hn::ConvertTo(df, hn::And(g, byte)); };
-      auto hi = [&](decltype(g00) g) {
-        return hn::ConvertTo(df, hn::And(hn::ShiftRight<8>(g), byte));
+      const auto fu = hn::Floor(u), fv = hn::Floor(v), fw = hn::Floor(w);
+      const auto ax = hn::Sub(u, fu), ay = hn::Sub(v, fv), az = hn::Sub(w, fw);
+      // In bytes, for the reads below.
+      const auto bytes = hn::ShiftLeft<2>(word_offset(fu, fv, fw));
+      // The reads scatter over the volume along the rays, where the processor cannot guess the
+      // next ones: every fourth step, ask for the cache lines of the cells kAhead steps on
+      // (a few lanes suffice: neighbouring rays share lines).
+      if ((m & 3) == 0) {
+        const auto fa = hn::ConvertTo(df, hn::Min(hn::Add(M, ahead), clamp_m));
+        hn::Store(word_offset(hn::Floor(hn::Add(U0, hn::Mul(fa, DU))),
+                              hn::Floor(hn::Add(V0, hn::Mul(fa, DV))),
+                              hn::Floor(hn::Add(W0, hn::Mul(fa, DW)))),
+                  di, next);
+        for (size_t l = 0; l < lanes; l += 4) hwy::Prefetch(volume.words + next[l]);
+        hwy::Prefetch(volume.words + next[lanes - 1] + 2);
+      }
+      // One 8-byte read per lane at the cell's word gives its eight corners: the low four bytes
+      // at x, the high four at x + 1.
+#if HWY_TARGET == HWY_SCALAR
+      const auto x0 = hn::GatherOffset(du, volume.words, bytes);
+      const auto x1 = hn::GatherOffset(du, volume.words, hn::Add(bytes, hn::Set(di, 4)));
+#else
+#if HWY_ARCH_X86 && HWY_TARGET <= HWY_AVX3
+      // AVX-512 reads 64-bit lanes at 32-bit offsets directly.
+      const hn::Vec512<uint64_t> lower{
+          _mm512_i32gather_epi64(hn::LowerHalf(dh, bytes).raw, base, 1)};
+      const hn::Vec512<uint64_t> upper{
+          _mm512_i32gather_epi64(hn::UpperHalf(dh, bytes).raw, base, 1)};
+#else
+      const auto lower = hn::GatherOffset(dq, base, hn::PromoteTo(dl, hn::LowerHalf(dh, bytes)));
+      const auto upper = hn::GatherOffset(dq, base, hn::PromoteTo(dl, hn::UpperHalf(dh, bytes)));
+#endif
+      const auto x0 = hn::ConcatEven(du, hn::BitCast(du, upper), hn::BitCast(du, lower));
+      const auto x1 = hn::ConcatOdd(du, hn::BitCast(du, upper), hn::BitCast(du, lower));
+#endif
+      auto corner = [&](decltype(x0) x, auto which) {
+        constexpr int kShift = 8 * decltype(which)::value;
+        if constexpr (kShift == 24)
+          return hn::ConvertTo(df, hn::BitCast(di, hn::ShiftRight<24>(x)));
+        else
+          return hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRight<kShift>(x), byte)));
       };
+      using B0 = std::integral_constant<int, 0>;
+      using B1 = std::integral_constant<int, 1>;
+      using B2 = std::integral_constant<int, 2>;
+      using B3 = std::integral_constant<int, 3>;
       auto lerp = [](decltype(u) a, decltype(u) b, decltype(u) t) {
         return hn::Add(a, hn::Mul(t, hn::Sub(b, a)));
       };
-      const auto c00 = lerp(lo(g00), hi(g00), ax);
-      const auto c10 = lerp(lo(g10), hi(g10), ax);
-      const auto c01 = lerp(lo(g01), hi(g01), ax);
-      const auto c11 = lerp(lo(g11), hi(g11), ax);
+      // The scalar Trilinear's order: along x at (y, z), (y + 1, z), (y, z + 1), (y + 1, z + 1).
+      const auto c00 = lerp(corner(x0, B0{}), corner(x1, B0{}), ax);
+      const auto c10 = lerp(corner(x0, B2{}), corner(x1, B2{}), ax);
+      const auto c01 = lerp(corner(x0, B1{}), corner(x1, B1{}), ax);
+      const auto c11 = lerp(corner(x0, B3{}), corner(x1, B3{}), ax);
       const auto value = lerp(lerp(c00, c10, ay), lerp(c01, c11, ay), az);
       const auto c = hn::Mul(value, inv255);
       const auto opacity = hn::Mul(a0, c);
@@ -99,7 +168,7 @@ void CompositePackets(const PacketVolume& volume, const VoxelRay* rays, size_t c
                              color);
       transmittance =
           hn::IfThenElse(active, hn::Mul(transmittance, hn::Sub(one, opacity)), transmittance);
-      samples = hn::Add(samples, hn::IfThenElseZero(hn::RebindMask(di, active), one_i));
+      samples = hn::IfThenElse(hn::RebindMask(di, active), hn::Add(M, one_i), samples);
     }
     alignas(64) float color_out[kMaxLanes];
     alignas(64) int32_t samples_out[kMaxLanes];
@@ -121,8 +190,26 @@ HWY_AFTER_NAMESPACE();
 #if HWY_ONCE
 namespace stereobs::render {
 
+HWY_EXPORT(BuildCornerWords);
 HWY_EXPORT(CompositePackets);
 HWY_EXPORT(PacketTarget);
+
+std::vector<uint32_t, LargeAllocator<uint32_t>> CornerWords(const PaddedGrid<uint8_t>& grid) {
+  const int64_t sy = grid.extent.nx + 2, sz = sy * (grid.extent.ny + 2);
+  const size_t size = grid.data.size();
+  // Words whose four bytes all exist; the last ones reach past the volume, and no cell a ray
+  // samples starts there. One word more for the 8-byte read at the last word.
+  const size_t full = size > static_cast<size_t>(sy + sz) ? size - static_cast<size_t>(sy + sz) : 0;
+  std::vector<uint32_t, LargeAllocator<uint32_t>> words(size + 1);
+  std::fill(words.begin() + static_cast<ptrdiff_t>(full), words.end(), 0u);
+  constexpr size_t kChunk = size_t{1} << 16;
+  ParallelFor(0, static_cast<int64_t>((full + kChunk - 1) / kChunk), [&](int64_t chunk) {
+    const size_t begin = static_cast<size_t>(chunk) * kChunk;
+    HWY_DYNAMIC_DISPATCH(BuildCornerWords)
+    (grid.data.data(), begin, std::min(full, begin + kChunk), sy, sz, words.data());
+  });
+  return words;
+}
 
 void CompositePackets(const PacketVolume& volume, const VoxelRay* rays, size_t count, float alpha0,
                       float termination, float* out, int64_t* taken) {

@@ -3,6 +3,11 @@
 // SIMD lane (Highway, with the widest instruction set the processor has chosen at run time),
 // each lane stopping on its own at early termination.
 //
+// The packets read the volume in a paired layout, the corner words: word p of a padded volume
+// holds the four voxels p, p + sz, p + sy, p + sy + sz (its y-z square), so the eight bytes at
+// word p, one read per lane, are the eight corners of the cell whose first corner is p. The
+// words take four times the volume's bytes and are built once per volume (CornerWords).
+//
 // It performs, lane by lane, exactly the float operations of the scalar March in ray_caster.cpp
 // (no fused multiply-add, same order), so its pixels equal the scalar ones bit for bit; the
 // tests check that.
@@ -11,15 +16,21 @@
 #include <cstddef>
 #include <cstdint>
 
+#include <vector>
+
+#include "stereobs/render/volume_sampler.h"
 #include "stereobs/render/voxel_ray.h"
 
 namespace stereobs::render {
 
 struct PacketVolume {
-  const uint8_t* origin;  // voxel (0, 0, 0) of a padded volume (volume_sampler.h)
+  const uint32_t* words;  // the corner word of voxel (0, 0, 0) of a padded volume
   int32_t sy, sz;         // strides of the padded volume, in voxels
   int32_t shift = 0;      // added to every voxel offset (VolumeSampler::shift)
 };
+
+// The corner words of a padded volume, one per voxel held and one more.
+std::vector<uint32_t, LargeAllocator<uint32_t>> CornerWords(const PaddedGrid<uint8_t>& grid);
 
 // Composites `count` rays; writes out[r] and taken[r] (samples taken) for each.
 void CompositePackets(const PacketVolume& volume, const VoxelRay* rays, size_t count, float alpha0,

@@ -138,12 +138,12 @@ RayCaster::RayCaster(RenderSettings settings, std::shared_ptr<const TransferFunc
 
 Image<float> RayCaster::Render(const object::Volume& volume, const Camera& camera,
                                RenderCounters* counters) const {
-  return Render(Pad(volume), camera, {0, 0, camera.width(), camera.height()}, counters);
+  return Render(volume, camera, {0, 0, camera.width(), camera.height()}, counters);
 }
 
 Image<float> RayCaster::Render(const object::Volume& volume, const Camera& camera,
                                const PixelWindow& window, RenderCounters* counters) const {
-  return Render(Pad(volume), camera, window, counters);
+  return Render(Pad(volume, settings_.simd), camera, window, counters);
 }
 
 Image<float> RayCaster::Render(const PaddedVolume& volume, const Camera& camera,
@@ -167,7 +167,17 @@ Image<float> RayCaster::Render(const PaddedVolume& volume, const Camera& camera,
         const bool packets = settings_.simd && std::is_same_v<Voxel, uint8_t> && paper != nullptr &&
                              settings_.mode == CompositeMode::kFrontToBack &&
                              settings_.sampling == Sampling::kTrilinear &&
-                             grid.data.size() < (size_t{1} << 31);
+                             grid.data.size() < (size_t{1} << 29);
+        std::vector<uint32_t, LargeAllocator<uint32_t>>
+            built;  // corner words, where the volume came without them
+        const uint32_t* words = nullptr;
+        if constexpr (std::is_same_v<Voxel, uint8_t>) {
+          if (packets) {
+            if (grid.corners.empty()) built = CornerWords(grid);
+            words = (grid.corners.empty() ? built.data() : grid.corners.data()) +
+                    (reader.origin - grid.data.data());
+          }
+        }
         // One task per tile: each pixel is computed once, whatever the thread count.
         ParallelFor(0, tiles, [&](int64_t tile) {
           RenderCounters& c = tile_counters[static_cast<size_t>(tile)];
@@ -185,7 +195,7 @@ Image<float> RayCaster::Render(const PaddedVolume& volume, const Camera& camera,
             const size_t count = static_cast<size_t>(x_end - tx);
             if constexpr (std::is_same_v<Voxel, uint8_t>) {
               if (packets) {
-                const PacketVolume pv{reader.origin, static_cast<int32_t>(reader.sy),
+                const PacketVolume pv{words, static_cast<int32_t>(reader.sy),
                                       static_cast<int32_t>(reader.sz),
                                       static_cast<int32_t>(reader.shift)};
                 float colors[kTile];
@@ -254,7 +264,7 @@ object::VoxelBox RayCaster::Footprint(const StereoRig& rig, const PixelWindow& w
 StereoPair RayCaster::RenderStereo(const object::Volume& volume, const StereoRig& rig,
                                    RenderCounters* counters) const {
   const RigParams& p = rig.params();
-  return RenderStereo(Pad(volume), rig, {0, 0, p.width, p.height}, counters);
+  return RenderStereo(Pad(volume, settings_.simd), rig, {0, 0, p.width, p.height}, counters);
 }
 
 StereoPair RayCaster::RenderStereo(const PaddedVolume& padded, const StereoRig& rig,

@@ -43,7 +43,7 @@ TransmittanceProfile MeasureTransmittance(const object::Volume& volume, const Ca
   const int64_t x1 = std::min(camera.width(), x0 + region),
                 y1 = std::min(camera.height(), y0 + region);
   // The ray caster's sample positions and interpolation, without early termination.
-  const PaddedVolume padded = Pad(volume);
+  const PaddedVolume padded = Pad(volume, false);
   std::visit(
       [&](const auto& grid) {
         const VolumeSampler sampler(

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "stereobs/core/parallel.h"
+#include "stereobs/render/packet_caster.h"
 
 namespace stereobs::render {
 namespace {
@@ -10,10 +11,9 @@ namespace {
 template <typename T>
 PaddedGrid<T> PadGrid(const Grid3<T>& g) {
   const Extent3 e = g.extent();
-  // Eight elements of slack at the end: the packet caster reads four bytes at a time.
   PaddedGrid<T> p;
   p.extent = p.volume_extent = e;
-  p.data.resize(static_cast<size_t>((e.nx + 2) * (e.ny + 2) * (e.nz + 2) + 8));
+  p.data.resize(static_cast<size_t>((e.nx + 2) * (e.ny + 2) * (e.nz + 2)));
   const int64_t sy = e.nx + 2, sz = sy * (e.ny + 2);
   ParallelFor(0, e.nz + 2, [&](int64_t pk) {
     const int64_t k = std::clamp<int64_t>(pk - 1, 0, e.nz - 1);
@@ -31,13 +31,17 @@ PaddedGrid<T> PadGrid(const Grid3<T>& g) {
 
 }  // namespace
 
-PaddedVolume Pad(const object::Volume& volume) {
-  return std::visit([](const auto& g) -> PaddedVolume { return PadGrid(g); }, volume);
+PaddedVolume Pad(const object::Volume& volume, bool corners) {
+  PaddedVolume padded =
+      std::visit([](const auto& g) -> PaddedVolume { return PadGrid(g); }, volume);
+  if (auto* bytes = std::get_if<PaddedGrid<uint8_t>>(&padded); bytes && corners)
+    bytes->corners = CornerWords(*bytes);
+  return padded;
 }
 
 PaddedVolume PadRegion(const object::Volume& region, std::array<int64_t, 3> offset,
-                       const Extent3& whole) {
-  PaddedVolume padded = Pad(region);
+                       const Extent3& whole, bool corners) {
+  PaddedVolume padded = Pad(region, corners);
   std::visit(
       [&](auto& g) {
         g.offset = offset;

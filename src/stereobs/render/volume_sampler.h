@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "stereobs/core/grid.h"
+#include "stereobs/core/memory.h"
 #include "stereobs/object/volume.h"
 
 namespace stereobs::render {
@@ -22,22 +23,26 @@ namespace stereobs::render {
 template <typename T>
 struct PaddedGrid {
   using value_type = T;
-  Extent3 extent;       // of the voxels held
-  std::vector<T> data;  // (nx + 2) (ny + 2) (nz + 2) voxels, x fastest, then 8 of slack
+  Extent3 extent;                          // of the voxels held
+  std::vector<T, LargeAllocator<T>> data;  // (nx + 2) (ny + 2) (nz + 2) voxels, x fastest
   // A region of a larger volume: the voxel index of the first voxel held, and the whole
   // volume's extent (whose box the rays are clipped to).
   std::array<int64_t, 3> offset{};
   Extent3 volume_extent;
+  // 8-bit volumes: the paired layout the SIMD packets read (packet_caster.h), when built.
+  std::vector<uint32_t, LargeAllocator<uint32_t>> corners;
 };
 
 using PaddedVolume = std::variant<PaddedGrid<uint8_t>, PaddedGrid<float>>;
 
-PaddedVolume Pad(const object::Volume& volume);
+// With `corners`, an 8-bit volume also gets the corner words of the SIMD packets (a renderer
+// given a volume without them builds them for each image it renders).
+PaddedVolume Pad(const object::Volume& volume, bool corners = true);
 // A region of a larger volume, whose voxel (0, 0, 0) is voxel `offset` of a volume of extent
 // `whole`. Rays may only read voxels of the region (RayCaster::Footprint gives one that holds
 // every voxel a set of rays reads).
 PaddedVolume PadRegion(const object::Volume& region, std::array<int64_t, 3> offset,
-                       const Extent3& whole);
+                       const Extent3& whole, bool corners = true);
 
 // Gray level to float by table: a load instead of a conversion on the inner loop.
 inline const auto kGrayToFloat = [] {
@@ -63,9 +68,12 @@ struct VolumeSampler {
     return static_cast<float>(origin[shift + i + sy * j + sz * k]);
   }
 
-  // Samples lie inside the volume's box (coordinates in [-1/2, n - 1/2]), so coordinates are
-  // above -1 and truncation after adding 1 is floor.
-  static int Floor(float u) { return static_cast<int>(u + 1.0f) - 1; }
+  // Samples lie inside the volume's box (coordinates in [-1/2, n - 1/2]). Exact floor, as the
+  // packets' (a rounding u + 1 would move u just below a whole number to the next cell).
+  static int Floor(float u) {
+    const int i = static_cast<int>(u);
+    return i - (u < static_cast<float>(i));
+  }
 
   float Nearest(float u, float v, float w) const {
     return At(Floor(u + 0.5f), Floor(v + 0.5f), Floor(w + 0.5f));

@@ -114,7 +114,8 @@ observer::ObserverInputs StudyPipeline::Inputs(const object::ImageKey& key) cons
       region_only_ ? model_.GenerateRegion(key, region_) : model_.Generate(key);
   const std::array<int64_t, 3> offset = region_only_ ? region_.lo : std::array<int64_t, 3>{0, 0, 0};
   const render::StereoPair rendered = render_.caster.RenderStereo(
-      render::PadRegion(volume, offset, model_.extent()), render_.rig, window_);
+      render::PadRegion(volume, offset, model_.extent(), render_.caster.settings().simd),
+      render_.rig, window_);
   const render::StereoPair shown =
       display_.Apply(rendered, key, {window_.x0, window_.y0, render_.rig.params().width});
   observer::ObserverInputs in;
