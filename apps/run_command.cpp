@@ -225,6 +225,7 @@ void RunStudy(const RunOptions& o) {
   doc["complete"] = complete;
   doc["seconds"] = seconds;
   doc["threads"] = threads.threads();
+  doc["peak_memory_bytes"] = PeakMemoryBytes();
   doc["sweep"] = sweeps;
   doc["points"] = records;
   doc["config"] = io::ConfigToJson(config);
@@ -238,9 +239,9 @@ void RunStudy(const RunOptions& o) {
                 (dir / "results.json").string() + " (marked incomplete)");
   int64_t done = 0;
   for (const auto& r : records) done += r["images"].get<int64_t>();
-  std::printf("\n%lld images in %.1f s (%.1f images/s); results in %s\n",
+  std::printf("\n%lld images in %.1f s (%.1f images/s, peak memory %s); results in %s\n",
               static_cast<long long>(done), seconds, static_cast<double>(done) / seconds,
-              (dir / "results.json").c_str());
+              FormatBytes(PeakMemoryBytes()).c_str(), (dir / "results.json").c_str());
   BuildReport(o.out, /*required=*/false);
 }
 

@@ -119,8 +119,8 @@ add_test(NAME cli.run_results_are_identical_on_one_and_two_threads
          COMMAND bash -c "set -e; \
                           ${STEREOBS_BIN} run $<JOIN:${SMALL_STUDY}, > --threads 1 --out ${TMP}/s1 --force; \
                           ${STEREOBS_BIN} run $<JOIN:${SMALL_STUDY}, > --threads 2 --out ${TMP}/s2 --force; \
-                          grep -v -e seconds -e threads ${TMP}/s1/results.json > ${TMP}/s1.json; \
-                          grep -v -e seconds -e threads ${TMP}/s2/results.json > ${TMP}/s2.json; \
+                          grep -v -e seconds -e threads -e peak_memory_bytes ${TMP}/s1/results.json > ${TMP}/s1.json; \
+                          grep -v -e seconds -e threads -e peak_memory_bytes ${TMP}/s2/results.json > ${TMP}/s2.json; \
                           cmp ${TMP}/s1.json ${TMP}/s2.json; \
                           cmp ${TMP}/s1/points/000/statistics_cho_left_absent.npy \
                               ${TMP}/s2/points/000/statistics_cho_left_absent.npy")

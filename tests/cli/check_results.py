@@ -3,13 +3,16 @@
 
 Stereo Hotelling D^2 >= left-only D^2 on the same data; every interval contains its point
 estimate; the AUC of the test statistics agrees with Phi(SNR_t / sqrt 2) within its interval
-widened by 0.05 (the statistics are close to Gaussian); counts add up.
+widened by 0.05 (the statistics are close to Gaussian); counts add up; the peak memory is
+recorded.
 """
 import json
 import sys
 
 r = json.load(open(sys.argv[1] + "/results.json"))
 assert r["complete"], "study not complete"
+# The peak resident set of the run: at least the program itself, and well under a terabyte.
+assert 1 << 20 < r["peak_memory_bytes"] < 1 << 40, r["peak_memory_bytes"]
 for p in r["points"]:
     obs = {o["name"]: o for o in p["observers"]}
     assert obs["hotelling:stereo"]["snr"]["d2"] >= obs["hotelling:left"]["snr"]["d2"]

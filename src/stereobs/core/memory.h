@@ -13,13 +13,18 @@ namespace stereobs {
 // MemAvailable from /proc/meminfo, or 0 when it cannot be read.
 uint64_t AvailableMemoryBytes();
 
+// The most memory this process has held at once (its peak resident set), or 0 when unknown.
+uint64_t PeakMemoryBytes();
+
 // "1.5 GiB", "300.0 MiB".
 std::string FormatBytes(uint64_t bytes);
 
 // Memory for large arrays read at random (volumes the renderer samples): blocks of 2 MiB and
 // more are aligned to 2 MiB and offered to the kernel as huge pages, which spares the address
-// translation misses of reads spread over tens of megabytes. Elements are default-initialized
-// (not zeroed) on resize: every user writes all it reads.
+// translation misses of reads spread over tens of megabytes. Freed blocks of those sizes are
+// kept (a few, 1 GiB at most) for the next allocation of the same size, as a study allocates
+// the same volumes image after image. Elements are default-initialized (not zeroed) on resize:
+// every user writes all it reads.
 void* AllocateLarge(size_t bytes);
 void FreeLarge(void* p, size_t bytes) noexcept;
 

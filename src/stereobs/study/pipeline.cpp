@@ -36,7 +36,8 @@ StudyPipeline::StudyPipeline(const Config& c)
       resubstitution_(c.GetBool("observer.resubstitution")),
       confidence_(c.GetFloat("observer.confidence")),
       internal_noise_(c.GetFloat("observer.internal_noise")),
-      region_only_(c.GetBool("study.region_only")) {
+      region_only_(c.GetBool("study.region_only")),
+      full_frames_(c.GetBool("study.full_frames")) {
   const object::Signal* signal = model_.signal();
   if (!signal) c.Fail("signal.type", "observers need a signal to detect");
   train_per_class_ = resubstitution_
@@ -89,6 +90,7 @@ StudyPipeline::StudyPipeline(const Config& c)
   const int64_t x1 = std::max(roi_[0].x0, roi_[1].x0) + size;
   const int64_t y1 = std::min<int64_t>(rig.height, std::max(roi_[0].y0, roi_[1].y0) + size + 1);
   window_ = {x0, y0, x1 - x0, y1 - y0};
+  if (full_frames_) window_ = {0, 0, rig.width, rig.height};
   if (observers_.NeedsVolume()) {
     try {
       cube_ = observer::CubeAround(centre, c.GetInt("observer.volume_roi_size"), e);
@@ -105,6 +107,7 @@ StudyPipeline::StudyPipeline(const Config& c)
     }
   }
   if (region_.empty()) region_only_ = false;  // no ray meets the volume: nothing to save
+  if (full_frames_) region_only_ = false;
 }
 
 observer::ObserverInputs StudyPipeline::Inputs(const object::ImageKey& key) const {

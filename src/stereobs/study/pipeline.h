@@ -89,9 +89,10 @@ class StudyPipeline {
   bool resubstitution_;
   double confidence_, internal_noise_;
   std::array<observer::Roi, 2> roi_;
-  render::PixelWindow window_;  // covers both ROIs, in both eyes
+  render::PixelWindow window_;  // covers both ROIs, in both eyes (or the whole frame)
   observer::VoxelCube cube_;
   bool region_only_;
+  bool full_frames_;         // whole frames from whole volumes
   object::VoxelBox region_;  // the voxels the observers' rays and cube read
   std::array<double, 2> signal_px_{}, signal_py_{};
 };

@@ -156,27 +156,34 @@ TEST(Pipeline, crosstalk_with_disparity_changes_the_roi_observer) {
   EXPECT_GT(std::fabs(d1 - d0), 1e-3 * d0);
 }
 
-TEST(Pipeline, region_generation_gives_the_pixels_of_whole_volumes) {
-  // The observers' inputs from generated regions equal those from whole volumes, bit for bit:
-  // white noise (the region path), lumpy (generated whole and cropped), parallel + trim.
+TEST(Pipeline, region_generation_gives_the_pixels_of_whole_volumes_and_whole_frames) {
+  // The observers' inputs from generated regions equal those from whole volumes and from whole
+  // rendered frames, bit for bit: white noise (the region path), lumpy (generated whole and
+  // cropped), parallel + trim, a passive display (rows next to the ROIs).
   for (const std::vector<std::string>& extra :
        {std::vector<std::string>{},
         {"background.type=lumpy", "background.lumpy.width=2"},
         {"camera.method=parallel_trim", "camera.eye_separation=12.86156124",
          "display.crosstalk=0.2"},
+        {"display.technology=passive", "display.passive_fill=repeat", "display.crosstalk=0.1"},
         {"signal.type=gaussian", "signal.offset_x=4", "observer.list=[\"hotelling:volume\"]"},
         // A region well inside a larger volume, with ROI rows narrower than a SIMD packet.
         {"volume.size=64", "signal.depth=8", "camera.width=96", "camera.height=96",
          "camera.focal_distance=192", "observer.roi_size=3"}}) {
-    std::vector<std::string> region = Small(extra), whole = Small(extra);
+    std::vector<std::string> region = Small(extra), whole = Small(extra), frames = Small(extra);
     whole.push_back("study.region_only=false");
-    const StudyPipeline a(LoadConfig(std::nullopt, region)), b(LoadConfig(std::nullopt, whole));
+    frames.push_back("study.full_frames=true");
+    const StudyPipeline a(LoadConfig(std::nullopt, region)), b(LoadConfig(std::nullopt, whole)),
+        c(LoadConfig(std::nullopt, frames));
     for (const object::ImageKey key : {object::ImageKey{object::Hypothesis::kPresent, 3},
                                        object::ImageKey{object::Hypothesis::kAbsent, 8}}) {
-      const observer::ObserverInputs x = a.Inputs(key), y = b.Inputs(key);
+      const observer::ObserverInputs x = a.Inputs(key), y = b.Inputs(key), z = c.Inputs(key);
       EXPECT_EQ(x.left, y.left) << extra.size();
       EXPECT_EQ(x.right, y.right);
       EXPECT_EQ(x.volume, y.volume);
+      EXPECT_EQ(x.left, z.left) << extra.size();
+      EXPECT_EQ(x.right, z.right);
+      EXPECT_EQ(x.volume, z.volume);
     }
   }
 }

@@ -22,6 +22,9 @@ const Schema& StudySchema() {
     s.Bool("study.region_only", true,
            "Generate only the voxels the observers' rays can read (the same results, faster); "
            "false generates every image's whole volume");
+    s.Bool("study.full_frames", false,
+           "Render every image's whole frame in both eyes from its whole volume, as a reader "
+           "would see it, instead of the pixels the observers read (the same results, slower)");
     object::AddObjectKeys(s);
     render::AddRenderKeys(s);
     display::AddDisplayKeys(s);

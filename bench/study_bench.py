@@ -1,0 +1,76 @@
+#!/usr/bin/env python3
+"""The study-level benchmark: whole studies through `stereobs run`, figures side by side.
+
+  python3 bench/study_bench.py [--build build] [--full-frames] [--scaling-images N]
+
+1. The full default study (7000 images, 256^3, ROI observers) on all cores: seconds, images per
+   second, peak memory.
+2. Scaling: the default study with N images per class (default 1500) on 1 thread and on 2;
+   prints the speedup and checks that both give the same results.
+3. With --full-frames, the full default study again with study.full_frames=true: every image's
+   whole volume generated and both whole frames rendered.
+
+Each run's seconds and peak memory come from its results.json (the pipeline's own clock and
+getrusage), so start-up and the report are not counted.
+"""
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+
+def run(build, out, threads=None, sets=()):
+    cmd = [str(Path(build) / "apps" / "stereobs"), "run", "--out", str(out), "--force"]
+    if threads:
+        cmd += ["--threads", str(threads)]
+    for s in sets:
+        cmd += ["--set", s]
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    r = json.loads((Path(out) / "results.json").read_text())
+    images = sum(p["images"] for p in r["points"])
+    return r, images
+
+
+def observers(r):
+    """Every observer's figures, without the timing fields."""
+    return [[(o["name"], o["snr"], o["auc"]) for o in p["observers"]] for p in r["points"]]
+
+
+def row(label, r, images):
+    s = r["seconds"]
+    mib = r["peak_memory_bytes"] / 2**20
+    print(f"{label:<44} {images:>6} {s:>9.1f} {images / s:>10.1f} {mib:>9.0f} {r['threads']:>7}")
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--build", default="build")
+    ap.add_argument("--full-frames", action="store_true")
+    ap.add_argument("--scaling-images", type=int, default=1500)
+    a = ap.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        print(f"{'study':<44} {'images':>6} {'seconds':>9} {'images/s':>10} {'peak MiB':>9} "
+              f"{'threads':>7}")
+        r, n = run(a.build, tmp / "default")
+        row("default (ROI pixels, region volumes)", r, n)
+        scaling = [f"study.images_per_class={a.scaling_images}"]
+        r1, n1 = run(a.build, tmp / "t1", 1, scaling)
+        row("scaling: 1 thread", r1, n1)
+        r2, n2 = run(a.build, tmp / "t2", 2, scaling)
+        row("scaling: 2 threads", r2, n2)
+        if a.full_frames:
+            rf, nf = run(a.build, tmp / "full", None, ["study.full_frames=true"])
+            row("full frames (whole volumes, whole frames)", rf, nf)
+            same = observers(rf) == observers(r)
+            print(f"full frames give the default study's results: {'yes' if same else 'NO'}")
+        print(f"speedup 1 -> 2 threads: {r1['seconds'] / r2['seconds']:.2f}x; "
+              f"identical results: {'yes' if observers(r1) == observers(r2) else 'NO'}")
+        if observers(r1) != observers(r2) or (a.full_frames and not same):
+            sys.exit(1)
+
+
+if __name__ == "__main__":
+    main()
