@@ -12,6 +12,7 @@ endif()
 option(STEREOBS_WERROR "Treat warnings as errors" OFF)
 option(STEREOBS_BUILD_TESTS "Build the tests" ${STEREOBS_TOP_LEVEL})
 option(STEREOBS_BUILD_BENCHMARKS "Build the Google Benchmark executables" OFF)
+option(STEREOBS_VTK_BENCH "Build bench/vtk_compare against VTK (./dev vtk-bench)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian packages stereobs needs, only those that are missing. The report uses
 # Debian's /usr/bin/python3 with its numpy and matplotlib.
-# Runs as root directly, otherwise through sudo.
+# Runs as root directly, otherwise through sudo. Extra packages may be named as arguments
+# (./dev vtk-bench adds VTK and a virtual X server).
 set -euo pipefail
 
 packages=(
@@ -10,6 +11,7 @@ packages=(
   zlib1g-dev libpng-dev libniftiio-dev libnifti2-dev
   libgtest-dev libbenchmark-dev
   python3 python3-numpy python3-matplotlib
+  "$@"
 )
 
 missing=()
