@@ -17,10 +17,11 @@ namespace {
 using namespace stereobs;
 
 void RenderDefaultStereoPair(benchmark::State& state, int threads, bool simd = true,
-                             bool prepared = false) {
+                             bool prepared = false, const char* termination = "1e-6") {
   ThreadLimit limit(threads);
   const Config config =
-      study::LoadConfig(std::nullopt, {std::string("render.simd=") + (simd ? "true" : "false")});
+      study::LoadConfig(std::nullopt, {std::string("render.simd=") + (simd ? "true" : "false"),
+                                       std::string("render.termination=") + termination});
   const object::ObjectModel model = object::CreateObjectModel(config);
   const render::RenderSetup setup = render::CreateRenderSetup(config, model.extent());
   const object::Volume volume = model.Generate({object::Hypothesis::kPresent, 0});
@@ -70,6 +71,20 @@ void BM_RenderPreparedStereoPairTwoThreads(benchmark::State& state) {
   RenderDefaultStereoPair(state, 2, true, true);
 }
 BENCHMARK(BM_RenderPreparedStereoPairTwoThreads)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Rays stopped where VTK's fixed-point caster stops them (less than 255/32767 of the light
+// left): about 40 % of the default's samples, for the comparison in bench/vtk_compare.cpp.
+void BM_RenderPreparedStereoPairVtkTermination(benchmark::State& state) {
+  RenderDefaultStereoPair(state, 1, true, true, "0.0077822");
+}
+BENCHMARK(BM_RenderPreparedStereoPairVtkTermination)->Unit(benchmark::kMillisecond);
+
+void BM_RenderPreparedStereoPairVtkTerminationTwoThreads(benchmark::State& state) {
+  RenderDefaultStereoPair(state, 2, true, true, "0.0077822");
+}
+BENCHMARK(BM_RenderPreparedStereoPairVtkTerminationTwoThreads)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

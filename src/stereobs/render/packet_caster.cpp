@@ -7,6 +7,7 @@
 #include <hwy/highway.h>
 
 #include <algorithm>
+#include <limits>
 #include <type_traits>
 
 #include "stereobs/core/parallel.h"
@@ -55,7 +56,9 @@ void CompositePackets(const PacketVolume& volume, const VoxelRay* rays, size_t c
   const size_t lanes = hn::Lanes(df);
   const auto one = hn::Set(df, 1.0f);
   const auto one_i = hn::Set(di, 1);
+#if HWY_TARGET == HWY_SCALAR
   const auto byte = hn::Set(du, 0xFF);
+#endif
   const auto inv255 = hn::Set(df, 1.0f / 255.0f);
   const auto a0 = hn::Set(df, alpha0);
   const auto threshold = hn::Set(df, termination);
@@ -64,6 +67,17 @@ void CompositePackets(const PacketVolume& volume, const VoxelRay* rays, size_t c
   constexpr int32_t kAhead = 16;  // steps: four voxels at the default step
   const auto ahead = hn::Set(di, kAhead);
   alignas(64) int32_t next[kMaxLanes];
+#if HWY_TARGET != HWY_SCALAR
+  // Byte shuffles that move byte b of each 32-bit lane to its lowest byte and clear the rest
+  // (indices are within each 16-byte block; 0x80 gives zero).
+  const hn::Repartition<uint8_t, decltype(du)> d8;
+  alignas(64) uint8_t picks[4][HWY_MAX_BYTES];
+  for (size_t b = 0; b < 4; ++b)
+    for (size_t i = 0; i < hn::Lanes(d8); ++i)
+      picks[b][i] = i % 4 == 0 ? static_cast<uint8_t>(i % 16 + b) : uint8_t{0x80};
+  const decltype(hn::Load(d8, picks[0])) pick[4] = {hn::Load(d8, picks[0]), hn::Load(d8, picks[1]),
+                                                    hn::Load(d8, picks[2]), hn::Load(d8, picks[3])};
+#endif
   // The word of the cell whose first corner is voxel (i, j, k) = (fu, fv, fw).
   auto word_offset = [&](auto fu, auto fv, auto fw) {
     return hn::Add(shift,
@@ -85,25 +99,37 @@ void CompositePackets(const PacketVolume& volume, const VoxelRay* rays, size_t c
       for (size_t l = 0; l < k; ++l) out[first + l] = 0, taken[first + l] = 0;
       continue;
     }
+    alignas(64) int32_t reads_in[kMaxLanes];
+    alignas(64) float transmittance_in[kMaxLanes];
+    int32_t shortest = std::numeric_limits<int32_t>::max();
     for (size_t l = 0; l < lanes; ++l) {
-      const VoxelRay& r = l < k && rays[first + l].n > 0 ? rays[first + l] : *valid;
+      const bool ray = l < k && rays[first + l].n > 0;
+      const VoxelRay& r = ray ? rays[first + l] : *valid;
       u0[l] = r.u, v0[l] = r.v, w0[l] = r.w, du0[l] = r.du, dv0[l] = r.dv, dw0[l] = r.dw;
-      samples_in[l] = l < k ? static_cast<int32_t>(rays[first + l].n) : 0;
+      samples_in[l] = ray ? static_cast<int32_t>(r.n) : 0;
+      reads_in[l] = static_cast<int32_t>(r.n);  // the samples whose reads are in the volume
+      shortest = std::min(shortest, reads_in[l]);
+      // A lane without a ray starts without light (NaN compares false): never active.
+      transmittance_in[l] = ray ? 1.0f : std::numeric_limits<float>::quiet_NaN();
     }
     const auto U0 = hn::Load(df, u0), V0 = hn::Load(df, v0), W0 = hn::Load(df, w0);
     const auto DU = hn::Load(df, du0), DV = hn::Load(df, dv0), DW = hn::Load(df, dw0);
     const auto n = hn::Load(di, samples_in);
-    const auto clamp_m = hn::Max(hn::Sub(n, one_i), hn::Zero(di));
-    auto color = hn::Zero(df), transmittance = one;
+    const auto clamp_m = hn::Sub(hn::Load(di, reads_in), one_i);
+    auto color = hn::Zero(df), transmittance = hn::Load(df, transmittance_in);
     auto samples = hn::Zero(di);
-    for (int32_t m = 0;; ++m) {
+    // One step of every lane; false once no lane is active. Until the shortest ray's last
+    // sample (`tail` false) every lane has a sample to read; after it, finished lanes read their
+    // last sample again, so every read stays inside the volume.
+    auto step = [&](int32_t m, auto tail) {
       const auto M = hn::Set(di, m);
       // Lane active while it has samples left and light left: as the scalar loop's `done`.
-      const auto active =
-          hn::And(hn::RebindMask(df, hn::Lt(M, n)), hn::Ge(transmittance, threshold));
-      if (hn::AllFalse(df, active)) break;
-      // Finished lanes read their last sample again, so every read stays inside the volume.
-      const auto fm = hn::ConvertTo(df, hn::Min(M, clamp_m));
+      auto active = hn::Ge(transmittance, threshold);
+      if constexpr (decltype(tail)::value)
+        active = hn::And(hn::RebindMask(df, hn::Lt(M, n)), active);
+      if (hn::AllFalse(df, active)) return false;
+      const auto fm = decltype(tail)::value ? hn::ConvertTo(df, hn::Min(M, clamp_m))
+                                            : hn::Set(df, static_cast<float>(m));
       const auto u = hn::Add(U0, hn::Mul(fm, DU));
       const auto v = hn::Add(V0, hn::Mul(fm, DV));
       const auto w = hn::Add(W0, hn::Mul(fm, DW));
@@ -142,12 +168,18 @@ void CompositePackets(const PacketVolume& volume, const VoxelRay* rays, size_t c
       const auto x0 = hn::ConcatEven(du, hn::BitCast(du, upper), hn::BitCast(du, lower));
       const auto x1 = hn::ConcatOdd(du, hn::BitCast(du, upper), hn::BitCast(du, lower));
 #endif
+      // Byte b of every 32-bit lane, as a float.
       auto corner = [&](decltype(x0) x, auto which) {
-        constexpr int kShift = 8 * decltype(which)::value;
-        if constexpr (kShift == 24)
+        constexpr int b = decltype(which)::value;
+#if HWY_TARGET == HWY_SCALAR
+        if constexpr (b == 3)
           return hn::ConvertTo(df, hn::BitCast(di, hn::ShiftRight<24>(x)));
         else
-          return hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRight<kShift>(x), byte)));
+          return hn::ConvertTo(df, hn::BitCast(di, hn::And(hn::ShiftRight<8 * b>(x), byte)));
+#else
+        return hn::ConvertTo(df,
+                             hn::BitCast(di, hn::TableLookupBytesOr0(hn::BitCast(d8, x), pick[b])));
+#endif
       };
       using B0 = std::integral_constant<int, 0>;
       using B1 = std::integral_constant<int, 1>;
@@ -169,7 +201,12 @@ void CompositePackets(const PacketVolume& volume, const VoxelRay* rays, size_t c
       transmittance =
           hn::IfThenElse(active, hn::Mul(transmittance, hn::Sub(one, opacity)), transmittance);
       samples = hn::IfThenElse(hn::RebindMask(di, active), hn::Add(M, one_i), samples);
-    }
+      return true;
+    };
+    int32_t m = 0;
+    bool more = true;
+    for (; more && m < shortest; ++m) more = step(m, std::false_type{});
+    for (; more; ++m) more = step(m, std::true_type{});
     alignas(64) float color_out[kMaxLanes];
     alignas(64) int32_t samples_out[kMaxLanes];
     hn::Store(color, df, color_out);
