@@ -41,6 +41,24 @@ void BuildCornerWords(const uint8_t* data, size_t begin, size_t end, int64_t sy,
   }
 }
 
+// Whole floats well inside the int32 range to int32. Highway's ConvertTo also saturates values
+// out of range, four more instructions per conversion on x86 that these never need.
+template <class DI, class VF>
+HWY_INLINE hn::Vec<DI> WholeToInt(DI di, VF v) {
+#if HWY_ARCH_X86 && HWY_TARGET <= HWY_AVX3
+  (void)di;
+  return hn::Vec<DI>{_mm512_cvttps_epi32(v.raw)};
+#elif HWY_ARCH_X86 && HWY_TARGET == HWY_AVX2
+  (void)di;
+  return hn::Vec<DI>{_mm256_cvttps_epi32(v.raw)};
+#elif HWY_ARCH_X86 && (HWY_TARGET == HWY_SSE4 || HWY_TARGET == HWY_SSSE3)
+  (void)di;
+  return hn::Vec<DI>{_mm_cvttps_epi32(v.raw)};
+#else
+  return hn::ConvertTo(di, v);
+#endif
+}
+
 void CompositePackets(const PacketVolume& volume, const VoxelRay* rays, size_t count, float alpha0,
                       float termination, float* out, int64_t* taken) {
   const hn::ScalableTag<float> df;
@@ -80,9 +98,8 @@ void CompositePackets(const PacketVolume& volume, const VoxelRay* rays, size_t c
 #endif
   // The word of the cell whose first corner is voxel (i, j, k) = (fu, fv, fw).
   auto word_offset = [&](auto fu, auto fv, auto fw) {
-    return hn::Add(shift,
-                   hn::Add(hn::ConvertTo(di, fu), hn::Add(hn::Mul(sy, hn::ConvertTo(di, fv)),
-                                                          hn::Mul(sz, hn::ConvertTo(di, fw)))));
+    return hn::Add(shift, hn::Add(WholeToInt(di, fu), hn::Add(hn::Mul(sy, WholeToInt(di, fv)),
+                                                              hn::Mul(sz, WholeToInt(di, fw)))));
   };
 
   for (size_t first = 0; first < count; first += lanes) {
