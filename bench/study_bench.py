@@ -2,11 +2,13 @@
 """The study-level benchmark: whole studies through `stereobs run`, figures side by side.
 
   python3 bench/study_bench.py [--build build] [--full-frames] [--scaling-images N]
+                               [--repeat R]
 
 1. The full default study (7000 images, 256^3, ROI observers) on all cores: seconds, images per
    second, peak memory.
-2. Scaling: the default study with N images per class (default 1500) on 1 thread and on 2;
-   prints the speedup and checks that both give the same results.
+2. Scaling: the default study with N images per class (default 1500) on 1 thread and on 2,
+   R times each in turn (default 3, since a shared machine's slow moments fall on one run or
+   another); prints the median speedup and checks that all give the same results.
 3. With --full-frames, the full default study again with study.full_frames=true: every image's
    whole volume generated and both whole frames rendered.
 
@@ -49,6 +51,7 @@ def main():
     ap.add_argument("--build", default="build")
     ap.add_argument("--full-frames", action="store_true")
     ap.add_argument("--scaling-images", type=int, default=1500)
+    ap.add_argument("--repeat", type=int, default=3)
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -57,18 +60,24 @@ def main():
         r, n = run(a.build, tmp / "default")
         row("default (ROI pixels, region volumes)", r, n)
         scaling = [f"study.images_per_class={a.scaling_images}"]
-        r1, n1 = run(a.build, tmp / "t1", 1, scaling)
-        row("scaling: 1 thread", r1, n1)
-        r2, n2 = run(a.build, tmp / "t2", 2, scaling)
-        row("scaling: 2 threads", r2, n2)
+        speedups, same_threads = [], True
+        for k in range(a.repeat):
+            r1, n1 = run(a.build, tmp / "t1", 1, scaling)
+            row(f"scaling {k + 1}: 1 thread", r1, n1)
+            r2, n2 = run(a.build, tmp / "t2", 2, scaling)
+            row(f"scaling {k + 1}: 2 threads", r2, n2)
+            speedups.append(r1["seconds"] / r2["seconds"])
+            same_threads = same_threads and observers(r1) == observers(r2)
         if a.full_frames:
             rf, nf = run(a.build, tmp / "full", None, ["study.full_frames=true"])
             row("full frames (whole volumes, whole frames)", rf, nf)
             same = observers(rf) == observers(r)
             print(f"full frames give the default study's results: {'yes' if same else 'NO'}")
-        print(f"speedup 1 -> 2 threads: {r1['seconds'] / r2['seconds']:.2f}x; "
-              f"identical results: {'yes' if observers(r1) == observers(r2) else 'NO'}")
-        if observers(r1) != observers(r2) or (a.full_frames and not same):
+        speedups.sort()
+        print(f"speedup 1 -> 2 threads: median {speedups[len(speedups) // 2]:.2f}x "
+              f"(runs: {', '.join(f'{x:.2f}' for x in speedups)}); "
+              f"identical results: {'yes' if same_threads else 'NO'}")
+        if not same_threads or (a.full_frames and not same):
             sys.exit(1)
 
 
