@@ -23,18 +23,18 @@ std::array<uint32_t, 4> RandomStream::Block(uint64_t b) const {
 namespace {
 
 constexpr size_t kLanes = 64;
+constexpr size_t kShortLanes = 16;  // for short runs, such as the rows of a study's region
 
-// Ten Philox4x32 rounds on kLanes counters at once, structure of arrays. Integer arithmetic
-// only, so every clone (chosen at run time for the processor) gives the same bits.
-__attribute__((target_clones("avx512f", "default"))) void PhiloxRounds(uint32_t* __restrict x0,
-                                                                       uint32_t* __restrict x1,
-                                                                       uint32_t* __restrict x2,
-                                                                       uint32_t* __restrict x3,
-                                                                       uint32_t k0, uint32_t k1) {
+// Ten Philox4x32 rounds on L counters at once, structure of arrays. Integer arithmetic only, so
+// every clone (chosen at run time for the processor) gives the same bits.
+template <size_t L>
+__attribute__((always_inline)) inline void Rounds(uint32_t* __restrict x0, uint32_t* __restrict x1,
+                                                  uint32_t* __restrict x2, uint32_t* __restrict x3,
+                                                  uint32_t k0, uint32_t k1) {
   constexpr uint64_t kM0 = 0xD2511F53, kM1 = 0xCD9E8D57;
   constexpr uint32_t kW0 = 0x9E3779B9, kW1 = 0xBB67AE85;
   for (int round = 0; round < 10; ++round) {
-    for (size_t l = 0; l < kLanes; ++l) {
+    for (size_t l = 0; l < L; ++l) {
       const uint64_t p0 = kM0 * static_cast<uint64_t>(x0[l]);
       const uint64_t p1 = kM1 * static_cast<uint64_t>(x2[l]);
       const uint32_t y0 = static_cast<uint32_t>(p1 >> 32) ^ x1[l] ^ k0;
@@ -49,6 +49,20 @@ __attribute__((target_clones("avx512f", "default"))) void PhiloxRounds(uint32_t*
   }
 }
 
+__attribute__((target_clones("avx512f", "default"))) void PhiloxRounds(uint32_t* __restrict x0,
+                                                                       uint32_t* __restrict x1,
+                                                                       uint32_t* __restrict x2,
+                                                                       uint32_t* __restrict x3,
+                                                                       uint32_t k0, uint32_t k1) {
+  Rounds<kLanes>(x0, x1, x2, x3, k0, k1);
+}
+
+__attribute__((target_clones("avx512f", "default"))) void PhiloxRoundsShort(
+    uint32_t* __restrict x0, uint32_t* __restrict x1, uint32_t* __restrict x2,
+    uint32_t* __restrict x3, uint32_t k0, uint32_t k1) {
+  Rounds<kShortLanes>(x0, x1, x2, x3, k0, k1);
+}
+
 }  // namespace
 
 void RandomStream::Words(uint64_t first_block, size_t count, uint32_t* out) const {
@@ -58,15 +72,21 @@ void RandomStream::Words(uint64_t first_block, size_t count, uint32_t* out) cons
   const uint32_t k0 = static_cast<uint32_t>(seed), k1 = static_cast<uint32_t>(seed >> 32);
   alignas(64) uint32_t x0[kLanes], x1[kLanes], x2[kLanes], x3[kLanes];
   while (count > 0) {
-    const size_t n = count < kLanes ? count : kLanes;
-    for (size_t l = 0; l < kLanes; ++l) {
+    // Runs of fewer than 48 blocks go 16 at a time: computing 64 for a region's row of ten
+    // blocks would be most of a study's generation time.
+    const size_t lanes = count >= 48 ? kLanes : kShortLanes;
+    const size_t n = count < lanes ? count : lanes;
+    for (size_t l = 0; l < lanes; ++l) {
       const uint64_t b = first_block + l;
       x0[l] = static_cast<uint32_t>(b);
       x1[l] = static_cast<uint32_t>(b >> 32);
       x2[l] = c2;
       x3[l] = c3;
     }
-    PhiloxRounds(x0, x1, x2, x3, k0, k1);
+    if (lanes == kLanes)
+      PhiloxRounds(x0, x1, x2, x3, k0, k1);
+    else
+      PhiloxRoundsShort(x0, x1, x2, x3, k0, k1);
     for (size_t l = 0; l < n; ++l) {
       out[4 * l + 0] = x0[l];
       out[4 * l + 1] = x1[l];

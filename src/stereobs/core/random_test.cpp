@@ -30,7 +30,7 @@ TEST(Random, stream_layout_puts_seed_in_key_and_image_in_counter) {
 TEST(Random, batched_words_equal_single_blocks) {
   const RandomStream s{123456789, Stream::kBackgroundVoxels, 1, 42};
   for (uint64_t first : {0ull, 3ull, (1ull << 32) - 5}) {
-    for (size_t count : {1u, 15u, 16u, 17u, 100u}) {
+    for (size_t count : {1u, 15u, 16u, 17u, 47u, 48u, 100u, 130u}) {
       std::vector<uint32_t> words(4 * count);
       s.Words(first, count, words.data());
       for (size_t b = 0; b < count; ++b) {
