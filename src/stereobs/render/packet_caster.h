@@ -29,6 +29,10 @@ struct PacketVolume {
   int32_t shift = 0;      // added to every voxel offset (VolumeSampler::shift)
 };
 
+// The packets address words with 32-bit byte offsets: padded volumes of more voxels than this
+// go through the scalar loop, and get no corner words.
+constexpr size_t kMaxPacketVoxels = size_t{1} << 29;
+
 // The corner words of a padded volume, one per voxel held and one more.
 std::vector<uint32_t, LargeAllocator<uint32_t>> CornerWords(const PaddedGrid<uint8_t>& grid);
 

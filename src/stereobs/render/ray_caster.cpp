@@ -167,7 +167,7 @@ Image<float> RayCaster::Render(const PaddedVolume& volume, const Camera& camera,
         const bool packets = settings_.simd && std::is_same_v<Voxel, uint8_t> && paper != nullptr &&
                              settings_.mode == CompositeMode::kFrontToBack &&
                              settings_.sampling == Sampling::kTrilinear &&
-                             grid.data.size() < (size_t{1} << 29);
+                             grid.data.size() < kMaxPacketVoxels;
         std::vector<uint32_t, LargeAllocator<uint32_t>>
             built;  // corner words, where the volume came without them
         const uint32_t* words = nullptr;

@@ -34,7 +34,8 @@ PaddedGrid<T> PadGrid(const Grid3<T>& g) {
 PaddedVolume Pad(const object::Volume& volume, bool corners) {
   PaddedVolume padded =
       std::visit([](const auto& g) -> PaddedVolume { return PadGrid(g); }, volume);
-  if (auto* bytes = std::get_if<PaddedGrid<uint8_t>>(&padded); bytes && corners)
+  auto* bytes = std::get_if<PaddedGrid<uint8_t>>(&padded);
+  if (bytes && corners && bytes->data.size() < kMaxPacketVoxels)
     bytes->corners = CornerWords(*bytes);
   return padded;
 }

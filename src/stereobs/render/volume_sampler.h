@@ -35,8 +35,9 @@ struct PaddedGrid {
 
 using PaddedVolume = std::variant<PaddedGrid<uint8_t>, PaddedGrid<float>>;
 
-// With `corners`, an 8-bit volume also gets the corner words of the SIMD packets (a renderer
-// given a volume without them builds them for each image it renders).
+// With `corners`, an 8-bit volume also gets the corner words of the SIMD packets, four times
+// its bytes (a renderer given a volume without them builds them for each image it renders);
+// volumes too large for the packets (kMaxPacketVoxels) get none.
 PaddedVolume Pad(const object::Volume& volume, bool corners = true);
 // A region of a larger volume, whose voxel (0, 0, 0) is voxel `offset` of a volume of extent
 // `whole`. Rays may only read voxels of the region (RayCaster::Footprint gives one that holds
