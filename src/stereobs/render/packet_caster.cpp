@@ -235,6 +235,89 @@ void CompositePackets(const PacketVolume& volume, const VoxelRay* rays, size_t c
   }
 }
 
+// ToVoxelRay(PixelRay(...)) in lanes of doubles, with the same operations in the same order
+// (std::max(a, b) is a < b ? b : a, std::min(a, b) is b < a ? b : a).
+void SetUpRays(const RaySetup& s, int64_t x0, int64_t y, size_t count, VoxelRay* out) {
+  const hn::ScalableTag<double> dd;
+  constexpr size_t kMaxLanes = HWY_MAX_BYTES / sizeof(double);
+  const size_t lanes = hn::Lanes(dd);
+  alignas(64) double iota[kMaxLanes];
+  for (size_t l = 0; l < lanes; ++l) iota[l] = static_cast<double>(l);
+  const auto half = hn::Set(dd, 0.5), one = hn::Set(dd, 1.0), two = hn::Set(dd, 2.0);
+  const auto zero = hn::Zero(dd);
+  const double py = static_cast<double>(y) + 0.5;
+  const double dy = (1.0 - 2.0 * py / s.height) / s.y_scale;  // the same for the whole row
+  const auto DY = hn::Set(dd, dy);
+  for (size_t first = 0; first < count; first += lanes) {
+    const size_t k = std::min(lanes, count - first);
+    // Pixel x + 0.5 is exact for any pixel a camera has.
+    const auto px =
+        hn::Add(hn::Set(dd, static_cast<double>(x0 + static_cast<int64_t>(first)) + 0.5),
+                hn::Load(dd, iota));
+    const auto ndc_x = hn::Sub(hn::Div(hn::Mul(two, px), hn::Set(dd, s.width)), one);
+    const auto dx = hn::Div(hn::Sub(ndc_x, hn::Set(dd, s.ndc_shift)), hn::Set(dd, s.x_scale));
+    const auto length =
+        hn::Sqrt(hn::Add(hn::Add(hn::Mul(dx, dx), hn::Mul(DY, DY)), hn::Mul(one, one)));
+    const auto inv_length = hn::Div(one, length);
+    const decltype(dx) d[3] = {hn::Mul(dx, inv_length), hn::Mul(DY, inv_length),
+                               hn::Mul(one, inv_length)};
+    auto enter = zero, exit = hn::Set(dd, std::numeric_limits<double>::infinity());
+    auto bad = hn::Lt(zero, zero);  // lanes the scalar functions must take
+    for (int a = 0; a < 3; ++a) {
+      const auto o = hn::Set(dd, s.eye[a]);
+      bad = hn::Or(bad, hn::Eq(d[a], zero));
+      const auto inv = hn::Div(one, d[a]);
+      const auto t0 = hn::Mul(hn::Sub(hn::Set(dd, -s.n[a] / 2), o), inv);
+      const auto t1 = hn::Mul(hn::Sub(hn::Set(dd, s.n[a] / 2), o), inv);
+      const auto swap = hn::Gt(t0, t1);
+      const auto lo = hn::IfThenElse(swap, t1, t0), hi = hn::IfThenElse(swap, t0, t1);
+      enter = hn::IfThenElse(hn::Lt(enter, lo), lo, enter);
+      exit = hn::IfThenElse(hn::Lt(hi, exit), hi, exit);
+      bad = hn::Or(bad, hn::Not(hn::IsFinite(lo)));
+      bad = hn::Or(bad, hn::Not(hn::IsFinite(hi)));
+    }
+    const auto hit = hn::Not(hn::Gt(enter, exit));
+    // SampleCount: the m >= 0 with (m + 1/2) step < chord.
+    const auto step = hn::Set(dd, s.step);
+    const auto q = hn::Sub(hn::Div(hn::Sub(exit, enter), step), half);
+    const auto samples = hn::IfThenElse(hn::And(hit, hn::Gt(q, zero)), hn::Ceil(q), zero);
+    const auto t = hn::Add(enter, hn::Mul(half, step));
+    alignas(64) double pos[3][kMaxLanes], dir[3][kMaxLanes], count_out[kMaxLanes];
+    alignas(64) float posf[3][kMaxLanes], dirf[3][kMaxLanes];
+    for (int a = 0; a < 3; ++a) {
+      const auto p = hn::Sub(
+          hn::Add(hn::Add(hn::Set(dd, s.eye[a]), hn::Mul(d[a], t)), hn::Set(dd, s.n[a] / 2)), half);
+      hn::Store(p, dd, pos[a]);
+      hn::Store(hn::Mul(d[a], step), dd, dir[a]);
+    }
+    hn::Store(samples, dd, count_out);
+    for (size_t l = 0; l < k; ++l)
+      for (int a = 0; a < 3; ++a) {
+        posf[a][l] = static_cast<float>(pos[a][l]);
+        dirf[a][l] = static_cast<float>(dir[a][l]);
+      }
+    alignas(64) uint8_t bad_lanes[kMaxLanes] = {};
+    alignas(64) uint8_t hit_lanes[kMaxLanes] = {};
+    hn::StoreMaskBits(dd, bad, bad_lanes);
+    hn::StoreMaskBits(dd, hit, hit_lanes);
+    for (size_t l = 0; l < k; ++l) {
+      VoxelRay& r = out[first + l];
+      const bool lane_bad = (bad_lanes[l / 8] >> (l % 8)) & 1;
+      const bool lane_hit = (hit_lanes[l / 8] >> (l % 8)) & 1;
+      if (lane_bad) {
+        r = VoxelRay{};
+        r.n = -1;  // the caller sets it up with the scalar functions
+      } else if (!lane_hit) {
+        r = VoxelRay{};
+      } else {
+        r.u = posf[0][l], r.v = posf[1][l], r.w = posf[2][l];
+        r.du = dirf[0][l], r.dv = dirf[1][l], r.dw = dirf[2][l];
+        r.n = static_cast<int64_t>(count_out[l]);
+      }
+    }
+  }
+}
+
 const char* PacketTarget() { return hwy::TargetName(HWY_TARGET); }
 
 }  // namespace HWY_NAMESPACE
@@ -246,6 +329,7 @@ namespace stereobs::render {
 
 HWY_EXPORT(BuildCornerWords);
 HWY_EXPORT(CompositePackets);
+HWY_EXPORT(SetUpRays);
 HWY_EXPORT(PacketTarget);
 
 std::vector<uint32_t, LargeAllocator<uint32_t>> CornerWords(const PaddedGrid<uint8_t>& grid) {
@@ -268,6 +352,10 @@ std::vector<uint32_t, LargeAllocator<uint32_t>> CornerWords(const PaddedGrid<uin
 void CompositePackets(const PacketVolume& volume, const VoxelRay* rays, size_t count, float alpha0,
                       float termination, float* out, int64_t* taken) {
   HWY_DYNAMIC_DISPATCH(CompositePackets)(volume, rays, count, alpha0, termination, out, taken);
+}
+
+void SetUpRays(const RaySetup& setup, int64_t x0, int64_t y, size_t count, VoxelRay* out) {
+  HWY_DYNAMIC_DISPATCH(SetUpRays)(setup, x0, y, count, out);
 }
 
 const char* PacketTarget() { return HWY_DYNAMIC_DISPATCH(PacketTarget)(); }

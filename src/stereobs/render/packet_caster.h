@@ -40,6 +40,20 @@ std::vector<uint32_t, LargeAllocator<uint32_t>> CornerWords(const PaddedGrid<uin
 void CompositePackets(const PacketVolume& volume, const VoxelRay* rays, size_t count, float alpha0,
                       float termination, float* out, int64_t* taken);
 
+// What sets up a row of pixel rays in voxel space (Camera::PixelRay, then ToVoxelRay).
+struct RaySetup {
+  double eye[3];                       // the camera's eye
+  double width, height;                // pixels
+  double x_scale, y_scale, ndc_shift;  // projection m[0][0], m[1][1], m[2][0]
+  double n[3];                         // the volume's extent, voxels
+  double step;
+};
+
+// Rays of pixels (x0 + l + 1/2, y + 1/2) for l < count, exactly as ToVoxelRay(PixelRay(...))
+// gives them, several at a time (a lane whose ray runs parallel to a face, or any value that
+// is not finite, takes the scalar functions).
+void SetUpRays(const RaySetup& setup, int64_t x0, int64_t y, size_t count, VoxelRay* out);
+
 // The name of the instruction set the packets run on ("AVX3", "AVX2", "SSE4", ...).
 const char* PacketTarget();
 

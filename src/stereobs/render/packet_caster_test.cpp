@@ -1,13 +1,16 @@
 #include "stereobs/render/packet_caster.h"
 
 #include <gtest/gtest.h>
+#include <hwy/targets.h>
 
 #include <cmath>
 #include <cstring>
 #include <limits>
 
 #include "stereobs/core/parallel.h"
+#include "stereobs/render/camera.h"
 #include "stereobs/render/volume_sampler.h"
+#include "stereobs/render/voxel_ray.h"
 
 namespace stereobs::render {
 namespace {
@@ -71,6 +74,95 @@ TEST(VolumeSampler, floor_is_exact_next_to_whole_numbers) {
   EXPECT_EQ(VolumeSampler<uint8_t>::Floor(0.0f), 0);
   EXPECT_EQ(VolumeSampler<uint8_t>::Floor(254.99998f), 254);
   EXPECT_EQ(VolumeSampler<uint8_t>::Floor(255.0f), 255);
+}
+
+}  // namespace
+}  // namespace stereobs::render
+
+namespace stereobs::render {
+namespace {
+
+// Every pixel's ray from SetUpRays against ToVoxelRay(PixelRay(...)), field by field.
+void ExpectSameRays(const Camera& camera, const Extent3& e, double step) {
+  const Mat4& m = camera.projection();
+  const RaySetup setup{
+      {camera.eye().x, camera.eye().y, camera.eye().z},
+      static_cast<double>(camera.width()),
+      static_cast<double>(camera.height()),
+      m.m[0][0],
+      m.m[1][1],
+      m.m[2][0],
+      {static_cast<double>(e.nx), static_cast<double>(e.ny), static_cast<double>(e.nz)},
+      step};
+  int64_t hits = 0, misses = 0;
+  std::vector<VoxelRay> rays(static_cast<size_t>(camera.width()));
+  for (int64_t y = 0; y < camera.height(); ++y) {
+    SetUpRays(setup, 0, y, rays.size(), rays.data());
+    for (int64_t x = 0; x < camera.width(); ++x) {
+      VoxelRay got = rays[static_cast<size_t>(x)];
+      const Ray ray = camera.PixelRay(static_cast<double>(x) + 0.5, static_cast<double>(y) + 0.5);
+      if (got.n < 0) got = ToVoxelRay(ray, e, step);  // left to the scalar functions
+      const VoxelRay want = ToVoxelRay(ray, e, step);
+      ASSERT_EQ(got.n, want.n) << x << " " << y;
+      ASSERT_EQ(got.u, want.u) << x << " " << y;
+      ASSERT_EQ(got.v, want.v);
+      ASSERT_EQ(got.w, want.w);
+      ASSERT_EQ(got.du, want.du);
+      ASSERT_EQ(got.dv, want.dv);
+      ASSERT_EQ(got.dw, want.dw);
+      (want.n > 0 ? hits : misses)++;
+    }
+  }
+  EXPECT_GT(hits, 0);
+  EXPECT_GT(misses, 0);  // the image reaches past the volume
+}
+
+TEST(SetUpRays, give_the_scalar_rays_bit_for_bit_on_every_target) {
+  RigParams p;
+  p.width = 61;  // partial SIMD lanes
+  p.height = 40;
+  p.fov_y = Radians(40);
+  p.focal_distance = 120;
+  p.eye_separation = 24;
+  const StereoRig rig(p);
+  const Extent3 e{48, 40, 56};
+  const int64_t supported = hwy::SupportedTargets();
+  int tried = 0;
+  for (int64_t target = 1; target != 0 && target <= supported; target <<= 1) {
+    if ((supported & target) == 0) continue;
+    hwy::SetSupportedTargetsForTest(target);
+    for (const Camera& camera : {rig.OffAxisEye(Eye::kLeft), rig.OffAxisEye(Eye::kRight),
+                                 rig.ParallelEye(Eye::kLeft), rig.Mono()}) {
+      ExpectSameRays(camera, e, 0.25);
+      ExpectSameRays(camera, e, 0.7);
+    }
+    ++tried;
+  }
+  hwy::SetSupportedTargetsForTest(0);
+  EXPECT_GE(tried, 2);
+}
+
+TEST(SetUpRays, leave_rays_parallel_to_a_face_to_the_scalar_functions) {
+  // An even width with no shift puts no pixel centre on the axis, but a shift of exactly one
+  // pixel's NDC offset does: that column's rays have dx = 0.
+  const int64_t w = 16;
+  const Camera camera({0, 0, -100}, Radians(30), w, w, 1.0 / static_cast<double>(w));
+  const Extent3 e{20, 20, 20};
+  const Mat4& m = camera.projection();
+  const RaySetup setup{{0, 0, -100},
+                       static_cast<double>(w),
+                       static_cast<double>(w),
+                       m.m[0][0],
+                       m.m[1][1],
+                       m.m[2][0],
+                       {20, 20, 20},
+                       0.25};
+  std::vector<VoxelRay> rays(static_cast<size_t>(w));
+  SetUpRays(setup, 0, 3, rays.size(), rays.data());
+  int64_t scalar = 0;
+  for (const VoxelRay& r : rays) scalar += r.n < 0;
+  EXPECT_EQ(scalar, 1);
+  ExpectSameRays(camera, e, 0.25);
 }
 
 }  // namespace

@@ -158,6 +158,16 @@ Image<float> RayCaster::Render(const PaddedVolume& volume, const Camera& camera,
   const int64_t tiles = tiles_x * ((window.height + kTile - 1) / kTile);
   std::vector<RenderCounters> tile_counters(static_cast<size_t>(tiles));
   const Extent3 extent = std::visit([](const auto& g) { return g.volume_extent; }, volume);
+  const Mat4& projection = camera.projection();
+  const RaySetup setup{{camera.eye().x, camera.eye().y, camera.eye().z},
+                       static_cast<double>(camera.width()),
+                       static_cast<double>(camera.height()),
+                       projection.m[0][0],
+                       projection.m[1][1],
+                       projection.m[2][0],
+                       {static_cast<double>(extent.nx), static_cast<double>(extent.ny),
+                        static_cast<double>(extent.nz)},
+                       settings_.step};
   std::visit(
       [&](const auto& grid) {
         const VolumeSampler reader(grid);
@@ -185,14 +195,17 @@ Image<float> RayCaster::Render(const PaddedVolume& volume, const Camera& camera,
           const int64_t x_end = std::min(tx + kTile, window.width);
           for (int64_t y = ty; y < std::min(ty + kTile, window.height); ++y) {
             VoxelRay rays[kTile];
-            for (int64_t x = tx; x < x_end; ++x) {
-              const Ray ray = camera.PixelRay(static_cast<double>(window.x0 + x) + 0.5,
-                                              static_cast<double>(window.y0 + y) + 0.5);
-              rays[x - tx] = ToVoxelRay(ray, extent, settings_.step);
-              ++c.rays;
-              c.rays_hit += rays[x - tx].n > 0;
-            }
             const size_t count = static_cast<size_t>(x_end - tx);
+            SetUpRays(setup, window.x0 + tx, window.y0 + y, count, rays);
+            for (int64_t x = tx; x < x_end; ++x) {
+              VoxelRay& r = rays[x - tx];
+              if (r.n < 0)  // the few rays the lanes leave to the scalar functions
+                r = ToVoxelRay(camera.PixelRay(static_cast<double>(window.x0 + x) + 0.5,
+                                               static_cast<double>(window.y0 + y) + 0.5),
+                               extent, settings_.step);
+              ++c.rays;
+              c.rays_hit += r.n > 0;
+            }
             if constexpr (std::is_same_v<Voxel, uint8_t>) {
               if (packets) {
                 const PacketVolume pv{words, static_cast<int32_t>(reader.sy),
