@@ -6,6 +6,7 @@
 #include "commands.h"
 #include "stereobs/core/check.h"
 #include "stereobs/core/error.h"
+#include "stereobs/core/memory.h"
 #include "stereobs/core/progress.h"
 #include "stereobs/study/study_config.h"
 
@@ -45,6 +46,7 @@ void CreateOutputDirectory(const std::string& dir) {
 }  // namespace stereobs::app
 
 int main(int argc, char** argv) {
+  stereobs::KeepFreedMemoryForReuse();
   CLI::App app{
       "stereobs: does a stereoscopic display help or hurt lesion detection? A "
       "computational observer study of 3D medical images."};

@@ -1,5 +1,6 @@
 #include "stereobs/core/memory.h"
 
+#include <malloc.h>
 #include <sys/mman.h>
 #include <sys/resource.h>
 
@@ -89,6 +90,15 @@ uint64_t AvailableMemoryBytes() {
     if (fields >> name >> kib && name == "MemAvailable:") return kib * 1024;
   }
   return 0;
+}
+
+bool KeepFreedMemoryForReuse() {
+#ifdef __GLIBC__
+  // Blocks under 64 MiB from the heap, not mmap, and the heap trimmed only past 256 MiB free.
+  return mallopt(M_MMAP_THRESHOLD, 64 << 20) == 1 && mallopt(M_TRIM_THRESHOLD, 256 << 20) == 1;
+#else
+  return false;
+#endif
 }
 
 uint64_t PeakMemoryBytes() {

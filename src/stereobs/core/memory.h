@@ -13,6 +13,12 @@ namespace stereobs {
 // MemAvailable from /proc/meminfo, or 0 when it cannot be read.
 uint64_t AvailableMemoryBytes();
 
+// Asks the C library (glibc) to keep freed blocks of up to 64 MiB for reuse instead of
+// handing them back to the kernel, which would fault and zero their pages again for the next
+// image: a study allocates the same buffers thousands of times. Call once, at start-up.
+// False where the C library took neither setting (or is not glibc).
+bool KeepFreedMemoryForReuse();
+
 // The most memory this process has held at once (its peak resident set), or 0 when unknown.
 uint64_t PeakMemoryBytes();
 

@@ -34,6 +34,14 @@ TEST(LargeAllocator, small_blocks_and_vectors_work_as_usual) {
   EXPECT_EQ(v[9], 7u);
 }
 
+TEST(KeepFreedMemoryForReuse, the_c_library_takes_both_settings) {
+#ifdef __GLIBC__
+  EXPECT_TRUE(KeepFreedMemoryForReuse());
+#else
+  EXPECT_FALSE(KeepFreedMemoryForReuse());
+#endif
+}
+
 TEST(PeakMemory, is_at_least_what_this_process_touched) {
   std::vector<char> block(size_t{64} << 20, 1);  // 64 MiB, every page written
   EXPECT_GE(PeakMemoryBytes(), block.size());
