@@ -354,6 +354,18 @@ void CompositePackets(const PacketVolume& volume, const VoxelRay* rays, size_t c
   HWY_DYNAMIC_DISPATCH(CompositePackets)(volume, rays, count, alpha0, termination, out, taken);
 }
 
+RaySetup RaySetupFor(const Camera& camera, const Extent3& e, double step) {
+  const Mat4& m = camera.projection();
+  return {{camera.eye().x, camera.eye().y, camera.eye().z},
+          static_cast<double>(camera.width()),
+          static_cast<double>(camera.height()),
+          m.m[0][0],
+          m.m[1][1],
+          m.m[2][0],
+          {static_cast<double>(e.nx), static_cast<double>(e.ny), static_cast<double>(e.nz)},
+          step};
+}
+
 void SetUpRays(const RaySetup& setup, int64_t x0, int64_t y, size_t count, VoxelRay* out) {
   HWY_DYNAMIC_DISPATCH(SetUpRays)(setup, x0, y, count, out);
 }

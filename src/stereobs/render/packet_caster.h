@@ -18,6 +18,7 @@
 
 #include <vector>
 
+#include "stereobs/render/camera.h"
 #include "stereobs/render/volume_sampler.h"
 #include "stereobs/render/voxel_ray.h"
 
@@ -48,6 +49,8 @@ struct RaySetup {
   double n[3];                         // the volume's extent, voxels
   double step;
 };
+
+RaySetup RaySetupFor(const Camera& camera, const Extent3& volume_extent, double step);
 
 // Rays of pixels (x0 + l + 1/2, y + 1/2) for l < count, exactly as ToVoxelRay(PixelRay(...))
 // gives them, several at a time (a lane whose ray runs parallel to a face, or any value that

@@ -84,16 +84,7 @@ namespace {
 
 // Every pixel's ray from SetUpRays against ToVoxelRay(PixelRay(...)), field by field.
 void ExpectSameRays(const Camera& camera, const Extent3& e, double step) {
-  const Mat4& m = camera.projection();
-  const RaySetup setup{
-      {camera.eye().x, camera.eye().y, camera.eye().z},
-      static_cast<double>(camera.width()),
-      static_cast<double>(camera.height()),
-      m.m[0][0],
-      m.m[1][1],
-      m.m[2][0],
-      {static_cast<double>(e.nx), static_cast<double>(e.ny), static_cast<double>(e.nz)},
-      step};
+  const RaySetup setup = RaySetupFor(camera, e, step);
   int64_t hits = 0, misses = 0;
   std::vector<VoxelRay> rays(static_cast<size_t>(camera.width()));
   for (int64_t y = 0; y < camera.height(); ++y) {
@@ -148,15 +139,7 @@ TEST(SetUpRays, leave_rays_parallel_to_a_face_to_the_scalar_functions) {
   const int64_t w = 16;
   const Camera camera({0, 0, -100}, Radians(30), w, w, 1.0 / static_cast<double>(w));
   const Extent3 e{20, 20, 20};
-  const Mat4& m = camera.projection();
-  const RaySetup setup{{0, 0, -100},
-                       static_cast<double>(w),
-                       static_cast<double>(w),
-                       m.m[0][0],
-                       m.m[1][1],
-                       m.m[2][0],
-                       {20, 20, 20},
-                       0.25};
+  const RaySetup setup = RaySetupFor(camera, e, 0.25);
   std::vector<VoxelRay> rays(static_cast<size_t>(w));
   SetUpRays(setup, 0, 3, rays.size(), rays.data());
   int64_t scalar = 0;

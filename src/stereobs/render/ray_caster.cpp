@@ -158,16 +158,7 @@ Image<float> RayCaster::Render(const PaddedVolume& volume, const Camera& camera,
   const int64_t tiles = tiles_x * ((window.height + kTile - 1) / kTile);
   std::vector<RenderCounters> tile_counters(static_cast<size_t>(tiles));
   const Extent3 extent = std::visit([](const auto& g) { return g.volume_extent; }, volume);
-  const Mat4& projection = camera.projection();
-  const RaySetup setup{{camera.eye().x, camera.eye().y, camera.eye().z},
-                       static_cast<double>(camera.width()),
-                       static_cast<double>(camera.height()),
-                       projection.m[0][0],
-                       projection.m[1][1],
-                       projection.m[2][0],
-                       {static_cast<double>(extent.nx), static_cast<double>(extent.ny),
-                        static_cast<double>(extent.nz)},
-                       settings_.step};
+  const RaySetup setup = RaySetupFor(camera, extent, settings_.step);
   std::visit(
       [&](const auto& grid) {
         const VolumeSampler reader(grid);
