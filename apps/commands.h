@@ -18,7 +18,8 @@ struct CommonOptions {
   std::vector<std::string> sets;
   int threads = 0;  // 0: all cores
 
-  void AddTo(CLI::App& command);
+  // --config, --set, and --threads unless the command has no use for threads.
+  void AddTo(CLI::App& command, bool with_threads = true);
   Config Load() const;
 };
 
@@ -26,6 +27,7 @@ struct CommonOptions {
 struct ImageOptions {
   CommonOptions common;
   std::string out;
+  bool force = false;
   std::string hypothesis = "present";
   int64_t index = 0;
 
@@ -33,8 +35,15 @@ struct ImageOptions {
   object::ImageKey Key() const;
 };
 
-// Creates `dir` (and its parents); an Error saying why when it cannot.
-void CreateOutputDirectory(const std::string& dir);
+// Exit statuses beyond 0 (success): 1 an error the user can fix, 2 a usage error, 3 an
+// internal error, 4 a study that finished with failed points, 128 + N stopped by signal N.
+inline constexpr int kExitUsage = 2;
+inline constexpr int kExitPointsFailed = 4;
+
+// Thrown by a command, once it has said why, to end with `status`.
+struct ExitStatus {
+  int status;
+};
 
 void AddConfigCommand(CLI::App& app);
 void AddVolumeCommand(CLI::App& app);

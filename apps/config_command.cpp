@@ -2,6 +2,7 @@
 #include <memory>
 
 #include "commands.h"
+#include "stereobs/study/pipeline.h"
 
 namespace stereobs::app {
 
@@ -11,8 +12,12 @@ void AddConfigCommand(CLI::App& app) {
       "config",
       "Print the full configuration as TOML: the defaults (the paper's settings), or "
       "the result of --config and --set");
-  options->AddTo(*command);
-  command->final_callback([options] { std::cout << options->Load().ToToml(); });
+  options->AddTo(*command, /*with_threads=*/false);
+  command->final_callback([options] {
+    const Config config = options->Load();
+    study::CheckConfig(config);
+    std::cout << config.ToToml();
+  });
 }
 
 }  // namespace stereobs::app

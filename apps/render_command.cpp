@@ -11,6 +11,7 @@
 #include "stereobs/display/display_config.h"
 #include "stereobs/io/config_json.h"
 #include "stereobs/io/npy.h"
+#include "stereobs/io/output_directory.h"
 #include "stereobs/io/png.h"
 #include "stereobs/io/stereo_images.h"
 #include "stereobs/object/object_config.h"
@@ -35,8 +36,8 @@ void RunRender(const RenderOptions& o) {
   const render::RenderSetup setup = render::CreateRenderSetup(config, model.extent());
   const display::DisplayModel display = display::CreateDisplayModel(config);
   const object::ImageKey key = o.Key();
-  CreateOutputDirectory(o.out);
-  const std::filesystem::path dir(o.out);
+  io::OutputDirectory out = io::OutputDirectory::Open(o.out, o.force);
+  const std::filesystem::path& dir = out.path();
 
   const object::Volume volume = model.Generate(key);
   render::RenderCounters counters;
@@ -133,8 +134,7 @@ void RunRender(const RenderOptions& o) {
                           {"depth_1_over_e", t.depth_1_over_e},
                           {"depth_1_percent", t.depth_1_percent},
                           {"rays", t.rays}};
-  doc["display"] = {{"chain", display.Describe()},
-                    {"units", display.params().luminance ? "cd/m^2" : "gray level fraction"}};
+  doc["display"] = {{"chain", display.Describe()}, {"units", display.Units()}};
   doc["files"] = {"left.png",
                   "right.png",
                   "left.npy",
@@ -145,6 +145,7 @@ void RunRender(const RenderOptions& o) {
   for (const auto& f : displayed_files) doc["files"].push_back(f);
   doc["config"] = io::ConfigToJson(config);
   io::WriteJson((dir / "meta.json").string(), doc);
+  out.Commit();
 
   std::cout << "wrote " << dir.string() << ": " << p.width << " x " << p.height
             << " per eye, delta " << rig.Delta() << " px, stereo angle "

@@ -1,6 +1,5 @@
 // stereobs: a computational stereo observer for stereoscopic displays of 3D medical images.
 #include <cstdio>
-#include <filesystem>
 #include <iostream>
 
 #include "commands.h"
@@ -12,13 +11,14 @@
 
 namespace stereobs::app {
 
-void CommonOptions::AddTo(CLI::App& command) {
+void CommonOptions::AddTo(CLI::App& command, bool with_threads) {
   command.add_option("--config", config_path, "Study configuration (TOML); defaults otherwise")
       ->check(CLI::ExistingFile);
   command.add_option("--set", sets, "Override one key, e.g. --set volume.size=64 (repeatable)")
       ->take_all();
-  command.add_option("--threads", threads, "Worker threads (default: all cores)")
-      ->check(CLI::NonNegativeNumber);
+  if (with_threads)
+    command.add_option("--threads", threads, "Worker threads (default: all cores)")
+        ->check(CLI::NonNegativeNumber);
 }
 
 Config CommonOptions::Load() const { return study::LoadConfig(config_path, sets); }
@@ -26,6 +26,9 @@ Config CommonOptions::Load() const { return study::LoadConfig(config_path, sets)
 void ImageOptions::AddTo(CLI::App& command) {
   common.AddTo(command);
   command.add_option("--out", out, "Output directory")->required();
+  command.add_flag("--force", force,
+                   "Replace what an earlier command wrote in --out (kept until the new files are "
+                   "complete)");
   command.add_option("--class", hypothesis, "Signal present (H1) or absent (H2)")
       ->check(CLI::IsMember({"present", "absent"}));
   command.add_option("--index", index, "Image index within its class")
@@ -37,15 +40,18 @@ object::ImageKey ImageOptions::Key() const {
           static_cast<uint32_t>(index)};
 }
 
-void CreateOutputDirectory(const std::string& dir) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec) throw Error("cannot create output directory '" + dir + "': " + ec.message());
-}
-
 }  // namespace stereobs::app
 
+namespace {
+
+constexpr const char* kUsage =
+    "usage: stereobs {config|volume|render|run|report} [options]; "
+    "'stereobs --help' or 'stereobs COMMAND --help' for more";
+
+}  // namespace
+
 int main(int argc, char** argv) {
+  using stereobs::app::kExitUsage;
   stereobs::KeepFreedMemoryForReuse();
   CLI::App app{
       "stereobs: does a stereoscopic display help or hurt lesion detection? A "
@@ -58,10 +64,27 @@ int main(int argc, char** argv) {
   stereobs::app::AddRunCommand(app);
   stereobs::app::AddReportCommand(app);
   stereobs::ProgressReporter::SetEnabled(true);
+  if (argc >= 2 && argv[1][0] != '-') {
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands({})) known = known || sub->get_name() == argv[1];
+    if (!known) {
+      std::fprintf(stderr, "stereobs: unknown command '%s'\n%s\n", argv[1], kUsage);
+      return kExitUsage;
+    }
+  }
   try {
     app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
+  } catch (const CLI::CallForHelp& e) {
     return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "stereobs: %s\n%s\n", e.what(), kUsage);
+    return kExitUsage;
+  } catch (const stereobs::app::ExitStatus& e) {
+    return e.status;
   } catch (const stereobs::Error& e) {
     std::fprintf(stderr, "stereobs: error: %s\n", e.what());
     return 1;

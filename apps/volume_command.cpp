@@ -10,6 +10,7 @@
 #include "stereobs/io/config_json.h"
 #include "stereobs/io/nifti.h"
 #include "stereobs/io/npy.h"
+#include "stereobs/io/output_directory.h"
 #include "stereobs/object/object_config.h"
 
 namespace stereobs::app {
@@ -23,7 +24,7 @@ void RunVolume(const VolumeOptions& o) {
   const object::ObjectModel model = object::CreateObjectModel(config);
   const object::ImageKey key = o.Key();
 
-  CreateOutputDirectory(o.out);
+  io::OutputDirectory out = io::OutputDirectory::Open(o.out, o.force);
 
   const auto start = std::chrono::steady_clock::now();
   ProgressReporter progress(model.extent().nz, "volume");
@@ -33,7 +34,7 @@ void RunVolume(const VolumeOptions& o) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const object::VolumeStats stats = object::ComputeStats(volume);
 
-  const std::filesystem::path dir(o.out);
+  const std::filesystem::path& dir = out.path();
   std::visit(
       [&](const auto& grid) {
         io::WriteNifti((dir / "volume.nii.gz").string(), grid);
@@ -66,6 +67,7 @@ void RunVolume(const VolumeOptions& o) {
   doc["generation_seconds"] = seconds;
   doc["config"] = io::ConfigToJson(config);
   io::WriteJson((dir / "volume.json").string(), doc);
+  out.Commit();
 
   std::cout << "wrote " << (dir / "volume.nii.gz").string() << ", volume.npy, volume.json: " << e.nx
             << " x " << e.ny << " x " << e.nz << " " << object::VoxelTypeName(model.voxel_type())

@@ -2,17 +2,22 @@
 add_library(stereobs
   stereobs/core/config.cpp
   stereobs/core/error.cpp
+  stereobs/core/files.cpp
+  stereobs/core/interrupt.cpp
   stereobs/core/memory.cpp
   stereobs/core/parallel.cpp
   stereobs/core/portable_math.cpp
+  stereobs/core/process.cpp
   stereobs/core/progress.cpp
   stereobs/core/random.cpp
   stereobs/display/display_config.cpp
   stereobs/display/display_model.cpp
   stereobs/display/luminance.cpp
+  stereobs/io/atomic_file.cpp
   stereobs/io/config_json.cpp
   stereobs/io/nifti.cpp
   stereobs/io/npy.cpp
+  stereobs/io/output_directory.cpp
   stereobs/io/stereo_images.cpp
   stereobs/io/volume_file.cpp
   stereobs/object/backgrounds.cpp
@@ -39,6 +44,7 @@ add_library(stereobs
   stereobs/stats/moments.cpp
   stereobs/stats/snr.cpp
   stereobs/study/pipeline.cpp
+  stereobs/study/results.cpp
   stereobs/study/study_config.cpp
 )
 target_include_directories(stereobs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

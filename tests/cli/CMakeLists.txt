@@ -25,11 +25,13 @@ add_test(NAME cli.volume_writes_nifti_npy_and_json
                           grep -q '\"index\": 4' ${TMP}/v/volume.json")
 add_test(NAME cli.volume_is_identical_on_one_and_two_threads
          COMMAND bash -c "set -e; \
+                          rm -rf ${TMP}/t1 ${TMP}/t2; \
                           ${STEREOBS_BIN} volume --set volume.size=40 --threads 1 --out ${TMP}/t1; \
                           ${STEREOBS_BIN} volume --set volume.size=40 --threads 2 --out ${TMP}/t2; \
                           cmp ${TMP}/t1/volume.npy ${TMP}/t2/volume.npy")
 add_test(NAME cli.volume_classes_differ
          COMMAND bash -c "set -e; \
+                          rm -rf ${TMP}/a ${TMP}/p; \
                           ${STEREOBS_BIN} volume --set volume.size=32 --class absent --out ${TMP}/a; \
                           ${STEREOBS_BIN} volume --set volume.size=32 --class present --out ${TMP}/p; \
                           ! cmp -s ${TMP}/a/volume.npy ${TMP}/p/volume.npy")
@@ -44,7 +46,7 @@ cli_test(too_large_volume_says_what_it_needs 1 "needs 768.0 GiB of memory"
          ${STEREOBS_BIN} volume --set volume.size=4096 --set volume.voxel_type=float32 --out ${TMP}/x)
 cli_test(missing_config_file_is_an_error fail "File does not exist"
          ${STEREOBS_BIN} volume --config /no/such/study.toml --out ${TMP}/x)
-cli_test(bad_class_is_a_usage_error 105 "present|absent|not in"
+cli_test(bad_class_is_a_usage_error 2 "present|absent|not in"
          ${STEREOBS_BIN} volume --class maybe --out ${TMP}/x)
 cli_test(missing_background_file_is_an_error 1 "background.file.path.*no such file"
          ${STEREOBS_BIN} volume --set background.type=file --set background.file.path=/no/v.nii --out ${TMP}/x)
@@ -59,13 +61,14 @@ cli_test(unwritable_output_is_an_error 1 "cannot create output directory"
 
 # The example configurations load; the paper's equals the defaults.
 add_test(NAME cli.paper_example_is_the_default_configuration
-         COMMAND bash -c "set -e; ${STEREOBS_BIN} config > ${TMP}/default.toml; \
-                          ${STEREOBS_BIN} config --config ${PROJECT_SOURCE_DIR}/examples/paper.toml > ${TMP}/paper.toml; \
+         COMMAND bash -c "set -e; ${STEREOBS_BIN} config | sed 's/^# (not given) //' > ${TMP}/default.toml; \
+                          ${STEREOBS_BIN} config --config ${PROJECT_SOURCE_DIR}/examples/paper.toml \
+                            | sed 's/^# (not given) //' > ${TMP}/paper.toml; \
                           cmp ${TMP}/default.toml ${TMP}/paper.toml")
 add_test(NAME cli.lumpy_example_generates
          COMMAND ${EXPECT} 0 "mean 1[0-9][0-9]" -- ${STEREOBS_BIN} volume
                  --config ${PROJECT_SOURCE_DIR}/examples/lumpy.toml --set volume.size=64
-                 --set background.lumpy.mean_count=16 --out ${TMP}/lumpy)
+                 --set background.lumpy.mean_count=16 --out ${TMP}/lumpy --force)
 
 # stereobs render on a small scene.
 set(SMALL_SCENE --set volume.size=48 --set signal.depth=6 --set camera.width=64 --set camera.height=48
@@ -82,8 +85,8 @@ add_test(NAME cli.render_writes_the_stereo_pair_and_its_metadata
                           grep -q '\"samples_saved_by_early_termination\"' ${TMP}/r/meta.json")
 add_test(NAME cli.render_is_identical_on_one_and_two_threads
          COMMAND bash -c "set -e; \
-                          ${STEREOBS_BIN} render $<JOIN:${SMALL_SCENE}, > --threads 1 --out ${TMP}/r1; \
-                          ${STEREOBS_BIN} render $<JOIN:${SMALL_SCENE}, > --threads 2 --out ${TMP}/r2; \
+                          ${STEREOBS_BIN} render $<JOIN:${SMALL_SCENE}, > --threads 1 --out ${TMP}/r1 --force; \
+                          ${STEREOBS_BIN} render $<JOIN:${SMALL_SCENE}, > --threads 2 --out ${TMP}/r2 --force; \
                           cmp ${TMP}/r1/left.npy ${TMP}/r2/left.npy; cmp ${TMP}/r1/right.npy ${TMP}/r2/right.npy")
 cli_test(render_refuses_a_camera_inside_the_volume 1 "camera.focal_distance.*inside or behind the volume"
          ${STEREOBS_BIN} render --set camera.focal_distance=50 --out ${TMP}/x)
@@ -95,7 +98,7 @@ add_test(NAME cli.render_writes_the_displayed_pair_when_a_display_is_set
                             --set display.luminance=gsdf --out ${TMP}/rd; \
                           test -s ${TMP}/rd/displayed_left.npy; test -s ${TMP}/rd/displayed_anaglyph.png; \
                           grep -q 'crosstalk 0.1/0.1 in luminance' ${TMP}/rd/meta.json; \
-                          ${STEREOBS_BIN} render $<JOIN:${SMALL_SCENE}, > --out ${TMP}/ri; \
+                          rm -rf ${TMP}/ri; ${STEREOBS_BIN} render $<JOIN:${SMALL_SCENE}, > --out ${TMP}/ri; \
                           test ! -e ${TMP}/ri/displayed_left.npy")
 cli_test(render_refuses_an_unsupported_bit_depth 1 "display.bits = 9: supported bit depths"
          ${STEREOBS_BIN} render --set display.bits=9 --out ${TMP}/x)
@@ -127,7 +130,7 @@ add_test(NAME cli.run_results_are_identical_on_one_and_two_threads
 set_tests_properties(cli.run_results_are_identical_on_one_and_two_threads PROPERTIES DEPENDS
                      cli.run_writes_results_statistics_and_covariances)
 add_test(NAME cli.run_refuses_an_existing_study_without_force
-         COMMAND ${EXPECT} 1 "already holds a study.*--force" --
+         COMMAND ${EXPECT} 1 "already holds a study \\(results.json\\).*--force" --
                  ${STEREOBS_BIN} run ${SMALL_STUDY} --out ${TMP}/s)
 set_tests_properties(cli.run_refuses_an_existing_study_without_force PROPERTIES DEPENDS
                      cli.run_writes_results_statistics_and_covariances)

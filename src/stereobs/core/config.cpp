@@ -597,12 +597,15 @@ const SourceLocation& Config::OriginOf(std::string_view key) const {
   return it->second.origin;
 }
 
-bool Config::IsDefault(std::string_view key) const { return OriginOf(key).source == "default"; }
+bool Config::IsDefault(std::string_view key) const {
+  const SourceLocation& origin = OriginOf(key);
+  return origin.source == "default" && origin.line == 0;
+}
 
 void Config::Fail(std::string_view key, const std::string& message) const {
   const SourceLocation& origin = OriginOf(key);
   const std::string value = std::string(key) + " = " + FormatConfigValue(Get(key));
-  if (origin.source == "default") throw Error(value + " (the default): " + message);
+  if (IsDefault(key)) throw Error(value + " (the default): " + message);
   throw Error(origin, value + ": " + message);
 }
 
@@ -621,6 +624,7 @@ std::string Config::ToToml() const {
     for (const KeySpec& spec : schema_->keys()) {
       if (TableOf(spec.key) != table) continue;
       out << "# " << spec.doc << " (" << spec.Describe() << ")\n";
+      if (spec.optional && IsDefault(spec.key)) out << "# (not given) ";
       out << LeafOf(spec.key) << " = " << FormatConfigValue(Get(spec.key)) << "\n";
     }
   }

@@ -46,6 +46,10 @@ struct KeySpec {
   bool min_exclusive = false, max_exclusive = false;
   std::vector<std::string> choices;  // for strings and string lists; empty: any string
   std::optional<size_t> length;      // for lists: the required number of elements
+  // Whether the key was given matters, not only its value (e.g. camera.stereo_angle, when
+  // given, sets the eye separation, even to 0). ToToml writes such a key that was not given as
+  // a comment, so that the printed configuration reads back with the same meaning.
+  bool optional = false;
 
   KeySpec& AtLeast(double v) { return min = v, min_exclusive = false, *this; }
   KeySpec& Above(double v) { return min = v, min_exclusive = true, *this; }
@@ -53,6 +57,7 @@ struct KeySpec {
   KeySpec& Below(double v) { return max = v, max_exclusive = true, *this; }
   KeySpec& OneOf(std::vector<std::string> c) { return choices = std::move(c), *this; }
   KeySpec& Length(size_t n) { return length = n, *this; }
+  KeySpec& Optional() { return optional = true, *this; }
 
   // "an integer at least 1", "one of \"white\", \"lumpy\"", ...
   std::string Describe() const;
@@ -112,6 +117,7 @@ class Config {
 
   const ConfigValue& Get(std::string_view key) const;
   const SourceLocation& OriginOf(std::string_view key) const;
+  // True when the key was not given (by a file, --set or a sweep point).
   bool IsDefault(std::string_view key) const;
   const Schema& schema() const { return *schema_; }
 

@@ -1,5 +1,7 @@
 #include "stereobs/core/memory.h"
 
+#include "stereobs/core/error.h"
+
 #include <malloc.h>
 #include <sys/mman.h>
 #include <sys/resource.h>
@@ -80,16 +82,59 @@ void FreeLarge(void* p, size_t bytes) noexcept {
   std::free(p);
 }
 
-uint64_t AvailableMemoryBytes() {
-  std::ifstream in("/proc/meminfo");
+namespace {
+
+// The first number in a file, or 0 when it cannot be read or says "max".
+uint64_t ReadNumber(const char* path) {
+  std::ifstream in(path);
+  uint64_t value = 0;
+  if (!(in >> value)) return 0;
+  return value;
+}
+
+// A field "name value [kB]" of a /proc file, in bytes (kB fields scaled), or 0.
+uint64_t ReadField(const char* path, const std::string& field, uint64_t unit) {
+  std::ifstream in(path);
   std::string line;
   while (std::getline(in, line)) {
     std::istringstream fields(line);
     std::string name;
-    uint64_t kib = 0;
-    if (fields >> name >> kib && name == "MemAvailable:") return kib * 1024;
+    uint64_t value = 0;
+    if (fields >> name >> value && name == field) return value * unit;
   }
   return 0;
+}
+
+uint64_t Headroom(uint64_t limit, uint64_t used) { return limit > used ? limit - used : 1; }
+
+}  // namespace
+
+uint64_t AvailableMemoryBytes() {
+  uint64_t available = ReadField("/proc/meminfo", "MemAvailable:", 1024);
+  auto take = [&](uint64_t v) {
+    if (v > 0 && (available == 0 || v < available)) available = v;
+  };
+  // The address space this process may still map.
+  rlimit as{};
+  if (getrlimit(RLIMIT_AS, &as) == 0 && as.rlim_cur != RLIM_INFINITY)
+    take(Headroom(as.rlim_cur, ReadField("/proc/self/status", "VmSize:", 1024)));
+  // The cgroup's limit (v2, then v1); an unlimited cgroup reads "max" or a huge number.
+  if (const uint64_t max = ReadNumber("/sys/fs/cgroup/memory.max"); max > 0)
+    take(Headroom(max, ReadNumber("/sys/fs/cgroup/memory.current")));
+  else if (const uint64_t v1 = ReadNumber("/sys/fs/cgroup/memory/memory.limit_in_bytes");
+           v1 > 0 && v1 < (uint64_t{1} << 60))
+    take(Headroom(v1, ReadNumber("/sys/fs/cgroup/memory/memory.usage_in_bytes")));
+  return available;
+}
+
+void RequireMemory(uint64_t need, const std::string& what, const std::string& advice) {
+  const uint64_t available = AvailableMemoryBytes();
+  if (available > 0 && need > available)
+    throw Error(what + " needs " + FormatBytes(need) + " of memory, but only " +
+                FormatBytes(available) +
+                " is available (the smallest of free memory, RLIMIT_AS and the cgroup's "
+                "limit); " +
+                advice);
 }
 
 bool KeepFreedMemoryForReuse() {

@@ -10,8 +10,14 @@
 
 namespace stereobs {
 
-// MemAvailable from /proc/meminfo, or 0 when it cannot be read.
+// What this process may still allocate: the smallest of MemAvailable (/proc/meminfo), the
+// room left under RLIMIT_AS, and the room left under the cgroup's memory limit (v2 or v1).
+// 0 when none can be read.
 uint64_t AvailableMemoryBytes();
+
+// Throws an Error "<what> needs N of memory, but only M is available; <advice>" when `need`
+// exceeds AvailableMemoryBytes().
+void RequireMemory(uint64_t need, const std::string& what, const std::string& advice);
 
 // Asks the C library (glibc) to keep freed blocks of up to 64 MiB for reuse instead of
 // handing them back to the kernel, which would fault and zero their pages again for the next

@@ -1,5 +1,6 @@
-// A progress bar on the terminal for long work: done/total, rate, time remaining.
-// Silent when stderr is not a terminal, so logs and tests stay clean. Thread safe.
+// Progress of long work: done/total, rate, time remaining. On a terminal, a bar redrawn in
+// place; otherwise (a batch job's log) one plain line every few seconds, so that a log shows
+// how far a run got. Silent until the command line enables it. Thread safe.
 //
 //   ProgressReporter progress(nz, "generating volume");
 //   ParallelFor(0, nz, [&](int64_t k) { ...; progress.Add(1); });
@@ -23,6 +24,8 @@ class ProgressReporter {
 
   void Add(int64_t n);
   void Done();
+  // Ends the bar's line on a terminal, so that other output can follow; the bar resumes.
+  void Interrupt();
 
   // Off by default; the command line turns it on.
   static void SetEnabled(bool enabled);
@@ -37,6 +40,7 @@ class ProgressReporter {
   std::chrono::steady_clock::time_point last_print_;
   std::mutex print_mutex_;
   bool active_;
+  bool terminal_;
   bool finished_ = false;
 };
 

@@ -6,14 +6,17 @@ void AddDisplayKeys(Schema& s) {
   s.Float("display.crosstalk", 0.0,
           "Crosstalk beta for both eyes (eq 3-4); or give crosstalk_left and crosstalk_right")
       .AtLeast(0)
-      .AtMost(1);
+      .AtMost(1)
+      .Optional();
   s.Float("display.crosstalk_left", 0.0, "beta_l: fraction of the right image seen by the left eye")
       .AtLeast(0)
-      .AtMost(1);
+      .AtMost(1)
+      .Optional();
   s.Float("display.crosstalk_right", 0.0,
           "beta_r: fraction of the left image seen by the right eye")
       .AtLeast(0)
-      .AtMost(1);
+      .AtMost(1)
+      .Optional();
   s.Int("display.bits", 0,
         "Bit depth of the display's gray levels: 8, 10 or 12 clip to [0, 1] and quantize; 0: off");
   s.String("display.luminance", "none",

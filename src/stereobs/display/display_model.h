@@ -58,6 +58,9 @@ class DisplayModel {
   const DisplayParams& params() const { return params_; }
   // "identity", or the active steps: "crosstalk 0.05/0.05, 8 bits, GSDF 0.5-350 cd/m^2, ..."
   std::string Describe() const;
+  // The units of the displayed images: "cd/m^2" with a luminance model, otherwise
+  // "gray level fraction" (0 black, 1 the top gray level).
+  const char* Units() const { return params_.luminance ? "cd/m^2" : "gray level fraction"; }
 
  private:
   DisplayParams params_;

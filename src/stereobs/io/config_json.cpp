@@ -1,8 +1,6 @@
 #include "stereobs/io/config_json.h"
 
-#include <fstream>
-
-#include "stereobs/core/error.h"
+#include "stereobs/io/atomic_file.h"
 
 namespace stereobs::io {
 
@@ -20,10 +18,7 @@ nlohmann::json ConfigToJson(const Config& config) {
 }
 
 void WriteJson(const std::string& path, const nlohmann::json& doc) {
-  std::ofstream out(path);
-  if (!out) throw Error("cannot write '" + path + "'");
-  out << doc.dump(2) << "\n";
-  if (!out) throw Error("error writing '" + path + "' (disk full?)");
+  WriteTextFile(path, doc.dump(2) + "\n");
 }
 
 }  // namespace stereobs::io

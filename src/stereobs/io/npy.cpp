@@ -7,6 +7,7 @@
 
 #include "stereobs/core/check.h"
 #include "stereobs/core/error.h"
+#include "stereobs/io/atomic_file.h"
 
 namespace stereobs::io {
 namespace {
@@ -146,15 +147,14 @@ void WriteNpy(const std::string& path, const std::string& dtype, const std::vect
   const size_t total = 10 + header.size() + 1;
   header.append((64 - total % 64) % 64, ' ');
   header += '\n';
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw Error("cannot write '" + path + "'");
+  AtomicFile out(path);
   const uint16_t len = static_cast<uint16_t>(header.size());
-  out.write("\x93NUMPY\x01\x00", 8);
+  out.Write("\x93NUMPY\x01\x00", 8);
   const char len_bytes[2] = {static_cast<char>(len & 0xff), static_cast<char>(len >> 8)};
-  out.write(len_bytes, 2);
-  out.write(header.data(), static_cast<std::streamsize>(header.size()));
-  out.write(static_cast<const char*>(data), static_cast<std::streamsize>(bytes));
-  if (!out) throw Error("error writing '" + path + "' (disk full?)");
+  out.Write(len_bytes, 2);
+  out.Write(header);
+  out.Write(data, bytes);
+  out.Commit();
 }
 
 template <typename T>

@@ -4,23 +4,18 @@
 
 #include <csetjmp>
 #include <cstdio>
-#include <memory>
 
 #include "stereobs/core/check.h"
 #include "stereobs/core/error.h"
+#include "stereobs/io/atomic_file.h"
 
 namespace stereobs::io {
 namespace {
 
-struct FileCloser {
-  void operator()(std::FILE* f) const { std::fclose(f); }
-};
-
 void Write(const std::string& path, int64_t width, int64_t height, int color_type, int channels,
            const uint8_t* pixels) {
   STEREOBS_CHECK(width > 0 && height > 0);
-  std::unique_ptr<std::FILE, FileCloser> file(std::fopen(path.c_str(), "wb"));
-  if (!file) throw Error("cannot write '" + path + "'");
+  AtomicFile file(path);
   png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
   png_infop info = png ? png_create_info_struct(png) : nullptr;
   if (!png || !info) {
@@ -31,7 +26,7 @@ void Write(const std::string& path, int64_t width, int64_t height, int color_typ
     png_destroy_write_struct(&png, &info);
     throw Error("error writing '" + path + "' (disk full?)");
   }
-  png_init_io(png, file.get());
+  png_init_io(png, file.stream());
   png_set_IHDR(png, info, static_cast<png_uint_32>(width), static_cast<png_uint_32>(height), 8,
                color_type, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
                PNG_FILTER_TYPE_DEFAULT);
@@ -39,6 +34,7 @@ void Write(const std::string& path, int64_t width, int64_t height, int color_typ
   for (int64_t y = 0; y < height; ++y) png_write_row(png, pixels + y * width * channels);
   png_write_end(png, nullptr);
   png_destroy_write_struct(&png, &info);
+  file.Commit();
 }
 
 }  // namespace

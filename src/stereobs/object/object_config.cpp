@@ -11,9 +11,12 @@
 namespace stereobs::object {
 
 void AddObjectKeys(Schema& s) {
-  s.Int("volume.size", 256, "Voxels along each edge of the cubic volume N x N x N")
+  s.Int("volume.size", 256,
+        "Voxels along each edge of the cubic volume N x N x N; not given with a background "
+        "file: the file's size")
       .AtLeast(1)
-      .AtMost(4096);
+      .AtMost(4096)
+      .Optional();
   s.String("volume.voxel_type", "uint8",
            "Voxels as 8-bit gray levels (clipped to [0, 255] and rounded) or as float32")
       .OneOf({"uint8", "float32"});
@@ -194,11 +197,11 @@ ObjectModel CreateObjectModel(const Config& c) {
 
   ObjectModel model(extent, voxel_type, seed, std::move(background), CreateSignal(c, extent),
                     imaging);
-  const uint64_t need = model.PeakBytes();
-  const uint64_t available = AvailableMemoryBytes();
-  if (available > 0 && need > available)
-    c.Fail("volume.size", "one volume needs " + FormatBytes(need) + " of memory, but only " +
-                              FormatBytes(available) + " is available; choose a smaller size");
+  try {
+    RequireMemory(model.PeakBytes(), "one volume", "choose a smaller size");
+  } catch (const Error& e) {
+    c.Fail("volume.size", e.what());
+  }
   return model;
 }
 

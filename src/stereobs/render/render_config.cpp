@@ -21,11 +21,14 @@ void AddRenderKeys(Schema& s) {
           "World z of the plane of zero parallax (0: through the volume's centre), voxels");
   s.Float("camera.eye_separation", rig.eye_separation,
           "e: distance between the eyes, voxels; 0 is a mono camera")
-      .AtLeast(0);
-  s.Float("camera.stereo_angle", 0.0,
-          "Stereo angle 2 atan(e / 2f), degrees; above 0 it sets e instead of eye_separation")
       .AtLeast(0)
-      .Below(180);
+      .Optional();
+  s.Float("camera.stereo_angle", 0.0,
+          "Stereo angle 2 atan(e / 2f), degrees; when given (0 too) it sets e instead of "
+          "eye_separation")
+      .AtLeast(0)
+      .Below(180)
+      .Optional();
   s.String("camera.method", "off_axis",
            "Stereo method: asymmetric off-axis frusta, or parallel frusta trimmed by delta (eq 10)")
       .OneOf({"off_axis", "parallel_trim"});
@@ -105,7 +108,8 @@ RenderSetup CreateRenderSetup(const Config& c, const Extent3& e) {
   p.convergence_z = c.GetFloat("camera.convergence_z");
   p.method = ParseStereoMethod(c.GetString("camera.method"));
   const double angle = c.GetFloat("camera.stereo_angle");
-  if (angle > 0) {
+  const bool angle_given = !c.IsDefault("camera.stereo_angle");
+  if (angle_given) {
     if (!c.IsDefault("camera.eye_separation"))
       c.Fail("camera.stereo_angle", "give either camera.stereo_angle or camera.eye_separation");
     p.eye_separation = 2 * p.focal_distance * std::tan(Radians(angle) / 2);
@@ -133,7 +137,7 @@ RenderSetup CreateRenderSetup(const Config& c, const Extent3& e) {
       m << "parallel_trim needs a whole number of pixels delta = e w / (2 f tan(theta/2)), here "
         << delta << "; camera.eye_separation = " << p.eye_separation * whole / delta
         << " gives delta = " << whole << ", or use camera.method = \"off_axis\"";
-      c.Fail(angle > 0 ? "camera.stereo_angle" : "camera.eye_separation", m.str());
+      c.Fail(angle_given ? "camera.stereo_angle" : "camera.eye_separation", m.str());
     }
   }
 

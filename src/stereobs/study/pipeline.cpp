@@ -5,6 +5,7 @@
 
 #include "stereobs/core/check.h"
 #include "stereobs/core/error.h"
+#include "stereobs/core/memory.h"
 #include "stereobs/core/parallel.h"
 #include "stereobs/core/random.h"
 #include "stereobs/display/display_config.h"
@@ -25,6 +26,54 @@ Eigen::VectorXd Concat(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
 }
 
 }  // namespace
+
+void CheckConfig(const Config& config) {
+  for (const SweepPoint& point : config.SweepPoints()) {
+    const Config c = config.AtPoint(point);
+    const object::ObjectModel model = object::CreateObjectModel(c);
+    render::CreateRenderSetup(c, model.extent());
+    display::CreateDisplayModel(c);
+    observer::CreateObserverSet(c);
+  }
+}
+
+uint64_t StudyPipeline::MemoryNeeded(int threads) const {
+  const uint64_t voxel_bytes = model_.voxel_type() == object::VoxelType::kUint8 ? 1 : 4;
+  const uint64_t whole = static_cast<uint64_t>(model_.extent().Count());
+  uint64_t voxels = whole;
+  if (region_only_) {
+    voxels = 1;
+    for (int a = 0; a < 3; ++a) voxels *= static_cast<uint64_t>(region_.hi[a] - region_.lo[a]);
+  }
+  // The generated voxels (with the reference path's double buffer), the padded copy the rays
+  // read (one byte or float and a 4-byte corner word per voxel, with a margin), and both
+  // eyes' rendered and displayed windows.
+  const double fraction = static_cast<double>(voxels) / static_cast<double>(whole);
+  const uint64_t generated =
+      static_cast<uint64_t>(fraction * static_cast<double>(model_.PeakBytes())) + voxels;
+  const uint64_t padded = (voxels + voxels / 4 + 4096) * (voxel_bytes + 4);
+  const uint64_t frames = 4 * static_cast<uint64_t>(window_.width * window_.height) * 4 * 2;
+  const uint64_t per_image = generated + padded + frames;
+  // Moments: a mean and a scatter matrix per class and observer, and the diagnostics, for each
+  // group of a batch and the total.
+  uint64_t moments = 0;
+  for (size_t o = 0; o < observers_.size(); ++o) {
+    const uint64_t p = static_cast<uint64_t>(observers_.Dimension(o));
+    moments += 2 * (p * p + p) * 8;
+  }
+  const uint64_t roi = static_cast<uint64_t>(roi_[0].size * roi_[0].size);
+  const uint64_t cube = static_cast<uint64_t>(cube_.size * cube_.size * cube_.size);
+  moments += (roi * roi + 4 * roi * roi + cube * cube) * 8;
+  const uint64_t statistics =
+      2 * static_cast<uint64_t>(images_per_class_) * observers_.size() * 8 * 2;
+  return static_cast<uint64_t>(std::max(threads, 1)) * per_image + 9 * moments + statistics;
+}
+
+void StudyPipeline::CheckMemory(int threads) const {
+  RequireMemory(MemoryNeeded(threads), "the study on " + std::to_string(threads) + " threads",
+                "lower volume.size, camera.width/height, observer.roi_size, "
+                "study.images_per_class or --threads");
+}
 
 StudyPipeline::StudyPipeline(const Config& c)
     : model_(object::CreateObjectModel(c)),
@@ -137,6 +186,7 @@ ExamplePair StudyPipeline::Example(const object::ImageKey& key) const {
       render_.caster.RenderStereo(model_.Generate(key), render_.rig);
   ExamplePair e;
   e.shown = display_.Apply(rendered, key);
+  e.units = display_.Units();
   if (display_.params().luminance)
     e.png_scale = static_cast<float>(1 / display_.params().luminance->white());
   return e;

@@ -62,7 +62,13 @@ struct StudyResult {
 struct ExamplePair {
   render::StereoPair shown;
   float png_scale = 1;  // 1 / Lmax when the display is in luminance
+  std::string units;    // of `shown`: see DisplayModel::Units
 };
+
+// The checks every command makes of a configuration: each stage (object, renderer, display,
+// observers) is built for every sweep point, so that a value that does not fit with the
+// rest is an Error here, whichever command reads it.
+void CheckConfig(const Config& config);
 
 class StudyPipeline {
  public:
@@ -76,8 +82,15 @@ class StudyPipeline {
   // The whole displayed frame of one image.
   ExamplePair Example(const object::ImageKey& key) const;
 
+  // The memory a run on `threads` threads needs at once (volumes or their regions, padded
+  // render copies, frames, moments, test statistics), checked against what this process may
+  // use (AvailableMemoryBytes): an Error naming the keys, the bytes needed and available.
+  uint64_t MemoryNeeded(int threads) const;
+  void CheckMemory(int threads) const;
+
   int64_t images_per_class() const { return images_per_class_; }
   const observer::ObserverSet& observers() const { return observers_; }
+  const display::DisplayModel& display() const { return display_; }
 
  private:
   object::ObjectModel model_;

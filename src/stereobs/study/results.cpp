@@ -1,0 +1,253 @@
+#include "stereobs/study/results.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "stereobs/core/error.h"
+#include "stereobs/core/memory.h"
+#include "stereobs/io/atomic_file.h"
+#include "stereobs/io/config_json.h"
+#include "stereobs/io/npy.h"
+#include "stereobs/io/png.h"
+#include "stereobs/io/stereo_images.h"
+
+namespace stereobs::study {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr const char* kCsvHeader =
+    "point,parameters,observer,dimension,snr,snr_corrected,snr_ci_low,snr_ci_high,auc,"
+    "auc_ci_low,auc_ci_high,statistic_snr,auc_from_snr\n";
+
+void WriteMatrix(const fs::path& npy, const fs::path& png, const Eigen::MatrixXd& m) {
+  std::vector<double> values(static_cast<size_t>(m.size()));
+  for (Eigen::Index r = 0; r < m.rows(); ++r)
+    for (Eigen::Index c = 0; c < m.cols(); ++c)
+      values[static_cast<size_t>(r * m.cols() + c)] = m(r, c);
+  io::WriteNpy(npy.string(), values, {m.rows(), m.cols()});
+  // Gray from -max|K| (black) through 0 (mid gray) to +max|K| (white).
+  const double scale = std::max(1e-300, m.cwiseAbs().maxCoeff());
+  Image<uint8_t> img(m.cols(), m.rows());
+  for (Eigen::Index r = 0; r < m.rows(); ++r)
+    for (Eigen::Index c = 0; c < m.cols(); ++c)
+      img(c, r) = static_cast<uint8_t>(std::lround(127.5 + 127.5 * m(r, c) / scale));
+  io::WritePngGray(png.string(), img);
+}
+
+std::string FileName(const std::string& observer) {
+  std::string file = observer;
+  for (char& ch : file)
+    if (ch == ':') ch = '_';
+  return file;
+}
+
+std::string PointDirectory(size_t index) {
+  char b[32];
+  std::snprintf(b, sizeof b, "points/%03zu", index);
+  return b;
+}
+
+nlohmann::json Parameters(const SweepPoint& point) {
+  nlohmann::json parameters = nlohmann::json::object();
+  for (const auto& [key, value] : point) parameters[key] = value;
+  return parameters;
+}
+
+std::string CsvNumber(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+
+}  // namespace
+
+std::string PointLabel(const SweepPoint& point) {
+  std::string label;
+  for (const auto& [key, value] : point)
+    label += (label.empty() ? "" : ", ") + key + " = " + FormatConfigValue(value);
+  return label;
+}
+
+std::string FormatPointTable(const SweepPoint& point, const StudyResult& result) {
+  std::string out;
+  char line[256];
+  std::snprintf(line, sizeof line, "\n%s%s\n%-18s %5s  %-24s %-24s\n",
+                point.empty() ? "" : "point: ", PointLabel(point).c_str(), "observer", "dim",
+                "SNR (corrected) [CI]", "AUC [CI]");
+  out += line;
+  for (const ObserverResult& r : result.observers) {
+    char snr[64], auc[64];
+    std::snprintf(snr, sizeof snr, "%.3f [%.3f, %.3f]", r.snr.snr_corrected, r.snr.ci_low,
+                  r.snr.ci_high);
+    std::snprintf(auc, sizeof auc, "%.3f [%.3f, %.3f]", r.auc.auc, r.auc.ci_low, r.auc.ci_high);
+    std::snprintf(line, sizeof line, "%-18s %5lld  %-24s %-24s\n", r.spec.name.c_str(),
+                  static_cast<long long>(r.dimension), snr, auc);
+    out += line;
+  }
+  return out;
+}
+
+void CheckFinite(const StudyResult& result) {
+  auto check = [](const std::string& what, double v) {
+    if (!std::isfinite(v))
+      throw Error(what + " is not a finite number (" + std::to_string(v) +
+                  "): the statistics degenerated; see docs/reliability.md");
+  };
+  for (const ObserverResult& r : result.observers) {
+    const std::string o = "observer '" + r.spec.name + "': ";
+    check(o + "the plug-in SNR", r.snr.snr);
+    check(o + "D^2", r.snr.d2);
+    check(o + "the corrected SNR", r.snr.snr_corrected);
+    check(o + "the corrected SNR^2", r.snr.snr2_corrected);
+    check(o + "the SNR interval's lower end", r.snr.ci_low);
+    check(o + "the SNR interval's upper end", r.snr.ci_high);
+    check(o + "the AUC", r.auc.auc);
+    check(o + "the AUC variance", r.auc.variance);
+    check(o + "the AUC interval's lower end", r.auc.ci_low);
+    check(o + "the AUC interval's upper end", r.auc.ci_high);
+    check(o + "the SNR of the test statistics", r.statistic_snr);
+    check(o + "the AUC from the SNR", r.auc_from_snr);
+    for (const auto& s : r.statistics)
+      for (double v : s) check(o + "a test statistic", v);
+  }
+  const Diagnostics& d = result.diagnostics;
+  check("the volume mean", d.volume_mean);
+  check("the volume variance", d.volume_variance);
+  check("the pixel mean", d.pixel_mean);
+  check("the pixel variance", d.pixel_variance);
+  if (!d.left_covariance.allFinite() || !d.stereo_covariance.allFinite())
+    throw Error("the pixel covariance is not finite: the statistics degenerated");
+}
+
+StudyResults::StudyResults(fs::path dir, const Config& config, int threads)
+    : dir_(std::move(dir)),
+      config_(config),
+      threads_(threads),
+      total_points_(config.SweepPoints().size()),
+      start_(std::chrono::steady_clock::now()) {}
+
+void StudyResults::AddPoint(size_t index, const SweepPoint& point, const StudyResult& result,
+                            const ExamplePair& example, double seconds) {
+  CheckFinite(result);
+  const std::string name = PointDirectory(index);
+  const fs::path pdir = dir_ / name;
+  std::error_code ec;
+  fs::create_directories(pdir, ec);
+  if (ec) throw Error("cannot create '" + pdir.string() + "': " + ec.message());
+  const std::string label = PointLabel(point);
+  const std::string units = example.units;
+
+  nlohmann::json observers = nlohmann::json::array();
+  for (const ObserverResult& r : result.observers) {
+    const std::string file = FileName(r.spec.name);
+    const std::string absent = name + "/statistics_" + file + "_absent.npy";
+    const std::string present = name + "/statistics_" + file + "_present.npy";
+    io::WriteNpy((dir_ / absent).string(), r.statistics[0],
+                 {static_cast<int64_t>(r.statistics[0].size())});
+    io::WriteNpy((dir_ / present).string(), r.statistics[1],
+                 {static_cast<int64_t>(r.statistics[1].size())});
+    observers.push_back({{"name", r.spec.name},
+                         {"view", observer::ViewName(r.spec.view)},
+                         {"kind", r.spec.kind == observer::Kind::kCho ? "cho" : "hotelling"},
+                         {"dimension", r.dimension},
+                         {"train", {{"absent", r.train[0]}, {"present", r.train[1]}}},
+                         {"test", {{"absent", r.test[0]}, {"present", r.test[1]}}},
+                         {"snr",
+                          {{"plug_in", r.snr.snr},
+                           {"d2", r.snr.d2},
+                           {"corrected", r.snr.snr_corrected},
+                           {"snr2_corrected", r.snr.snr2_corrected},
+                           {"ci", {r.snr.ci_low, r.snr.ci_high}},
+                           {"confidence", r.snr.confidence}}},
+                         {"auc",
+                          {{"value", r.auc.auc},
+                           {"variance", r.auc.variance},
+                           {"ci", {r.auc.ci_low, r.auc.ci_high}},
+                           {"confidence", r.auc.confidence}}},
+                         {"statistic_snr", r.statistic_snr},
+                         {"auc_from_snr", r.auc_from_snr},
+                         {"statistics", {{"absent", absent}, {"present", present}}}});
+    std::string row = std::to_string(index) + ",\"" + label + "\"," + r.spec.name + "," +
+                      std::to_string(r.dimension);
+    for (double v : {r.snr.snr, r.snr.snr_corrected, r.snr.ci_low, r.snr.ci_high, r.auc.auc,
+                     r.auc.ci_low, r.auc.ci_high, r.statistic_snr, r.auc_from_snr})
+      row += "," + CsvNumber(v);
+    csv_rows_.push_back(row + "\n");
+  }
+  const Diagnostics& d = result.diagnostics;
+  WriteMatrix(pdir / "covariance_left.npy", pdir / "covariance_left.png", d.left_covariance);
+  WriteMatrix(pdir / "covariance_stereo.npy", pdir / "covariance_stereo.png", d.stereo_covariance);
+  io::WriteStereoPngs((pdir / "example_").string(), example.shown.left, example.shown.right,
+                      example.png_scale);
+  points_.push_back({{"index", index},
+                     {"parameters", Parameters(point)},
+                     {"label", label},
+                     {"directory", name},
+                     {"images", result.images},
+                     {"seconds", seconds},
+                     {"roi",
+                      {{"left", {result.roi[0].x0, result.roi[0].y0, result.roi[0].size}},
+                       {"right", {result.roi[1].x0, result.roi[1].y0, result.roi[1].size}}}},
+                     {"signal_pixel",
+                      {{"left", {result.signal_pixel_x[0], result.signal_pixel_y[0]}},
+                       {"right", {result.signal_pixel_x[1], result.signal_pixel_y[1]}}}},
+                     {"observers", observers},
+                     {"diagnostics",
+                      {{"volume_mean", d.volume_mean},
+                       {"volume_variance", d.volume_variance},
+                       {"volume_units", "gray level"},
+                       {"pixel_mean", d.pixel_mean},
+                       {"pixel_variance", d.pixel_variance},
+                       {"pixel_units", units},
+                       {"covariance_left", name + "/covariance_left.npy"},
+                       {"covariance_stereo", name + "/covariance_stereo.npy"}}},
+                     {"example",
+                      {{"left", name + "/example_left.png"},
+                       {"right", name + "/example_right.png"},
+                       {"side_by_side_cross", name + "/example_side_by_side_cross.png"},
+                       {"side_by_side_parallel", name + "/example_side_by_side_parallel.png"},
+                       {"anaglyph", name + "/example_anaglyph.png"},
+                       {"png_scale", example.png_scale},
+                       {"units", units}}}});
+  finished_.push_back(index);
+  images_ += result.images;
+  Save(false);
+}
+
+void StudyResults::AddFailure(size_t index, const SweepPoint& point, const std::string& error) {
+  failed_.push_back({{"index", index},
+                     {"parameters", Parameters(point)},
+                     {"label", PointLabel(point)},
+                     {"error", error}});
+  Save(false);
+}
+
+void StudyResults::Save(bool complete, const std::string& stopped) {
+  nlohmann::json sweeps = nlohmann::json::array();
+  for (const Sweep& s : config_.sweeps()) sweeps.push_back({{"key", s.key}, {"values", s.values}});
+  nlohmann::json doc;
+  doc["software"] = {{"name", "stereobs"}, {"version", STEREOBS_VERSION}};
+  doc["complete"] = complete;
+  if (!stopped.empty()) doc["stopped"] = stopped;
+  doc["points_total"] = total_points_;
+  doc["finished_points"] = finished_;
+  doc["failed_points"] = failed_;
+  doc["images"] = images_;
+  doc["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  doc["threads"] = threads_;
+  doc["peak_memory_bytes"] = PeakMemoryBytes();
+  doc["sweep"] = sweeps;
+  doc["points"] = points_;
+  doc["config"] = io::ConfigToJson(config_);
+  doc["config_toml"] = config_.ToToml();
+  // summary.csv first: results.json, the record of what is finished, never names more than
+  // the files beside it hold.
+  std::string csv = kCsvHeader;
+  for (const std::string& row : csv_rows_) csv += row;
+  io::WriteTextFile((dir_ / "summary.csv").string(), csv);
+  io::WriteJson((dir_ / "results.json").string(), doc);
+}
+
+}  // namespace stereobs::study

@@ -1,0 +1,64 @@
+// A study's results as files: results.json, summary.csv, and each sweep point's statistics,
+// covariance matrices and example pair under points/NNN/. Every file is written atomically
+// (io/atomic_file.h), and results.json and summary.csv are rewritten after every finished or
+// failed point, marked "complete": false until the run ends, so that whatever stops a run
+// leaves every finished point on disk.
+//
+//   StudyResults results(out.path(), config, threads);
+//   results.Save(false);                              // an empty, incomplete study at once
+//   results.AddPoint(0, point, result, example, seconds);
+//   results.Save(true);
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "stereobs/core/config.h"
+#include "stereobs/study/pipeline.h"
+
+namespace stereobs::study {
+
+// "display.crosstalk = 0.1, camera.stereo_angle = 2.0"; empty without sweeps.
+std::string PointLabel(const SweepPoint& point);
+
+// The console table of one finished point: each observer's SNR and AUC with intervals.
+std::string FormatPointTable(const SweepPoint& point, const StudyResult& result);
+
+// An Error naming the observer and the quantity when a number the results would hold is NaN
+// or infinite (statistics that degenerated), so that no result is written as null.
+void CheckFinite(const StudyResult& result);
+
+class StudyResults {
+ public:
+  StudyResults(std::filesystem::path dir, const Config& config, int threads);
+
+  // Writes the point's files, records it, and saves results.json and summary.csv.
+  void AddPoint(size_t index, const SweepPoint& point, const StudyResult& result,
+                const ExamplePair& example, double seconds);
+  // Records a point that failed with `error`, and saves.
+  void AddFailure(size_t index, const SweepPoint& point, const std::string& error);
+  // Rewrites results.json and summary.csv. `stopped` says why a run ended early.
+  void Save(bool complete, const std::string& stopped = "");
+
+  size_t finished() const { return finished_.size(); }
+  size_t failed() const { return failed_.size(); }
+  int64_t images() const { return images_; }
+  const std::filesystem::path& dir() const { return dir_; }
+
+ private:
+  std::filesystem::path dir_;
+  const Config& config_;
+  int threads_;
+  size_t total_points_;
+  std::chrono::steady_clock::time_point start_;
+  nlohmann::json points_ = nlohmann::json::array();
+  std::vector<size_t> finished_;
+  nlohmann::json failed_ = nlohmann::json::array();
+  std::vector<std::string> csv_rows_;
+  int64_t images_ = 0;
+};
+
+}  // namespace stereobs::study
