@@ -80,7 +80,9 @@ TEST(Npy, malformed_files_are_clear_errors) {
     ReadNpy(TempPath("cut.npy"));
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("shorter than its shape"), std::string::npos);
+    // 200 bytes less the 128-byte header: 72 of the 2048 bytes 8 x 8 x 8 floats need.
+    EXPECT_NE(std::string(e.what()).find("has 72 bytes"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("need 2048"), std::string::npos) << e.what();
   }
 }
 

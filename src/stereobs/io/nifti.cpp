@@ -2,12 +2,15 @@
 
 #include <nifti1_io.h>
 
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <memory>
 
 #include "stereobs/core/check.h"
 #include "stereobs/core/error.h"
+#include "stereobs/core/files.h"
+#include "stereobs/core/memory.h"
 #include "stereobs/io/atomic_file.h"
 
 namespace stereobs::io {
@@ -78,16 +81,69 @@ template void WriteNifti(const std::string&, const Grid3<float>&);
 template void WriteNifti(const std::string&, const Grid3<double>&);
 
 Grid3<double> ReadNifti(const std::string& path) {
-  if (!std::filesystem::exists(path)) throw Error("cannot open '" + path + "': no such file");
+  const uint64_t file_bytes = RequireRegularFile(path, "NIfTI file");
   nifti_set_debug_level(0);
-  NiftiPtr nim(nifti_image_read(path.c_str(), 1));
-  if (!nim || !nim->data) throw Error(path + ": not a readable NIfTI-1 file");
+  // The header first: its promises are checked before any voxel is allocated.
+  NiftiPtr nim(nifti_image_read(path.c_str(), 0));
+  if (!nim) throw Error(path + ": not a readable NIfTI-1 file (bad or truncated header)");
   const int ndim = nim->dim[0];
+  if (ndim < 1 || ndim > 7)
+    throw Error(path + ": the header's dimension count " + std::to_string(ndim) +
+                " is not in 1..7");
+  for (int d = 1; d <= ndim; ++d)
+    if (nim->dim[d] < 1)
+      throw Error(path + ": dimension " + std::to_string(d) + " is " + std::to_string(nim->dim[d]) +
+                  "; every dimension needs at least one voxel");
   for (int d = 4; d <= ndim; ++d)
     if (nim->dim[d] > 1)
       throw Error(path + ": a 3D volume is needed, the file has " + std::to_string(ndim) +
                   " dimensions");
-  Extent3 e{nim->nx, ndim >= 2 ? nim->ny : 1, ndim >= 3 ? nim->nz : 1};
+  const Extent3 e{nim->nx, ndim >= 2 ? nim->ny : 1, ndim >= 3 ? nim->nz : 1};
+  uint64_t bytes = static_cast<uint64_t>(nim->nbyper > 0 ? nim->nbyper : 1);
+  for (int64_t n : {e.nx, e.ny, e.nz})
+    if (__builtin_mul_overflow(bytes, static_cast<uint64_t>(n), &bytes) ||
+        bytes > (uint64_t{1} << 42))
+      throw Error(path + ": " + std::to_string(e.nx) + " x " + std::to_string(e.ny) + " x " +
+                  std::to_string(e.nz) + " voxels is too large");
+  const bool compressed = nim->iname && nifti_is_gzfile(nim->iname);
+  if (nim->iname_offset < 0)
+    throw Error(path + ": negative vox_offset " + std::to_string(nim->iname_offset));
+  const uint64_t offset = static_cast<uint64_t>(nim->iname_offset);
+  if (!compressed) {
+    uint64_t image_bytes = file_bytes;
+    if (nim->iname && path != nim->iname)  // a .hdr/.img pair
+      image_bytes = RequireRegularFile(nim->iname, "NIfTI image file");
+    if (offset > image_bytes)
+      throw Error(path + ": vox_offset " + std::to_string(offset) + " is past the end of the " +
+                  std::to_string(image_bytes) + "-byte file");
+    if (image_bytes - offset < bytes)
+      throw Error(path + ": the header promises " + std::to_string(bytes) +
+                  " bytes of voxel data, the file holds " + std::to_string(image_bytes - offset));
+  }
+  RequireMemory(bytes + static_cast<uint64_t>(e.Count()) * sizeof(double), "reading '" + path + "'",
+                "use a smaller volume");
+  // The voxels are read here, not by nifti_image_load, which would set NaN and infinite
+  // floats to 0 without a word; the count read tells a truncated stream.
+  znzFile file = znzopen(nim->iname, "rb", compressed ? 1 : 0);
+  if (znz_isnull(file)) throw Error(path + ": cannot open its voxel data");
+  nim->data = std::calloc(1, static_cast<size_t>(bytes));
+  if (!nim->data) {
+    znzclose(file);
+    throw Error(path + ": out of memory for " + std::to_string(bytes) + " bytes of voxels");
+  }
+  size_t got = 0;
+  // znzseek returns fseek's 0 or gzseek's new offset on success, -1 on failure.
+  if (znzseek(file, static_cast<znz_off_t>(offset), SEEK_SET) >= 0)
+    got = znzread(nim->data, 1, static_cast<size_t>(bytes), file);
+  znzclose(file);
+  if (got != bytes)
+    throw Error(
+        path + ": the header promises " + std::to_string(bytes) +
+        " bytes of voxel data, but only " + std::to_string(got) + " could be read (" +
+        (compressed ? "the compressed stream is truncated or corrupt" : "the file is short") + ")");
+  if (nim->swapsize > 1 && nim->byteorder != nifti_short_order())
+    nifti_swap_Nbytes(static_cast<size_t>(bytes) / static_cast<size_t>(nim->swapsize),
+                      nim->swapsize, nim->data);
   Grid3<double> out(e);
   const size_t n = static_cast<size_t>(out.size());
   switch (nim->datatype) {

@@ -2,11 +2,12 @@
 
 #include <cstring>
 #include <fstream>
-#include <regex>
+#include <optional>
 #include <sstream>
 
 #include "stereobs/core/check.h"
 #include "stereobs/core/error.h"
+#include "stereobs/core/files.h"
 #include "stereobs/io/atomic_file.h"
 
 namespace stereobs::io {
@@ -29,6 +30,23 @@ void AppendAs(const uint8_t* bytes, int64_t count, std::vector<double>& out) {
     std::memcpy(&v, bytes + n * static_cast<int64_t>(sizeof(T)), sizeof(T));
     out.push_back(static_cast<double>(v));
   }
+}
+
+// The text after "'key':" in an NPY header dictionary, spaces skipped; npos when absent.
+size_t ValueOf(const std::string& header, const std::string& key) {
+  size_t at = header.find("'" + key + "'");
+  if (at == std::string::npos) return at;
+  at = header.find_first_not_of(" ", at + key.size() + 2);
+  if (at == std::string::npos || header[at] != ':') return std::string::npos;
+  return header.find_first_not_of(" ", at + 1);
+}
+
+// The text from `open` at `at` to the next `close`, without them.
+std::optional<std::string> Delimited(const std::string& header, size_t at, char open, char close) {
+  if (at == std::string::npos || at >= header.size() || header[at] != open) return std::nullopt;
+  const size_t end = header.find(close, at + 1);
+  if (end == std::string::npos) return std::nullopt;
+  return header.substr(at + 1, end - at - 1);
 }
 
 }  // namespace
@@ -83,6 +101,7 @@ std::vector<double> NpyArray::ToDoubles() const {
 }
 
 NpyArray ReadNpy(const std::string& path) {
+  const uint64_t file_bytes = RequireRegularFile(path, "NPY file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error("cannot open '" + path + "'");
   char magic[8];
@@ -90,46 +109,64 @@ NpyArray ReadNpy(const std::string& path) {
     throw Error(path + ": not an NPY file (no \\x93NUMPY magic)");
   const int major = static_cast<uint8_t>(magic[6]);
   uint32_t header_len = 0;
+  uint64_t prefix = 0;
   if (major == 1) {
     uint8_t len[2];
-    in.read(reinterpret_cast<char*>(len), 2);
+    if (!in.read(reinterpret_cast<char*>(len), 2)) throw Error(path + ": truncated NPY header");
     header_len = len[0] | (len[1] << 8);
+    prefix = 10;
   } else if (major == 2 || major == 3) {
     uint8_t len[4];
-    in.read(reinterpret_cast<char*>(len), 4);
+    if (!in.read(reinterpret_cast<char*>(len), 4)) throw Error(path + ": truncated NPY header");
     header_len = len[0] | (len[1] << 8) | (len[2] << 16) | (static_cast<uint32_t>(len[3]) << 24);
+    prefix = 12;
   } else {
     throw Error(path + ": unsupported NPY format version " + std::to_string(major));
   }
+  // A header is a short dictionary; anything near the file's size or past a megabyte is not
+  // one, and must not be allocated.
+  constexpr uint32_t kMaxHeader = 1u << 20;
+  if (header_len > kMaxHeader || prefix + header_len > file_bytes)
+    throw Error(path + ": NPY header length " + std::to_string(header_len) +
+                " is impossible (the file has " + std::to_string(file_bytes) + " bytes)");
   std::string header(header_len, '\0');
   if (!in.read(header.data(), header_len)) throw Error(path + ": truncated NPY header");
 
   NpyArray a;
-  std::smatch m;
-  if (!std::regex_search(header, m, std::regex("'descr'\\s*:\\s*'([^']*)'")))
-    throw Error(path + ": NPY header has no 'descr'");
-  a.dtype = m[1];
-  if (std::regex_search(header, m, std::regex("'fortran_order'\\s*:\\s*True")))
+  const auto descr = Delimited(header, ValueOf(header, "descr"), '\'', '\'');
+  if (!descr) throw Error(path + ": NPY header has no 'descr'");
+  a.dtype = *descr;
+  const size_t order = ValueOf(header, "fortran_order");
+  if (order != std::string::npos && header.compare(order, 4, "True") == 0)
     throw Error(path + ": Fortran-ordered NPY arrays are not supported; save with C order");
-  if (!std::regex_search(header, m, std::regex("'shape'\\s*:\\s*\\(([^)]*)\\)")))
-    throw Error(path + ": NPY header has no 'shape'");
-  std::string dims = m[1];
+  const auto shape = Delimited(header, ValueOf(header, "shape"), '(', ')');
+  if (!shape) throw Error(path + ": NPY header has no 'shape'");
+  const std::string dims = *shape;
   std::istringstream ds(dims);
   std::string item;
+  uint64_t bytes = static_cast<uint64_t>(ElementSize(a.dtype, path));
   while (std::getline(ds, item, ',')) {
     if (item.find_first_not_of(" ") == std::string::npos) continue;
+    size_t used = 0;
     try {
-      a.shape.push_back(std::stoll(item));
+      a.shape.push_back(std::stoll(item, &used));
     } catch (const std::exception&) {
       throw Error(path + ": bad NPY shape '(" + dims + ")'");
     }
-    if (a.shape.back() < 0) throw Error(path + ": negative NPY dimension");
+    if (item.find_first_not_of(" ", used) != std::string::npos)
+      throw Error(path + ": bad NPY shape '(" + dims + ")'");
+    if (a.shape.back() < 0) throw Error(path + ": negative NPY dimension in '(" + dims + ")'");
+    if (__builtin_mul_overflow(bytes, static_cast<uint64_t>(a.shape.back()), &bytes))
+      throw Error(path + ": NPY shape '(" + dims + ")' is too large to address");
   }
-  const int64_t bytes = a.Count() * ElementSize(a.dtype, path);
+  const uint64_t data_start = prefix + header_len;
+  if (file_bytes - data_start != bytes)
+    throw Error(path + ": NPY data has " + std::to_string(file_bytes - data_start) +
+                " bytes, but its shape (" + dims + ") and dtype " + a.dtype + " need " +
+                std::to_string(bytes));
   a.bytes.resize(static_cast<size_t>(bytes));
-  if (!in.read(reinterpret_cast<char*>(a.bytes.data()), bytes))
-    throw Error(path + ": NPY data is shorter than its shape says (" + std::to_string(bytes) +
-                " bytes expected)");
+  if (!in.read(reinterpret_cast<char*>(a.bytes.data()), static_cast<std::streamsize>(bytes)))
+    throw Error(path + ": error reading " + std::to_string(bytes) + " bytes of NPY data");
   return a;
 }
 

@@ -1,12 +1,14 @@
 #include "stereobs/io/volume_file.h"
 
 #include <bit>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <vector>
 
 #include "stereobs/core/error.h"
+#include "stereobs/core/files.h"
 #include "stereobs/io/nifti.h"
 #include "stereobs/io/npy.h"
 
@@ -63,10 +65,12 @@ Grid3<double> ReadRaw(const std::string& path, const RawLayout& raw) {
     throw Error("unknown raw voxel type '" + raw.type +
                 "' (valid: uint8, int16, uint16, float32, float64)");
   const Extent3 e{raw.shape[0], raw.shape[1], raw.shape[2]};
-  const uint64_t expected = static_cast<uint64_t>(e.Count()) * static_cast<uint64_t>(element);
-  std::error_code ec;
-  const uint64_t actual = std::filesystem::file_size(path, ec);
-  if (ec) throw Error("cannot open '" + path + "': " + ec.message());
+  uint64_t expected = static_cast<uint64_t>(element);
+  for (int64_t s : raw.shape)
+    if (__builtin_mul_overflow(expected, static_cast<uint64_t>(s), &expected))
+      throw Error(path + ": a raw volume of " + std::to_string(e.nx) + " x " +
+                  std::to_string(e.ny) + " x " + std::to_string(e.nz) + " is too large");
+  const uint64_t actual = RequireRegularFile(path, "raw volume file");
   if (actual != expected)
     throw Error(path + ": has " + std::to_string(actual) + " bytes, but a " + raw.type +
                 " volume of " + std::to_string(e.nx) + " x " + std::to_string(e.ny) + " x " +
@@ -89,8 +93,9 @@ Grid3<double> ReadRaw(const std::string& path, const RawLayout& raw) {
   return out;
 }
 
-Grid3<double> ReadVolumeFile(const std::string& path, VolumeFormat format, const RawLayout& raw) {
-  if (format == VolumeFormat::kAuto) format = FormatFromPath(path);
+namespace {
+
+Grid3<double> ReadAnyVolume(const std::string& path, VolumeFormat format, const RawLayout& raw) {
   switch (format) {
     case VolumeFormat::kNifti:
       return ReadNifti(path);
@@ -111,6 +116,24 @@ Grid3<double> ReadVolumeFile(const std::string& path, VolumeFormat format, const
       break;
   }
   throw Error("unreachable volume format");
+}
+
+}  // namespace
+
+Grid3<double> ReadVolumeFile(const std::string& path, VolumeFormat format, const RawLayout& raw) {
+  RequireRegularFile(path, "volume file");
+  if (format == VolumeFormat::kAuto) format = FormatFromPath(path);
+  Grid3<double> volume = ReadAnyVolume(path, format, raw);
+  const Extent3 e = volume.extent();
+  if (e.Count() == 0) throw Error(path + ": the volume has no voxels");
+  for (int64_t n = 0; n < volume.size(); ++n)
+    if (!std::isfinite(volume[n])) {
+      const int64_t i = n % e.nx, j = (n / e.nx) % e.ny, k = n / (e.nx * e.ny);
+      throw Error(path + ": voxel (" + std::to_string(i) + ", " + std::to_string(j) + ", " +
+                  std::to_string(k) + ") is " + (std::isnan(volume[n]) ? "NaN" : "infinite") +
+                  "; every voxel must be a finite number");
+    }
+  return volume;
 }
 
 }  // namespace stereobs::io

@@ -172,9 +172,12 @@ void StudyResults::AddPoint(size_t index, const SweepPoint& point, const StudyRe
     std::string row = std::to_string(index) + ",\"" + label + "\"," + r.spec.name + "," +
                       std::to_string(r.dimension);
     for (double v : {r.snr.snr, r.snr.snr_corrected, r.snr.ci_low, r.snr.ci_high, r.auc.auc,
-                     r.auc.ci_low, r.auc.ci_high, r.statistic_snr, r.auc_from_snr})
-      row += "," + CsvNumber(v);
-    csv_rows_.push_back(row + "\n");
+                     r.auc.ci_low, r.auc.ci_high, r.statistic_snr, r.auc_from_snr}) {
+      row += ',';
+      row += CsvNumber(v);
+    }
+    row += '\n';
+    csv_rows_.push_back(std::move(row));
   }
   const Diagnostics& d = result.diagnostics;
   WriteMatrix(pdir / "covariance_left.npy", pdir / "covariance_left.png", d.left_covariance);
