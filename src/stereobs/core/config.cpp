@@ -93,6 +93,81 @@ std::string QuoteString(const std::string& s) {
   return out + "\"";
 }
 
+// Valid UTF-8 (no overlong forms, no surrogates, at most U+10FFFF).
+bool IsUtf8(std::string_view s) {
+  size_t i = 0;
+  while (i < s.size()) {
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    size_t n = 0;
+    uint32_t cp = 0;
+    if (c < 0x80) {
+      ++i;
+      continue;
+    } else if ((c & 0xe0) == 0xc0) {
+      n = 1, cp = c & 0x1f;
+    } else if ((c & 0xf0) == 0xe0) {
+      n = 2, cp = c & 0x0f;
+    } else if ((c & 0xf8) == 0xf0) {
+      n = 3, cp = c & 0x07;
+    } else {
+      return false;
+    }
+    for (size_t k = 1; k <= n; ++k) {
+      if (i + k >= s.size()) return false;
+      const unsigned char d = static_cast<unsigned char>(s[i + k]);
+      if ((d & 0xc0) != 0x80) return false;
+      cp = (cp << 6) | (d & 0x3f);
+    }
+    const uint32_t min[] = {0, 0x80, 0x800, 0x10000};
+    if (cp < min[n] || cp > 0x10ffff || (cp >= 0xd800 && cp <= 0xdfff)) return false;
+    i += n + 1;
+  }
+  return true;
+}
+
+// The deepest nesting of arrays and inline tables, and the most parts of any key, in a TOML
+// text, outside strings and comments: checked before the parser recurses into it.
+void CheckNesting(std::string_view text, const std::string& source) {
+  constexpr int kMaxDepth = 32, kMaxKeyParts = 32;
+  int depth = 0, line = 1, dots = 0;
+  bool in_key = true;  // before the line's '=' (or in a [table] header)
+  for (size_t i = 0; i < text.size(); ++i) {
+    const char ch = text[i];
+    if (ch == '\n') {
+      ++line, dots = 0, in_key = depth == 0;
+      continue;
+    }
+    if (ch == '#') {
+      while (i + 1 < text.size() && text[i + 1] != '\n') ++i;
+      continue;
+    }
+    if (ch == '"' || ch == '\'') {
+      const bool triple = text.substr(i, 3) == std::string(3, ch);
+      const std::string close = triple ? std::string(3, ch) : std::string(1, ch);
+      size_t j = i + close.size();
+      while (j < text.size() && text.substr(j, close.size()) != close) {
+        if (text[j] == '\n') ++line;
+        if (ch == '"' && text[j] == '\\') ++j;
+        ++j;
+      }
+      i = std::min(text.size(), j + close.size()) - 1;
+      continue;
+    }
+    if (ch == '=') in_key = false;
+    if (ch == '.' && in_key && ++dots >= kMaxKeyParts)
+      throw Error(SourceLocation{source, line},
+                  "a key of more than " + std::to_string(kMaxKeyParts) + " parts");
+    if (ch == '[' || ch == '{') {
+      if (++depth > kMaxDepth)
+        throw Error(SourceLocation{source, line}, "arrays or tables nested more than " +
+                                                      std::to_string(kMaxDepth) + " deep");
+      if (ch == '{') in_key = true;
+    }
+    if (ch == ']' || ch == '}') depth = std::max(0, depth - 1);
+    if (ch == ',' && depth > 0) in_key = true, dots = 0;
+  }
+}
+
 }  // namespace
 
 std::string FormatConfigValue(const ConfigValue& value) {
@@ -272,6 +347,14 @@ class ConfigMerger {
       }
       case ValueType::kFloat: {
         if (!node.is_number()) throw wrong_type();
+        // An integer beyond 2^53 has no exact double: it would silently become another number.
+        if (node.is_integer()) {
+          const int64_t i = *node.value<int64_t>();
+          if (i > (int64_t{1} << 53) || i < -(int64_t{1} << 53))
+            throw Error(where, spec.key + " = " + std::to_string(i) +
+                                   " cannot be held exactly as a number (beyond 2^53); " +
+                                   spec.key + " must be " + spec.Describe());
+        }
         const double v = *node.value<double>();
         CheckRange(spec, v, where);
         return v;
@@ -420,6 +503,7 @@ void Config::MergeFile(const std::string& path) {
 }
 
 void Config::MergeString(std::string_view text, const std::string& source_name) {
+  CheckNesting(text, source_name);
   toml::table table;
   try {
     table = toml::parse(text, source_name);
@@ -431,6 +515,13 @@ void Config::MergeString(std::string_view text, const std::string& source_name) 
 }
 
 void Config::Set(std::string_view assignment) {
+  for (char ch : assignment)
+    if (static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f)
+      throw Error("--set: a control character (newline, tab, ...) in " +
+                  QuoteString(std::string(assignment)) +
+                  "; give each override as one line, key=value");
+  if (!IsUtf8(assignment))
+    throw Error("--set: " + QuoteString(std::string(assignment)) + " is not valid UTF-8");
   const SourceLocation where{"--set " + std::string(assignment), 0};
   const size_t eq = assignment.find('=');
   if (eq == std::string_view::npos || eq == 0)
@@ -486,6 +577,10 @@ void Config::AddSweep(const std::string& key, const toml::node& node, const Sour
     const auto steps = (*range)["steps"].value<int64_t>();
     if (!from || !to || !steps || *steps < 2 || range->size() != 3)
       throw Error(where, "sweep " + key + " as a range is {from = a, to = b, steps = n}, n >= 2");
+    if (*steps > kMaxSweepPoints)
+      throw Error(where, "sweep " + key + " has " + std::to_string(*steps) +
+                             " steps; a study has at most " + std::to_string(kMaxSweepPoints) +
+                             " sweep points");
     for (int64_t i = 0; i < *steps; ++i)
       values.push_back(*from +
                        (*to - *from) * static_cast<double>(i) / static_cast<double>(*steps - 1));
@@ -493,10 +588,17 @@ void Config::AddSweep(const std::string& key, const toml::node& node, const Sour
     throw Error(where, "sweep " + key + " must be a list of numbers or {from, to, steps}");
   }
   if (values.empty()) throw Error(where, "sweep " + key + " has no values");
+  if (values.size() > static_cast<size_t>(kMaxSweepPoints))
+    throw Error(where, "sweep " + key + " has " + std::to_string(values.size()) +
+                           " values; a study has at most " + std::to_string(kMaxSweepPoints) +
+                           " sweep points");
   for (double v : values) {
     // Each value must be valid for its key, as if set alone.
     toml::table t;
     if (spec->type == ValueType::kInt) {
+      if (std::fabs(v) > 9007199254740992.0)
+        throw Error(where, "sweep " + key + ": " + FormatDouble(v) +
+                               " is beyond 2^53, where integers are not exact");
       if (v != std::floor(v))
         throw Error(where,
                     "sweep " + key + ": " + key + " must be an integer, got " + FormatDouble(v));
@@ -506,12 +608,16 @@ void Config::AddSweep(const std::string& key, const toml::node& node, const Sour
     }
     ConfigMerger(*this, where.source).Convert(*spec, *t.get("v"), where);
   }
+  bool replaced = false;
   for (Sweep& s : sweeps_)
-    if (s.key == key) {
-      s = {key, values, where};
-      return;
-    }
-  sweeps_.push_back({key, std::move(values), where});
+    if (s.key == key) s = {key, values, where}, replaced = true;
+  if (!replaced) sweeps_.push_back({key, std::move(values), where});
+  double points = 1;
+  for (const Sweep& s : sweeps_) points *= static_cast<double>(s.values.size());
+  if (points > kMaxSweepPoints)
+    throw Error(where, "the sweeps make " + FormatNumber(points) +
+                           " points (every combination of their values); a study has at most " +
+                           std::to_string(kMaxSweepPoints));
 }
 
 std::vector<SweepPoint> Config::SweepPoints() const {
@@ -547,6 +653,16 @@ Config Config::AtPoint(const SweepPoint& point) const {
 }
 
 void Config::Assign(const KeySpec& spec, ConfigValue value, const SourceLocation& where) {
+  auto check_text = [&](const std::string& text) {
+    if (!IsUtf8(text)) throw Error(where, spec.key + " is not valid UTF-8");
+    for (char ch : text)
+      if (static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f)
+        throw Error(where, spec.key + " holds a control character (newline, tab, ...): " +
+                               QuoteString(text));
+  };
+  if (const auto* text = std::get_if<std::string>(&value)) check_text(*text);
+  if (const auto* list = std::get_if<std::vector<std::string>>(&value))
+    for (const std::string& text : *list) check_text(text);
   if (spec.type == ValueType::kFloat && std::holds_alternative<int64_t>(value))
     value = static_cast<double>(std::get<int64_t>(value));
   entries_[spec.key] = Entry{std::move(value), where};

@@ -85,6 +85,9 @@ class Schema {
   std::vector<KeySpec> keys_;
 };
 
+// The most points (combinations of swept values) a study may have.
+inline constexpr int64_t kMaxSweepPoints = 10000;
+
 // One swept field: each value makes one study (a sweep point).
 struct Sweep {
   std::string key;

@@ -51,8 +51,13 @@ void AddObserverKeys(Schema& s) {
 
 ObserverSet CreateObserverSet(const Config& c) {
   std::vector<ObserverSpec> specs;
-  for (const std::string& name : c.GetStringList("observer.list"))
-    specs.push_back(ParseObserver(name));
+  const auto& names = c.GetStringList("observer.list");
+  for (size_t i = 0; i < names.size(); ++i) {
+    for (size_t j = 0; j < i; ++j)
+      if (names[j] == names[i])
+        c.Fail("observer.list", "'" + names[i] + "' is listed twice; name each observer once");
+    specs.push_back(ParseObserver(names[i]));
+  }
   if (specs.empty()) c.Fail("observer.list", "name at least one observer");
   const int64_t size = c.GetInt("observer.roi_size");
   const std::string& type = c.GetString("observer.channels");

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <type_traits>
 
 #include "stereobs/core/check.h"
@@ -44,6 +45,8 @@ RenderCounters& RenderCounters::operator+=(const RenderCounters& o) {
 
 int64_t SampleCount(double chord, double step) {
   const double q = chord / step - 0.5;
+  // Saturated: a count past int64 (a step of 1e-300) must not wrap to nonsense.
+  if (!(q < 9.0e18)) return q > 0 ? std::numeric_limits<int64_t>::max() : 0;
   return q > 0 ? static_cast<int64_t>(std::ceil(q)) : 0;
 }
 
