@@ -70,6 +70,7 @@ struct RunOptions {
 };
 
 void RunStudy(const RunOptions& o) {
+  StopOnSignals stop;  // first: a signal during the checks below stops the run too
   const Config config = o.common.Load();
   ThreadLimit threads(o.common.threads);
   const std::vector<SweepPoint> points = config.SweepPoints();
@@ -94,7 +95,6 @@ void RunStudy(const RunOptions& o) {
   study::StudyResults results(out.path(), config, threads.threads());
   results.Save(false);
   ProgressReporter progress(images, "study");
-  StopOnSignals stop;
   const auto start = std::chrono::steady_clock::now();
   for (size_t k = 0; k < points.size() && !stop.signal(); ++k) {
     const auto point_start = std::chrono::steady_clock::now();
@@ -109,7 +109,8 @@ void RunStudy(const RunOptions& o) {
       example = pipeline.Example({object::Hypothesis::kPresent, 0});
     } catch (const Error& e) {
       progress.Interrupt();
-      std::printf("\npoint %zu (%s) failed: %s\n", k, study::PointLabel(points[k]).c_str(),
+      const std::string label = study::PointLabel(points[k]);
+      std::printf("\npoint %zu%s failed: %s\n", k, label.empty() ? "" : (" (" + label + ")").c_str(),
                   e.what());
       results.AddFailure(k, points[k], e.what());
       continue;

@@ -176,3 +176,28 @@ foreach(example paper lumpy crosstalk_sweep stereo_angle_sweep)
   add_test(NAME cli.example_${example}_loads
            COMMAND ${STEREOBS_BIN} config --config ${PROJECT_SOURCE_DIR}/examples/${example}.toml)
 endforeach()
+
+# What a user can rely on after each kind of failure (docs/reliability.md): signals, SIGKILL,
+# --force over a finished study, two runs at once, a full disk, bad statistics, conventions.
+foreach(case stop_signals_keep_finished_points second_signal_exits_at_once
+             sigkill_at_any_moment_leaves_the_last_saved_state
+             force_over_a_complete_study_leaves_old_or_new
+             second_run_into_the_same_directory_is_refused full_disk_leaves_no_half_written_file
+             volume_and_render_replace_whole_outputs force_never_replaces_a_foreign_directory
+             config_in_results_reruns_identically degenerate_statistics_are_a_failed_point_not_nan
+             command_line_conventions)
+  add_test(NAME cli.reliability.${case}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/reliability.py ${STEREOBS_BIN}
+                   ${TMP}/reliability ${case})
+  set_tests_properties(cli.reliability.${case} PROPERTIES TIMEOUT 300)
+endforeach()
+cli_test(config_applies_the_cross_field_checks 1 "give either display.crosstalk"
+         ${STEREOBS_BIN} config --set display.crosstalk=0.1 --set display.crosstalk_left=0.2)
+add_test(NAME cli.printed_config_with_per_eye_crosstalk_and_an_angle_reads_back
+         COMMAND bash -c "set -e; mkdir -p ${TMP}; \
+                          ${STEREOBS_BIN} config --set display.crosstalk_left=0.2 \
+                            --set camera.stereo_angle=0 > ${TMP}/pe.toml; \
+                          ${STEREOBS_BIN} config --config ${TMP}/pe.toml > ${TMP}/pe2.toml; \
+                          cmp ${TMP}/pe.toml ${TMP}/pe2.toml; \
+                          grep -q '^# (not given) crosstalk = 0.0' ${TMP}/pe.toml; \
+                          grep -q '^stereo_angle = 0.0' ${TMP}/pe.toml")
