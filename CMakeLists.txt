@@ -12,6 +12,7 @@ endif()
 option(STEREOBS_WERROR "Treat warnings as errors" OFF)
 option(STEREOBS_BUILD_TESTS "Build the tests" ${STEREOBS_TOP_LEVEL})
 option(STEREOBS_BUILD_BENCHMARKS "Build the Google Benchmark executables" OFF)
+option(STEREOBS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(STEREOBS_VTK_BENCH "Build bench/vtk_compare against VTK (./dev vtk-bench)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -44,6 +45,13 @@ endif()
 # Results must be the same bytes whatever the compiler is allowed to fuse:
 # no contraction of a*b+c into an FMA, no fast-math.
 add_compile_options(-ffp-contract=off -fno-fast-math)
+
+if(STEREOBS_SANITIZE)
+  # Any report ends the test that caused it: undefined behaviour is not allowed to go on.
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 add_subdirectory(src)
 add_subdirectory(apps)

@@ -24,9 +24,25 @@ def roc(present, absent):
     return np.array(fpf + [1.0]), np.array(tpf + [1.0])
 
 
+def replace_atomically(path, write):
+    """write(temporary path) under a hidden name beside `path`, then renamed into place, so
+    that a file with its final name is always whole."""
+    directory, name = os.path.split(path)
+    temp = os.path.join(directory, ".stereobs-tmp-%d-%s" % (os.getpid(), name))
+    try:
+        write(temp)
+        with open(temp, "rb") as f:
+            os.fsync(f.fileno())
+        os.replace(temp, path)
+    except BaseException:
+        if os.path.exists(temp):
+            os.remove(temp)
+        raise
+
+
 def save(fig, path):
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    replace_atomically(path, lambda temp: fig.savefig(temp, dpi=110, format="png"))
     plt.close(fig)
 
 
@@ -157,8 +173,10 @@ table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 8px}}<
 <h2>Configuration</h2><pre>{html.escape(results['config_toml'])}</pre>
 </body></html>
 """
-    with open(os.path.join(directory, "report.html"), "w") as f:
-        f.write(page)
+    def write_page(temp):
+        with open(temp, "w") as f:
+            f.write(page)
+    replace_atomically(os.path.join(directory, "report.html"), write_page)
     print(f"report: {os.path.join(directory, 'report.html')} ({len(made)} figures)")
 
 
