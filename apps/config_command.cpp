@@ -2,6 +2,7 @@
 #include <memory>
 
 #include "commands.h"
+#include "stereobs/core/error.h"
 #include "stereobs/study/pipeline.h"
 
 namespace stereobs::app {
@@ -16,7 +17,8 @@ void AddConfigCommand(CLI::App& app) {
   command->final_callback([options] {
     const Config config = options->Load();
     study::CheckConfig(config);
-    std::cout << config.ToToml();
+    std::cout << config.ToToml() << std::flush;
+    if (!std::cout) throw Error("cannot write the configuration to standard output");
   });
 }
 

@@ -7,6 +7,7 @@
 
 #include "commands.h"
 #include "stereobs/core/error.h"
+#include "stereobs/core/memory.h"
 #include "stereobs/core/parallel.h"
 #include "stereobs/display/display_config.h"
 #include "stereobs/io/config_json.h"
@@ -17,6 +18,7 @@
 #include "stereobs/object/object_config.h"
 #include "stereobs/render/render_config.h"
 #include "stereobs/render/transmittance.h"
+#include "stereobs/render/volume_sampler.h"
 
 namespace stereobs::app {
 namespace {
@@ -36,6 +38,14 @@ void RunRender(const RenderOptions& o) {
   const render::RenderSetup setup = render::CreateRenderSetup(config, model.extent());
   const display::DisplayModel display = display::CreateDisplayModel(config);
   const object::ImageKey key = o.Key();
+  // The volume, its padded copy, and the frames: rendered, displayed, and their PNGs.
+  const uint64_t frame_bytes = static_cast<uint64_t>(setup.rig.params().width) *
+                               static_cast<uint64_t>(setup.rig.params().height) * 4;
+  RequireMemory(
+      model.PeakBytes() +
+          render::PaddedBytes(model.extent(), model.voxel_type(), setup.caster.settings().simd) +
+          12 * frame_bytes,
+      "rendering one stereo pair", "lower volume.size or camera.width/height");
   io::OutputDirectory out = io::OutputDirectory::Open(o.out, o.force);
   const std::filesystem::path& dir = out.path();
 

@@ -110,8 +110,8 @@ void RunStudy(const RunOptions& o) {
     } catch (const Error& e) {
       progress.Interrupt();
       const std::string label = study::PointLabel(points[k]);
-      std::printf("\npoint %zu%s failed: %s\n", k, label.empty() ? "" : (" (" + label + ")").c_str(),
-                  e.what());
+      std::printf("\npoint %zu%s failed: %s\n", k,
+                  label.empty() ? "" : (" (" + label + ")").c_str(), e.what());
       results.AddFailure(k, points[k], e.what());
       continue;
     }

@@ -5,6 +5,7 @@
 
 #include "commands.h"
 #include "stereobs/core/error.h"
+#include "stereobs/core/memory.h"
 #include "stereobs/core/parallel.h"
 #include "stereobs/core/progress.h"
 #include "stereobs/io/config_json.h"
@@ -23,6 +24,9 @@ void RunVolume(const VolumeOptions& o) {
   ThreadLimit threads(o.common.threads);
   const object::ObjectModel model = object::CreateObjectModel(config);
   const object::ImageKey key = o.Key();
+  // The volume, and the NIfTI writer's copy of it.
+  RequireMemory(2 * model.PeakBytes(), "generating and writing one volume",
+                "choose a smaller volume.size");
 
   io::OutputDirectory out = io::OutputDirectory::Open(o.out, o.force);
 

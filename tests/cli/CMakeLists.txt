@@ -185,7 +185,7 @@ foreach(case stop_signals_keep_finished_points second_signal_exits_at_once
              second_run_into_the_same_directory_is_refused full_disk_leaves_no_half_written_file
              volume_and_render_replace_whole_outputs force_never_replaces_a_foreign_directory
              config_in_results_reruns_identically degenerate_statistics_are_a_failed_point_not_nan
-             command_line_conventions)
+             command_line_conventions memory_limits_are_checked_before_allocating)
   add_test(NAME cli.reliability.${case}
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/reliability.py ${STEREOBS_BIN}
                    ${TMP}/reliability ${case})

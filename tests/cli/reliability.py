@@ -128,7 +128,7 @@ def case_second_signal_exits_at_once():
     proc.communicate(timeout=60)
     assert proc.returncode == 128 + signal.SIGTERM, proc.returncode
     assert time.time() - t < 5
-    r = check_whole(out)
+    r = check_whole(out, killed=True)  # exiting at once may leave a temporary file
     assert r is not None and not r["complete"]
 
 
@@ -306,6 +306,20 @@ def case_command_line_conventions():
     # Progress reaches a log as plain lines.
     p = run("run", "--out", fresh("progress"), *FAST)
     assert p.returncode == 0 and "study: 100% (300/300)" in p.stderr, p.stderr
+
+
+def case_memory_limits_are_checked_before_allocating():
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (1 << 30, 1 << 30))
+    for args, key in ((["volume", "--set", "volume.size=1100"], "volume.size = 1100"),
+                      (["run", "--threads", "2", "--set", "volume.size=512",
+                        "--set", "study.full_frames=true"], "the study on 2 threads needs")):
+        p = subprocess.run([STEREOBS] + args + ["--out", fresh("memory")], capture_output=True,
+                           text=True, preexec_fn=limit)
+        assert p.returncode == 1, (p.returncode, p.stderr)
+        assert key in p.stderr and "of memory, but only" in p.stderr and "RLIMIT_AS" in p.stderr, p.stderr
+        assert not os.path.exists(os.path.join(TMP, "memory", "results.json"))
+        print(p.stderr.strip())
 
 
 globals()["case_" + CASE]()

@@ -159,8 +159,8 @@ void CheckNesting(std::string_view text, const std::string& source) {
                   "a key of more than " + std::to_string(kMaxKeyParts) + " parts");
     if (ch == '[' || ch == '{') {
       if (++depth > kMaxDepth)
-        throw Error(SourceLocation{source, line}, "arrays or tables nested more than " +
-                                                      std::to_string(kMaxDepth) + " deep");
+        throw Error(SourceLocation{source, line},
+                    "arrays or tables nested more than " + std::to_string(kMaxDepth) + " deep");
       if (ch == '{') in_key = true;
     }
     if (ch == ']' || ch == '}') depth = std::max(0, depth - 1);

@@ -58,9 +58,8 @@ TEST(AtomicFile, an_uncommitted_file_leaves_nothing_and_the_old_file_stays) {
   EXPECT_EQ(Read(dir / "a.txt"), "old");
   EXPECT_EQ(Entries(dir), 1u);
   EXPECT_NE(ErrorOf([&] {
-              WriteAtomically((dir / "b.txt").string(), [](const std::string&) {
-                throw Error("the writer failed");
-              });
+              WriteAtomically((dir / "b.txt").string(),
+                              [](const std::string&) { throw Error("the writer failed"); });
             }).find("the writer failed"),
             std::string::npos);
   EXPECT_EQ(Entries(dir), 1u);
@@ -75,8 +74,7 @@ TEST(OutputDirectory, a_second_open_is_refused_while_the_first_holds_it) {
   const fs::path dir = Fresh("held");
   OutputDirectory first = OutputDirectory::Open(dir.string(), false);
   const std::string message = ErrorOf([&] { OutputDirectory::Open(dir.string(), true); });
-  EXPECT_NE(message.find("in use by another stereobs run (process"), std::string::npos)
-      << message;
+  EXPECT_NE(message.find("in use by another stereobs run (process"), std::string::npos) << message;
 }
 
 TEST(OutputDirectory, force_builds_beside_and_swaps_at_commit) {

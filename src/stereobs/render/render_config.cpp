@@ -150,7 +150,8 @@ RenderSetup CreateRenderSetup(const Config& c, const Extent3& e) {
   r.simd = c.GetBool("render.simd");
   const double diagonal = std::sqrt(static_cast<double>(e.nx * e.nx + e.ny * e.ny + e.nz * e.nz));
   if (!(diagonal / r.step <= static_cast<double>(RayCaster::kMaxSamplesPerRay)))
-    c.Fail("render.step", "the volume's diagonal would need " + FormatConfigValue(diagonal / r.step) +
+    c.Fail("render.step", "the volume's diagonal would need " +
+                              FormatConfigValue(diagonal / r.step) +
                               " samples per ray, more than the " +
                               std::to_string(RayCaster::kMaxSamplesPerRay) + " allowed");
   return {rig, RayCaster(r, CreateTransfer(c, r.step))};

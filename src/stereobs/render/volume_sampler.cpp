@@ -52,4 +52,11 @@ PaddedVolume PadRegion(const object::Volume& region, std::array<int64_t, 3> offs
   return padded;
 }
 
+uint64_t PaddedBytes(const Extent3& e, object::VoxelType type, bool corners) {
+  const uint64_t padded = static_cast<uint64_t>(e.nx + 2) * static_cast<uint64_t>(e.ny + 2) *
+                          static_cast<uint64_t>(e.nz + 2);
+  const bool bytes = type == object::VoxelType::kUint8;
+  return padded * (bytes ? 1 : sizeof(float)) + (bytes && corners ? padded * sizeof(uint32_t) : 0);
+}
+
 }  // namespace stereobs::render

@@ -45,6 +45,10 @@ PaddedVolume Pad(const object::Volume& volume, bool corners = true);
 PaddedVolume PadRegion(const object::Volume& region, std::array<int64_t, 3> offset,
                        const Extent3& whole, bool corners = true);
 
+// The bytes Pad or PadRegion allocates for voxels of this extent and type, corner words
+// included: for memory checks before a volume is made.
+uint64_t PaddedBytes(const Extent3& extent, object::VoxelType type, bool corners = true);
+
 // Gray level to float by table: a load instead of a conversion on the inner loop.
 inline const auto kGrayToFloat = [] {
   std::array<float, 256> t{};

@@ -42,15 +42,61 @@ images_per_class = 100
 )";
 
 const char* kValues[] = {
-    "0", "1", "-1", "2", "3", "8", "0.5", "-0.5", "1e-300", "-1e-300", "1e308", "-1e308",
-    "1e-320", "9223372036854775807", "-9223372036854775808", "9007199254740993", "nan", "inf",
-    "-inf", "true", "false", "\"\"", "\"white\"", "\"lumpy\"", "\"clustered_lumpy\"",
-    "\"file\"", "\"none\"", "\"gsdf\"", "\"passive\"", "\"xray\"", "\"mip\"", "\"nearest\"",
-    "\"table\"", "\"parallel_trim\"", "\"gabor\"", "\"dog\"", "\"mt19937\"", "\"float32\"",
-    "\"/no/such/file.nii\"", "\"/dev/null\"", "\"/tmp\"", "[]", "[0]", "[1, 2]", "[1, 2, 3]",
-    "[0.0, 0.0, 0.0]", "[-1, 2, 3]", "[\"hotelling:stereo\"]",
-    "[\"cho:left\", \"cho:left\"]", "[\"hotelling:volume\", \"cho:stereo\"]", "{a = 1}",
-    "\"\\u0000\"", "1979-05-27", "0x10", "1_000",
+    "0",
+    "1",
+    "-1",
+    "2",
+    "3",
+    "8",
+    "0.5",
+    "-0.5",
+    "1e-300",
+    "-1e-300",
+    "1e308",
+    "-1e308",
+    "1e-320",
+    "9223372036854775807",
+    "-9223372036854775808",
+    "9007199254740993",
+    "nan",
+    "inf",
+    "-inf",
+    "true",
+    "false",
+    "\"\"",
+    "\"white\"",
+    "\"lumpy\"",
+    "\"clustered_lumpy\"",
+    "\"file\"",
+    "\"none\"",
+    "\"gsdf\"",
+    "\"passive\"",
+    "\"xray\"",
+    "\"mip\"",
+    "\"nearest\"",
+    "\"table\"",
+    "\"parallel_trim\"",
+    "\"gabor\"",
+    "\"dog\"",
+    "\"mt19937\"",
+    "\"float32\"",
+    "\"/no/such/file.nii\"",
+    "\"/dev/null\"",
+    "\"/tmp\"",
+    "[]",
+    "[0]",
+    "[1, 2]",
+    "[1, 2, 3]",
+    "[0.0, 0.0, 0.0]",
+    "[-1, 2, 3]",
+    "[\"hotelling:stereo\"]",
+    "[\"cho:left\", \"cho:left\"]",
+    "[\"hotelling:volume\", \"cho:stereo\"]",
+    "{a = 1}",
+    "\"\\u0000\"",
+    "1979-05-27",
+    "0x10",
+    "1_000",
 };
 
 // The keys the mutations touch: all of them, and a few more often than chance would.
@@ -75,10 +121,11 @@ std::string Plausible(std::mt19937& rng, const KeySpec& spec) {
   }
   if (spec.type == ValueType::kBool) return pick(2) ? "true" : "false";
   if (spec.type != ValueType::kInt && spec.type != ValueType::kFloat) return "[]";
-  double def = spec.type == ValueType::kInt ? static_cast<double>(std::get<int64_t>(spec.default_value))
-                                            : std::get<double>(spec.default_value);
-  const double candidates[] = {spec.min.value_or(-1e9), spec.max.value_or(1e9), def * 2, def / 2,
-                               def + 1, def - 1, 0.0};
+  double def = spec.type == ValueType::kInt
+                   ? static_cast<double>(std::get<int64_t>(spec.default_value))
+                   : std::get<double>(spec.default_value);
+  const double candidates[] = {
+      spec.min.value_or(-1e9), spec.max.value_or(1e9), def * 2, def / 2, def + 1, def - 1, 0.0};
   const double v = candidates[pick(std::size(candidates))];
   if (spec.type == ValueType::kInt) return std::to_string(static_cast<int64_t>(v));
   return FormatConfigValue(v);
@@ -90,8 +137,8 @@ Mutation Mutate(std::mt19937& rng, const std::vector<std::string>& keys) {
   const int edits = 1 + static_cast<int>(pick(2));
   for (int e = 0; e < edits; ++e) {
     const std::string& key = keys[pick(keys.size())];
-    const std::string value = pick(2) ? kValues[pick(std::size(kValues))]
-                                      : Plausible(rng, *StudySchema().Find(key));
+    const std::string value =
+        pick(2) ? kValues[pick(std::size(kValues))] : Plausible(rng, *StudySchema().Find(key));
     switch (pick(10)) {
       case 0:  // a sweep over the key
         m.text += "\n[sweep]\n\"" + key + "\" = [" + (pick(2) ? "0, 1" : value) + "]\n";
@@ -177,8 +224,7 @@ TEST(ConfigFuzz, every_mutation_is_a_clean_error_or_a_finite_result) {
     } catch (const InternalError& e) {
       ADD_FAILURE() << "case " << n << ": internal error " << e.what() << "\n" << text;
     } catch (const std::exception& e) {
-      ADD_FAILURE() << "case " << n << ": " << typeid(e).name() << ": " << e.what() << "\n"
-                    << text;
+      ADD_FAILURE() << "case " << n << ": " << typeid(e).name() << ": " << e.what() << "\n" << text;
     }
   }
   std::printf("%d cases: %d clean errors, %d ran, %d valid but too large to run here\n", kCases,

@@ -12,6 +12,7 @@
 #include "stereobs/object/object_config.h"
 #include "stereobs/observer/hotelling.h"
 #include "stereobs/observer/observer_config.h"
+#include "stereobs/render/volume_sampler.h"
 
 namespace stereobs::study {
 namespace {
@@ -38,20 +39,19 @@ void CheckConfig(const Config& config) {
 }
 
 uint64_t StudyPipeline::MemoryNeeded(int threads) const {
-  const uint64_t voxel_bytes = model_.voxel_type() == object::VoxelType::kUint8 ? 1 : 4;
   const uint64_t whole = static_cast<uint64_t>(model_.extent().Count());
-  uint64_t voxels = whole;
-  if (region_only_) {
-    voxels = 1;
-    for (int a = 0; a < 3; ++a) voxels *= static_cast<uint64_t>(region_.hi[a] - region_.lo[a]);
-  }
+  Extent3 held = model_.extent();
+  if (region_only_)
+    held = {region_.hi[0] - region_.lo[0], region_.hi[1] - region_.lo[1],
+            region_.hi[2] - region_.lo[2]};
+  const uint64_t voxels = static_cast<uint64_t>(held.Count());
   // The generated voxels (with the reference path's double buffer), the padded copy the rays
-  // read (one byte or float and a 4-byte corner word per voxel, with a margin), and both
-  // eyes' rendered and displayed windows.
+  // read, and both eyes' rendered and displayed windows.
   const double fraction = static_cast<double>(voxels) / static_cast<double>(whole);
   const uint64_t generated =
       static_cast<uint64_t>(fraction * static_cast<double>(model_.PeakBytes())) + voxels;
-  const uint64_t padded = (voxels + voxels / 4 + 4096) * (voxel_bytes + 4);
+  const uint64_t padded =
+      render::PaddedBytes(held, model_.voxel_type(), render_.caster.settings().simd);
   const uint64_t frames = 4 * static_cast<uint64_t>(window_.width * window_.height) * 4 * 2;
   const uint64_t per_image = generated + padded + frames;
   // Moments: a mean and a scatter matrix per class and observer, and the diagnostics, for each
