@@ -201,3 +201,6 @@ add_test(NAME cli.printed_config_with_per_eye_crosstalk_and_an_angle_reads_back
                           cmp ${TMP}/pe.toml ${TMP}/pe2.toml; \
                           grep -q '^# (not given) crosstalk = 0.0' ${TMP}/pe.toml; \
                           grep -q '^stereo_angle = 0.0' ${TMP}/pe.toml")
+cli_test(background_file_that_is_a_directory_says_so 1 "background.file.path.*is a directory"
+         ${STEREOBS_BIN} volume --set background.type=file --set background.file.path=${TMP}
+         --out ${TMP}/never)

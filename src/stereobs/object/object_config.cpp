@@ -1,8 +1,8 @@
 #include "stereobs/object/object_config.h"
 
 #include <cmath>
-#include <filesystem>
 
+#include "stereobs/core/files.h"
 #include "stereobs/core/memory.h"
 #include "stereobs/io/volume_file.h"
 #include "stereobs/object/backgrounds.h"
@@ -168,7 +168,11 @@ ObjectModel CreateObjectModel(const Config& c) {
     const std::string& path = c.GetString("background.file.path");
     if (path.empty())
       c.Fail("background.file.path", "background.type = \"file\" needs the path of a volume");
-    if (!std::filesystem::is_regular_file(path)) c.Fail("background.file.path", "no such file");
+    try {
+      RequireRegularFile(path, "volume file");
+    } catch (const Error& e) {
+      c.Fail("background.file.path", e.what());
+    }
     io::RawLayout raw;
     const auto& shape = c.GetIntList("background.file.raw_shape");
     raw.shape = {shape[0], shape[1], shape[2]};
