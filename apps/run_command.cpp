@@ -120,7 +120,9 @@ void RunStudy(const RunOptions& o) {
     progress.Interrupt();
     std::fputs(study::FormatPointTable(points[k], result).c_str(), stdout);
     std::fflush(stdout);
-    results.AddPoint(k, points[k], result, example, seconds);
+    const size_t first = results.AddPoint(k, points[k], result, example, seconds);
+    std::fputs(results.comparisons().Format(first).c_str(), stdout);
+    std::fflush(stdout);
   }
   progress.Done();
 

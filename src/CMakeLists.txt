@@ -41,8 +41,10 @@ add_library(stereobs
   stereobs/observer/observer_config.cpp
   stereobs/observer/observer_set.cpp
   stereobs/observer/roi.cpp
+  stereobs/stats/comparison.cpp
   stereobs/stats/moments.cpp
   stereobs/stats/snr.cpp
+  stereobs/study/comparisons.cpp
   stereobs/study/pipeline.cpp
   stereobs/study/results.cpp
   stereobs/study/study_config.cpp

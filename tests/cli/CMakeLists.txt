@@ -204,3 +204,10 @@ add_test(NAME cli.printed_config_with_per_eye_crosstalk_and_an_angle_reads_back
 cli_test(background_file_that_is_a_directory_says_so 1 "background.file.path.*is a directory"
          ${STEREOBS_BIN} volume --set background.type=file --set background.file.path=${TMP}
          --out ${TMP}/never)
+
+# Paired comparisons between sweep points and between observers (docs/observers.md).
+foreach(case null known_effect unpaired_and_reference)
+  add_test(NAME cli.comparisons.${case}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/comparisons.py ${STEREOBS_BIN}
+                   ${TMP}/comparisons ${case})
+endforeach()

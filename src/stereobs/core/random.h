@@ -27,6 +27,7 @@ enum class Stream : uint32_t {
   kImagingNoise = 4,
   kDisplayNoise = 5,
   kInternalNoise = 6,
+  kBootstrap = 7,  // resamples of test images for comparisons (stats/comparison.h)
 };
 
 struct RandomStream {

@@ -306,6 +306,7 @@ StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<boo
     r.auc = stats::EstimateAuc(statistics[o][1], statistics[o][0], confidence_);
     r.statistic_snr = stats::StatisticSnr(statistics[o][1], statistics[o][0]);
     r.auc_from_snr = stats::AucFromSnr(r.statistic_snr);
+    r.held_out = stats::HeldOutSnr({&statistics[o][1], &statistics[o][0]}, confidence_);
     r.statistics = std::move(statistics[o]);
     r.covariance = stats::PooledCovariance(moments[o][0], moments[o][1]);
     result.observers.push_back(std::move(r));

@@ -22,6 +22,7 @@
 #include "stereobs/observer/observer_set.h"
 #include "stereobs/observer/roi.h"
 #include "stereobs/render/render_config.h"
+#include "stereobs/stats/comparison.h"
 #include "stereobs/stats/moments.h"
 #include "stereobs/stats/snr.h"
 
@@ -34,6 +35,7 @@ struct ObserverResult {
   stats::SnrEstimate snr;                         // of the trained template (Hotelling D^2)
   stats::AucEstimate auc;                         // from the test statistics
   double statistic_snr = 0;                       // SNR of the test statistics
+  stats::Difference held_out;                     // the same, with its interval
   double auc_from_snr = 0;                        // Phi(statistic_snr / sqrt 2)
   std::array<std::vector<double>, 2> statistics;  // test statistics [absent, present]
   Eigen::MatrixXd covariance;                     // pooled covariance of the training inputs

@@ -17,9 +17,11 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr const char* kCsvHeader =
-    "point,parameters,observer,dimension,snr,snr_corrected,snr_ci_low,snr_ci_high,auc,"
-    "auc_ci_low,auc_ci_high,statistic_snr,auc_from_snr\n";
+// summary.csv's columns after the point and one per swept key: each SNR named for what it is.
+constexpr const char* kCsvColumns =
+    "parameters,observer,dimension,snr_ideal_plug_in,snr_ideal_corrected,snr_ideal_ci_low,"
+    "snr_ideal_ci_high,snr_held_out,snr_held_out_ci_low,snr_held_out_ci_high,auc_held_out,"
+    "auc_held_out_ci_low,auc_held_out_ci_high,auc_gaussian_from_held_out_snr\n";
 
 void WriteMatrix(const fs::path& npy, const fs::path& png, const Eigen::MatrixXd& m) {
   std::vector<double> values(static_cast<size_t>(m.size()));
@@ -73,17 +75,19 @@ std::string PointLabel(const SweepPoint& point) {
 std::string FormatPointTable(const SweepPoint& point, const StudyResult& result) {
   std::string out;
   char line[256];
-  std::snprintf(line, sizeof line, "\n%s%s\n%-18s %5s  %-24s %-24s\n",
+  std::snprintf(line, sizeof line, "\n%s%s\n%-18s %5s  %-24s %-24s %-24s\n",
                 point.empty() ? "" : "point: ", PointLabel(point).c_str(), "observer", "dim",
-                "SNR (corrected) [CI]", "AUC [CI]");
+                "SNR ideal, corrected", "SNR held-out", "AUC held-out");
   out += line;
   for (const ObserverResult& r : result.observers) {
-    char snr[64], auc[64];
+    char snr[64], held[64], auc[64];
     std::snprintf(snr, sizeof snr, "%.3f [%.3f, %.3f]", r.snr.snr_corrected, r.snr.ci_low,
                   r.snr.ci_high);
+    std::snprintf(held, sizeof held, "%.3f [%.3f, %.3f]", r.held_out.estimate, r.held_out.ci_low,
+                  r.held_out.ci_high);
     std::snprintf(auc, sizeof auc, "%.3f [%.3f, %.3f]", r.auc.auc, r.auc.ci_low, r.auc.ci_high);
-    std::snprintf(line, sizeof line, "%-18s %5lld  %-24s %-24s\n", r.spec.name.c_str(),
-                  static_cast<long long>(r.dimension), snr, auc);
+    std::snprintf(line, sizeof line, "%-18s %5lld  %-24s %-24s %-24s\n", r.spec.name.c_str(),
+                  static_cast<long long>(r.dimension), snr, held, auc);
     out += line;
   }
   return out;
@@ -109,6 +113,8 @@ void CheckFinite(const StudyResult& result) {
     check(o + "the AUC interval's upper end", r.auc.ci_high);
     check(o + "the SNR of the test statistics", r.statistic_snr);
     check(o + "the AUC from the SNR", r.auc_from_snr);
+    check(o + "the held-out SNR interval's lower end", r.held_out.ci_low);
+    check(o + "the held-out SNR interval's upper end", r.held_out.ci_high);
     for (const auto& s : r.statistics)
       for (double v : s) check(o + "a test statistic", v);
   }
@@ -126,10 +132,11 @@ StudyResults::StudyResults(fs::path dir, const Config& config, int threads)
       config_(config),
       threads_(threads),
       total_points_(config.SweepPoints().size()),
-      start_(std::chrono::steady_clock::now()) {}
+      start_(std::chrono::steady_clock::now()),
+      comparisons_(config) {}
 
-void StudyResults::AddPoint(size_t index, const SweepPoint& point, const StudyResult& result,
-                            const ExamplePair& example, double seconds) {
+size_t StudyResults::AddPoint(size_t index, const SweepPoint& point, const StudyResult& result,
+                              const ExamplePair& example, double seconds) {
   CheckFinite(result);
   const std::string name = PointDirectory(index);
   const fs::path pdir = dir_ / name;
@@ -167,12 +174,22 @@ void StudyResults::AddPoint(size_t index, const SweepPoint& point, const StudyRe
                            {"ci", {r.auc.ci_low, r.auc.ci_high}},
                            {"confidence", r.auc.confidence}}},
                          {"statistic_snr", r.statistic_snr},
+                         {"snr_held_out",
+                          {{"value", r.held_out.estimate},
+                           {"ci", {r.held_out.ci_low, r.held_out.ci_high}},
+                           {"standard_error", r.held_out.standard_error},
+                           {"confidence", r.held_out.confidence}}},
                          {"auc_from_snr", r.auc_from_snr},
                          {"statistics", {{"absent", absent}, {"present", present}}}});
-    std::string row = std::to_string(index) + ",\"" + label + "\"," + r.spec.name + "," +
-                      std::to_string(r.dimension);
-    for (double v : {r.snr.snr, r.snr.snr_corrected, r.snr.ci_low, r.snr.ci_high, r.auc.auc,
-                     r.auc.ci_low, r.auc.ci_high, r.statistic_snr, r.auc_from_snr}) {
+    std::string row = std::to_string(index);
+    for (const auto& [key, value] : point) {
+      row += ',';
+      row += CsvNumber(value);
+    }
+    row += ",\"" + label + "\"," + r.spec.name + "," + std::to_string(r.dimension);
+    for (double v : {r.snr.snr, r.snr.snr_corrected, r.snr.ci_low, r.snr.ci_high,
+                     r.held_out.estimate, r.held_out.ci_low, r.held_out.ci_high, r.auc.auc,
+                     r.auc.ci_low, r.auc.ci_high, r.auc_from_snr}) {
       row += ',';
       row += CsvNumber(v);
     }
@@ -216,7 +233,9 @@ void StudyResults::AddPoint(size_t index, const SweepPoint& point, const StudyRe
                        {"units", units}}}});
   finished_.push_back(index);
   images_ += result.images;
+  const size_t first = comparisons_.AddPoint(index, point, result);
   Save(false);
+  return first;
 }
 
 void StudyResults::AddFailure(size_t index, const SweepPoint& point, const std::string& error) {
@@ -243,13 +262,17 @@ void StudyResults::Save(bool complete, const std::string& stopped) {
   doc["peak_memory_bytes"] = PeakMemoryBytes();
   doc["sweep"] = sweeps;
   doc["points"] = points_;
+  doc["comparisons"] = comparisons_.ToJson();
   doc["config"] = io::ConfigToJson(config_);
   doc["config_toml"] = config_.ToToml();
   // summary.csv first: results.json, the record of what is finished, never names more than
   // the files beside it hold.
-  std::string csv = kCsvHeader;
+  std::string csv = "point,";
+  for (const Sweep& s : config_.sweeps()) csv += s.key + ",";
+  csv += kCsvColumns;
   for (const std::string& row : csv_rows_) csv += row;
   io::WriteTextFile((dir_ / "summary.csv").string(), csv);
+  io::WriteTextFile((dir_ / "comparisons.csv").string(), comparisons_.ToCsv());
   io::WriteJson((dir_ / "results.json").string(), doc);
 }
 

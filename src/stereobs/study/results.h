@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "stereobs/core/config.h"
+#include "stereobs/study/comparisons.h"
 #include "stereobs/study/pipeline.h"
 
 namespace stereobs::study {
@@ -35,9 +36,10 @@ class StudyResults {
  public:
   StudyResults(std::filesystem::path dir, const Config& config, int threads);
 
-  // Writes the point's files, records it, and saves results.json and summary.csv.
-  void AddPoint(size_t index, const SweepPoint& point, const StudyResult& result,
-                const ExamplePair& example, double seconds);
+  // Writes the point's files, records it and its comparisons, and saves results.json,
+  // summary.csv and comparisons.csv. Returns the position of its first new comparison.
+  size_t AddPoint(size_t index, const SweepPoint& point, const StudyResult& result,
+                  const ExamplePair& example, double seconds);
   // Records a point that failed with `error`, and saves.
   void AddFailure(size_t index, const SweepPoint& point, const std::string& error);
   // Rewrites results.json and summary.csv. `stopped` says why a run ended early.
@@ -47,6 +49,7 @@ class StudyResults {
   size_t failed() const { return failed_.size(); }
   int64_t images() const { return images_; }
   const std::filesystem::path& dir() const { return dir_; }
+  const StudyComparisons& comparisons() const { return comparisons_; }
 
  private:
   std::filesystem::path dir_;
@@ -58,6 +61,7 @@ class StudyResults {
   std::vector<size_t> finished_;
   nlohmann::json failed_ = nlohmann::json::array();
   std::vector<std::string> csv_rows_;
+  StudyComparisons comparisons_;
   int64_t images_ = 0;
 };
 

@@ -4,6 +4,7 @@
 #include "stereobs/object/object_config.h"
 #include "stereobs/observer/observer_config.h"
 #include "stereobs/render/render_config.h"
+#include "stereobs/study/comparisons.h"
 
 namespace stereobs::study {
 
@@ -29,6 +30,7 @@ const Schema& StudySchema() {
     render::AddRenderKeys(s);
     display::AddDisplayKeys(s);
     observer::AddObserverKeys(s);
+    AddCompareKeys(s);
     return s;
   }();
   return schema;

@@ -1,0 +1,305 @@
+#include "stereobs/study/comparisons.h"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+#include "stereobs/core/error.h"
+#include "stereobs/study/results.h"
+
+namespace stereobs::study {
+namespace {
+
+stats::TestStatistics Of(const std::array<std::vector<double>, 2>& s) { return {&s[1], &s[0]}; }
+
+std::string Trim(const std::string& s) {
+  const size_t b = s.find_first_not_of(" \t"), e = s.find_last_not_of(" \t");
+  return b == std::string::npos ? "" : s.substr(b, e - b + 1);
+}
+
+bool SameValue(double a, double b) {
+  return std::fabs(a - b) <= 1e-9 * std::max(1.0, std::fabs(a));
+}
+
+// FNV-1a: a portable hash for the bootstrap seed of each comparison.
+uint64_t Mix(uint64_t h, const std::string& s) {
+  for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ull;
+  return (h ^ 0xff) * 0x100000001b3ull;
+}
+
+nlohmann::json DifferenceJson(const stats::Difference& d, double p_holm, bool with_p) {
+  nlohmann::json j = {{"estimate", d.estimate},
+                      {"ci", {d.ci_low, d.ci_high}},
+                      {"standard_error", d.standard_error},
+                      {"confidence", d.confidence},
+                      {"paired", d.paired}};
+  if (with_p) j["p_value"] = d.p_value, j["p_holm"] = p_holm;
+  return j;
+}
+
+std::string Number(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.17g", v);
+  return b;
+}
+
+std::string Interval(const stats::Difference& d, const char* format) {
+  char b[128];
+  std::snprintf(b, sizeof b, format, d.estimate, d.ci_low, d.ci_high);
+  return b;
+}
+
+}  // namespace
+
+void AddCompareKeys(Schema& s) {
+  s.String("compare.reference", "",
+           "The sweep point every other point is compared with, by its parameters "
+           "(\"display.crosstalk = 0.2\"); empty: the first point");
+  s.Int("compare.resamples", 2000,
+        "Bootstrap resamples of the test images for the intervals of SNR differences and ratios")
+      .AtLeast(100)
+      .AtMost(100000);
+}
+
+bool KeepsImagesPaired(const std::string& key) {
+  if (key == "observer.train_fraction" || key == "observer.resubstitution") return false;
+  for (const char* table : {"camera.", "render.", "transfer.", "display.", "observer.", "compare."})
+    if (key.rfind(table, 0) == 0) return true;
+  return false;
+}
+
+StudyComparisons::StudyComparisons(const Config& c)
+    : points_(c.SweepPoints()),
+      confidence_(c.GetFloat("observer.confidence")),
+      resamples_(static_cast<int>(c.GetInt("compare.resamples"))),
+      seed_(static_cast<uint64_t>(c.GetInt("study.seed"))) {
+  const std::string& text = c.GetString("compare.reference");
+  if (Trim(text).empty()) return;
+  SweepPoint wanted;
+  size_t start = 0;
+  while (start <= text.size()) {
+    const size_t comma = std::min(text.find(',', start), text.size());
+    const std::string part = text.substr(start, comma - start);
+    const size_t eq = part.find('=');
+    const std::string key = Trim(part.substr(0, eq));
+    const std::string value = eq == std::string::npos ? "" : Trim(part.substr(eq + 1));
+    char* end = nullptr;
+    const double v = std::strtod(value.c_str(), &end);
+    if (key.empty() || value.empty() || *end != '\0' || !std::isfinite(v))
+      c.Fail("compare.reference",
+             "name the reference point as \"key = value, key = value\" with swept keys");
+    bool swept = false;
+    for (const Sweep& sw : c.sweeps()) swept = swept || sw.key == key;
+    if (!swept) c.Fail("compare.reference", "'" + key + "' is not a swept key");
+    wanted.emplace_back(key, v);
+    start = comma + 1;
+  }
+  for (size_t k = 0; k < points_.size(); ++k) {
+    bool all = true;
+    for (const auto& [key, value] : wanted) {
+      bool match = false;
+      for (const auto& [pk, pv] : points_[k]) match = match || (pk == key && SameValue(pv, value));
+      all = all && match;
+    }
+    if (all) {
+      reference_ = k;
+      return;
+    }
+  }
+  std::string labels;
+  for (const SweepPoint& p : points_) labels += (labels.empty() ? "" : "; ") + PointLabel(p);
+  c.Fail("compare.reference", "no sweep point has these values; the points are: " + labels);
+}
+
+uint64_t StudyComparisons::SeedFor(size_t a, size_t b, const std::string& x,
+                                   const std::string& y) const {
+  uint64_t h = 0xcbf29ce484222325ull ^ seed_;
+  h = Mix(h, std::to_string(a) + "/" + std::to_string(b));
+  return Mix(Mix(h, x), y);
+}
+
+size_t StudyComparisons::AddPoint(size_t index, const SweepPoint& point,
+                                  const StudyResult& result) {
+  const size_t first = comparisons_.size();
+  Finished f{point, {}};
+  for (const ObserverResult& r : result.observers)
+    f.statistics.emplace_back(r.spec.name, r.statistics);
+  auto find = [&](const std::string& name) -> const std::array<std::vector<double>, 2>* {
+    for (const auto& [n, s] : f.statistics)
+      if (n == name) return &s;
+    return nullptr;
+  };
+  // Observers of one point see the same images: always paired.
+  for (const char* kind : {"hotelling", "cho"}) {
+    const std::string stereo = std::string(kind) + ":stereo";
+    const auto* s = find(stereo);
+    if (!s) continue;
+    for (const char* eye : {":left", ":right"}) {
+      const std::string other = std::string(kind) + eye;
+      const auto* o = find(other);
+      if (!o) continue;
+      Comparison c;
+      c.kind = Comparison::Kind::kObservers;
+      c.point = c.other_point = index;
+      c.observer = stereo;
+      c.other_observer = other;
+      const uint64_t seed = SeedFor(index, index, stereo, other);
+      c.auc = stats::AucDifference(Of(*s), Of(*o), true, confidence_);
+      c.snr = stats::SnrDifference(Of(*s), Of(*o), true, confidence_, seed, resamples_);
+      c.gain = stats::SnrRatio(Of(*s), Of(*o), 1, confidence_, seed, resamples_);
+      comparisons_.push_back(std::move(c));
+    }
+  }
+  if (const auto* volume = find("hotelling:volume")) {
+    for (const auto& [name, s] : f.statistics) {
+      if (name == "hotelling:volume") continue;
+      Comparison c;
+      c.kind = Comparison::Kind::kObservers;
+      c.point = c.other_point = index;
+      c.observer = name;
+      c.other_observer = "hotelling:volume";
+      c.efficiency = stats::SnrRatio(Of(s), Of(*volume), 2, confidence_,
+                                     SeedFor(index, index, name, "hotelling:volume"), resamples_);
+      comparisons_.push_back(std::move(c));
+    }
+  }
+  if (index == reference_) {
+    reference_point_ = std::move(f);
+    for (const auto& [k, waiting] : waiting_) CompareWithReference(k, waiting);
+    waiting_.clear();
+  } else if (reference_point_) {
+    CompareWithReference(index, f);
+  } else {
+    waiting_.emplace(index, std::move(f));
+  }
+  return first;
+}
+
+void StudyComparisons::CompareWithReference(size_t index, const Finished& f) {
+  const Finished& ref = *reference_point_;
+  std::string unpaired;
+  for (size_t i = 0; i < f.point.size() && unpaired.empty(); ++i)
+    if (!SameValue(f.point[i].second, ref.point[i].second) && !KeepsImagesPaired(f.point[i].first))
+      unpaired = f.point[i].first;
+  for (size_t o = 0; o < f.statistics.size(); ++o) {
+    const auto& [name, s] = f.statistics[o];
+    const auto& r = ref.statistics[o].second;
+    const bool paired =
+        unpaired.empty() && s[0].size() == r[0].size() && s[1].size() == r[1].size();
+    Comparison c;
+    c.kind = Comparison::Kind::kPoints;
+    c.point = index;
+    c.other_point = reference_;
+    c.observer = c.other_observer = name;
+    c.unpaired_because = unpaired;
+    c.auc = stats::AucDifference(Of(s), Of(r), paired, confidence_);
+    c.snr = stats::SnrDifference(Of(s), Of(r), paired, confidence_,
+                                 SeedFor(index, reference_, name, name), resamples_);
+    comparisons_.push_back(std::move(c));
+  }
+}
+
+std::vector<double> StudyComparisons::AdjustedPValues() const {
+  std::vector<double> p;
+  for (const Comparison& c : comparisons_)
+    for (const auto* d : {&c.auc, &c.snr, &c.gain})
+      if (*d) p.push_back((*d)->p_value);
+  return stats::HolmAdjusted(p);
+}
+
+nlohmann::json StudyComparisons::ToJson() const {
+  const std::vector<double> holm = AdjustedPValues();
+  size_t next = 0;
+  nlohmann::json points = nlohmann::json::array(), observers = nlohmann::json::array();
+  for (const Comparison& c : comparisons_) {
+    nlohmann::json j;
+    auto add = [&](const char* name, const std::optional<stats::Difference>& d, bool with_p) {
+      if (d) j[name] = DifferenceJson(*d, with_p ? holm[next++] : 1.0, with_p);
+    };
+    add("auc_difference", c.auc, true);
+    add("snr_difference", c.snr, true);
+    add("snr_ratio", c.gain, true);
+    add("efficiency", c.efficiency, false);
+    if (c.kind == Comparison::Kind::kPoints) {
+      j["point"] = c.point;
+      j["reference"] = c.other_point;
+      j["label"] = PointLabel(points_[c.point]);
+      j["reference_label"] = PointLabel(points_[c.other_point]);
+      j["observer"] = c.observer;
+      j["paired"] = c.unpaired_because.empty() && c.auc->paired;
+      if (!c.unpaired_because.empty())
+        j["unpaired_because"] = c.unpaired_because + " changes the images";
+      points.push_back(std::move(j));
+    } else {
+      j["point"] = c.point;
+      j["observer"] = c.observer;
+      j["against"] = c.other_observer;
+      observers.push_back(std::move(j));
+    }
+  }
+  return {
+      {"reference", {{"point", reference_}, {"label", PointLabel(points_[reference_])}}},
+      {"between_points", points},
+      {"between_observers", observers},
+      {"multiple_testing", "Holm's step-down adjustment over all " + std::to_string(holm.size()) +
+                               " p-values of this study (p_holm)"},
+      {"method",
+       "AUC differences: DeLong's variance for correlated ROC curves when paired; SNR "
+       "differences and ratios: a bootstrap over test image indices, stratified by class, with "
+       "the same resamples for both when paired (docs/observers.md)"}};
+}
+
+std::string StudyComparisons::ToCsv() const {
+  const std::vector<double> holm = AdjustedPValues();
+  size_t next = 0;
+  std::string csv =
+      "kind,point,against_point,observer,against_observer,measure,estimate,ci_low,ci_high,"
+      "p_value,p_holm,paired\n";
+  for (const Comparison& c : comparisons_) {
+    const std::string kind = c.kind == Comparison::Kind::kPoints ? "points" : "observers";
+    auto row = [&](const char* measure, const std::optional<stats::Difference>& d, bool with_p) {
+      if (!d) return;
+      csv += kind + "," + std::to_string(c.point) + "," + std::to_string(c.other_point) + "," +
+             c.observer + "," + c.other_observer + "," + measure + "," + Number(d->estimate) + "," +
+             Number(d->ci_low) + "," + Number(d->ci_high) + "," +
+             (with_p ? Number(d->p_value) + "," + Number(holm[next++]) : std::string(",")) + "," +
+             (d->paired ? "true" : "false") + "\n";
+    };
+    row("auc_difference", c.auc, true);
+    row("held_out_snr_difference", c.snr, true);
+    row("held_out_snr_ratio", c.gain, true);
+    row("efficiency_vs_volume", c.efficiency, false);
+  }
+  return csv;
+}
+
+std::string StudyComparisons::Format(size_t first) const {
+  std::string out;
+  std::string efficiencies;
+  for (size_t k = first; k < comparisons_.size(); ++k) {
+    const Comparison& c = comparisons_[k];
+    if (c.efficiency) {
+      efficiencies += "  " + c.observer + " " + Interval(*c.efficiency, "%.3f [%.3f, %.3f]") + "\n";
+      continue;
+    }
+    std::string line;
+    if (c.kind == Comparison::Kind::kPoints) {
+      const std::string label = PointLabel(points_[c.point]);
+      line = "  " + label + " vs " + PointLabel(points_[c.other_point]) + ", " + c.observer;
+    } else {
+      line = "  " + c.observer + " vs " + c.other_observer;
+    }
+    line += ": AUC difference " + Interval(*c.auc, "%+.4f [%+.4f, %+.4f]") +
+            ", held-out SNR difference " + Interval(*c.snr, "%+.3f [%+.3f, %+.3f]");
+    if (c.gain) line += ", SNR ratio " + Interval(*c.gain, "%.3f [%.3f, %.3f]");
+    if (!c.auc->paired) line += " (unpaired: " + c.unpaired_because + " changes the images)";
+    out += line + "\n";
+  }
+  if (!efficiencies.empty())
+    out += "efficiency relative to hotelling:volume, (SNR / SNR_volume)^2:\n" + efficiencies;
+  return out.empty() ? out
+                     : "comparisons (" + std::to_string(static_cast<int>(confidence_ * 100)) +
+                           " % intervals, paired unless said):\n" + out;
+}
+
+}  // namespace stereobs::study

@@ -1,0 +1,85 @@
+// Paired comparisons of a study (stats/comparison.h), computed as its points finish:
+//
+// - between each sweep point and the reference point (the first, or compare.reference), for
+//   each observer: the difference of the AUCs (DeLong, paired) and of the held-out SNRs
+//   (bootstrap over image indices), paired when the swept keys that differ keep the test images
+//   the same (camera, render, transfer, display, observer settings), independent otherwise;
+// - between observers within a point, on the same images: stereo against left and against
+//   right (AUC and SNR differences, and the stereo gain SNR_stereo / SNR_eye), and each observer
+//   against hotelling:volume (its efficiency (SNR / SNR_volume)^2);
+// - Holm-adjusted p-values over every p-value of the study.
+//
+//   StudyComparisons comparisons(config);
+//   comparisons.AddPoint(k, point, result);      // as each point finishes
+//   nlohmann::json j = comparisons.ToJson();
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <map>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "stereobs/core/config.h"
+#include "stereobs/stats/comparison.h"
+#include "stereobs/study/pipeline.h"
+
+namespace stereobs::study {
+
+void AddCompareKeys(Schema& schema);
+
+// Whether two points that differ in `key` still test the same images (the same volumes with
+// the same indices): true for the camera, renderer, transfer function, display and observer
+// settings, false for what changes the volumes or which images are tested.
+bool KeepsImagesPaired(const std::string& key);
+
+struct Comparison {
+  enum class Kind { kPoints, kObservers } kind = Kind::kPoints;
+  size_t point = 0, other_point = 0;     // kPoints: point against other_point (the reference)
+  std::string observer, other_observer;  // kObservers: observer against other_observer
+  std::string unpaired_because;          // the differing key that changes the images
+  std::optional<stats::Difference> auc, snr, gain, efficiency;
+};
+
+class StudyComparisons {
+ public:
+  explicit StudyComparisons(const Config& config);
+
+  // Compares the point with the reference (or keeps it until the reference finishes) and its
+  // observers with each other; returns the position of its first new comparison.
+  size_t AddPoint(size_t index, const SweepPoint& point, const StudyResult& result);
+
+  size_t reference() const { return reference_; }
+  const std::vector<Comparison>& comparisons() const { return comparisons_; }
+  // Holm-adjusted p-values over every p-value, in the order of comparisons() and, within one,
+  // auc, snr, gain (efficiencies have none).
+  std::vector<double> AdjustedPValues() const;
+
+  nlohmann::json ToJson() const;
+  std::string ToCsv() const;
+  // The console lines of comparisons()[first...].
+  std::string Format(size_t first) const;
+
+ private:
+  struct Finished {
+    SweepPoint point;
+    // observer name and its test statistics [absent, present], in observer.list's order
+    std::vector<std::pair<std::string, std::array<std::vector<double>, 2>>> statistics;
+  };
+  void CompareWithReference(size_t index, const Finished& point);
+  uint64_t SeedFor(size_t a, size_t b, const std::string& x, const std::string& y) const;
+
+  std::vector<SweepPoint> points_;
+  size_t reference_ = 0;
+  double confidence_;
+  int resamples_;
+  uint64_t seed_;
+  std::optional<Finished> reference_point_;
+  std::map<size_t, Finished> waiting_;  // finished before the reference
+  std::vector<Comparison> comparisons_;
+};
+
+}  // namespace stereobs::study
