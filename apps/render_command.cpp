@@ -68,12 +68,14 @@ void RunRender(const RenderOptions& o) {
   io::WriteImageNpy((dir / "right.npy").string(), pair.right);
 
   nlohmann::json displayed_files = nlohmann::json::array();
+  io::PngScale displayed_png;
   if (!display.IsIdentity()) {
-    // What reaches each eye. PNGs show luminance relative to Lmax, or gray levels as they are.
+    // What reaches each eye. PNGs show luminance over the pair's own range, or gray levels as
+    // they are.
     const render::StereoPair shown = display.Apply(pair, key);
-    const auto& lum = display.params().luminance;
-    const float display_scale = lum ? static_cast<float>(1.0 / lum->white()) : 1.0f;
-    io::WriteStereoPngs((dir / "displayed_").string(), shown.left, shown.right, display_scale);
+    if (display.params().luminance) displayed_png = io::OwnRange(shown.left, shown.right);
+    io::WriteStereoPngs((dir / "displayed_").string(), shown.left, shown.right, displayed_png.scale,
+                        displayed_png.offset);
     io::WriteImageNpy((dir / "displayed_left.npy").string(), shown.left);
     io::WriteImageNpy((dir / "displayed_right.npy").string(), shown.right);
     displayed_files = {"displayed_left.png",
@@ -144,7 +146,11 @@ void RunRender(const RenderOptions& o) {
                           {"depth_1_over_e", t.depth_1_over_e},
                           {"depth_1_percent", t.depth_1_percent},
                           {"rays", t.rays}};
-  doc["display"] = {{"chain", display.Describe()}, {"units", display.Units()}};
+  doc["display"] = {{"chain", display.Describe()},
+                    {"units", display.Units()},
+                    {"png_scale", displayed_png.scale},
+                    {"png_offset", displayed_png.offset},
+                    {"png_mapping", "displayed_*.png gray = 255 png_scale (value - png_offset)"}};
   doc["files"] = {"left.png",
                   "right.png",
                   "left.npy",

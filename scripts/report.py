@@ -46,6 +46,244 @@ def save(fig, path):
     plt.close(fig)
 
 
+UNITS = {"gray level fraction": ("gray level fraction", 1.0), "cd/m^2": ("cd/m$^2$", 1.0)}
+
+
+def ci_text(value, ci, digits=3):
+    return f"{value:.{digits}f} [{ci[0]:.{digits}f}, {ci[1]:.{digits}f}]"
+
+
+def load(directory, name):
+    return np.load(os.path.join(directory, name))
+
+
+def observer_summary(directory, points, figures, made):
+    """SNR and AUC per observer with intervals, first point."""
+    p0 = points[0]
+    obs = p0["observers"]
+    names = [o["name"] for o in obs]
+    x = np.arange(len(names))
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    for ax, values, cis, label, color in (
+            (axes[0], [o["snr"]["corrected"] for o in obs], [o["snr"]["ci"] for o in obs],
+             "SNR of the ideal template\n(bias-corrected)", "#4c72b0"),
+            (axes[1], [o["snr_held_out"]["value"] for o in obs], [o["snr_held_out"]["ci"] for o in obs],
+             "SNR of the trained template\non held-out images", "#55a868"),
+            (axes[2], [o["auc"]["value"] for o in obs], [o["auc"]["ci"] for o in obs],
+             "AUC on held-out images", "#dd8452")):
+        v, c = np.array(values), np.array(cis)
+        ax.bar(x, v, yerr=[v - c[:, 0], c[:, 1] - v], capsize=4, color=color)
+        ax.set_ylabel(label)
+        ax.set_xticks(x)
+        ax.set_xticklabels(names, rotation=30, ha="right")
+        for xi, vi in zip(x, v):
+            ax.annotate(f"{vi:.2f}", (xi, vi), ha="center", va="bottom", fontsize=7)
+    axes[2].set_ylim(0.5, 1.0)
+    save(fig, os.path.join(figures, "snr_auc.png"))
+    made.append(("SNR and AUC per observer" + (f" ({p0['label']})" if p0["label"] else ""),
+                 "figures/snr_auc.png",
+                 "Bars: estimates; whiskers: 95 % intervals (exact noncentral-F for the ideal "
+                 "template's SNR, large-sample for the held-out SNR, DeLong for the AUC)."))
+
+
+def sweep_plots(directory, results, points, made):
+    """Per swept key: a line per observer and per combination of the other swept keys."""
+    sweeps = [s["key"] for s in results["sweep"]]
+    names = [o["name"] for o in points[0]["observers"]]
+    groups = [[n for n in names if n != "hotelling:volume"], [n for n in names if n == "hotelling:volume"]]
+    for key in sweeps:
+        others = [k for k in sweeps if k != key]
+        combos = sorted({tuple(p["parameters"][k] for k in others) for p in points})
+        cols = 2 if groups[1] else 1
+        fig, axes = plt.subplots(2, cols, figsize=(6.5 * cols, 7.5), squeeze=False)
+        for col, group in enumerate(g for g in groups if g):
+            for combo in combos:
+                chosen = [p for p in points if tuple(p["parameters"][k] for k in others) == combo]
+                chosen.sort(key=lambda p: p["parameters"][key])
+                xs = [p["parameters"][key] for p in chosen]
+                suffix = ", ".join(f"{k} = {v:g}" for k, v in zip(others, combo))
+                for name in group:
+                    rows = [{o["name"]: o for o in p["observers"]}[name] for p in chosen]
+                    label = name + (f" ({suffix})" if suffix else "")
+                    for row, (get, ci) in enumerate(((lambda o: o["snr_held_out"]["value"],
+                                                      lambda o: o["snr_held_out"]["ci"]),
+                                                     (lambda o: o["auc"]["value"],
+                                                      lambda o: o["auc"]["ci"]))):
+                        ys = np.array([get(o) for o in rows])
+                        c = np.array([ci(o) for o in rows])
+                        axes[row][col].errorbar(xs, ys, yerr=[ys - c[:, 0], c[:, 1] - ys],
+                                                marker="o", capsize=3, label=label)
+            axes[0][col].set_ylabel("SNR of the trained template, held-out images")
+            axes[1][col].set_ylabel("AUC, held-out images")
+            axes[0][col].set_title("volume observer" if group == groups[1] else "observers of the displayed pair")
+            for row in range(2):
+                axes[row][col].set_xlabel(key)
+                axes[row][col].legend(fontsize=6)
+        path = f"figures/sweep_{key.replace('.', '_')}.png"
+        save(fig, os.path.join(directory, path))
+        made.append((f"SNR and AUC against {key}", path,
+                     "Each point is a full study; one line per observer and per value of every "
+                     "other swept key; whiskers: 95 % intervals. The volume observer, which sees "
+                     "the voxels before rendering, has its own panel."))
+
+
+def short(label):
+    """'display.crosstalk = 0.2, camera.eye_separation = 8.0' as 'crosstalk 0.2, eye_separation 8'."""
+    parts = []
+    for part in (label or "").split(", "):
+        key, _, value = part.partition(" = ")
+        if key:
+            parts.append(f"{key.split('.')[-1]} {float(value):g}" if value else key)
+    return ", ".join(parts) or "study"
+
+
+def comparison_section(directory, results, made):
+    comp = results.get("comparisons")
+    if not comp:
+        return ""
+    rows = []
+    forest = []  # (label, estimate, lo, hi)
+    for c in comp["between_points"]:
+        label = f"{c['label']} vs {c['reference_label']}: {c['observer']}"
+        d = c["auc_difference"]
+        forest.append((f"{short(c['label'])} - reference: {c['observer']}", d["estimate"], *d["ci"], c["paired"]))
+        for measure, title in (("auc_difference", "AUC difference"), ("snr_difference", "held-out SNR difference")):
+            m = c[measure]
+            rows.append((label, title, ci_text(m["estimate"], m["ci"], 4), m["p_value"], m["p_holm"],
+                         "paired" if c["paired"] else html.escape(c.get("unpaired_because", "unpaired"))))
+    for c in comp["between_observers"]:
+        point = results["points"][[p["index"] for p in results["points"]].index(c["point"])]
+        label = f"{point['label'] or 'study'}: {c['observer']} vs {c['against']}"
+        for measure, title in (("auc_difference", "AUC difference"), ("snr_difference", "held-out SNR difference"),
+                               ("snr_ratio", "SNR ratio (stereo gain)"), ("efficiency", "efficiency (SNR / SNR_volume)^2")):
+            if measure in c:
+                m = c[measure]
+                rows.append((label, title, ci_text(m["estimate"], m["ci"], 4), m.get("p_value"),
+                             m.get("p_holm"), "paired (same images)"))
+                if measure == "auc_difference":
+                    forest.append((f"{short(point['label'])}: {c['observer']} - {c['against']}",
+                                   m["estimate"], *m["ci"], True))
+    if forest:
+        fig, ax = plt.subplots(figsize=(10, 0.3 * len(forest) + 1.5))
+        y = np.arange(len(forest))[::-1]
+        for yi, (label, est, lo, hi, paired) in zip(y, forest):
+            color = "#4c72b0" if paired else "#c44e52"
+            ax.errorbar([est], [yi], xerr=[[est - lo], [hi - est]], fmt="o", color=color, capsize=3)
+        ax.axvline(0, color="gray", ls=":")
+        ax.set_yticks(y)
+        ax.set_yticklabels([f[0] for f in forest], fontsize=7)
+        ax.set_xlabel("AUC difference (95 % interval); red: unpaired")
+        ax.set_title(f"reference point: {short(comp['reference']['label'])}", fontsize=9)
+        save(fig, os.path.join(directory, "figures", "forest_auc.png"))
+        made.insert(0, ("Differences in AUC (forest plot)", "figures/forest_auc.png",
+                        "Each sweep point against the reference point, and stereo against each eye "
+                        "within a point: the difference with its 95 % interval; an interval that "
+                        "excludes 0 is a difference the study detects."))
+    fmt = lambda p: "-" if p is None else f"{p:.3g}"
+    body = "".join(f"<tr><td>{html.escape(a)}</td><td>{b}</td><td>{c}</td><td>{fmt(d)}</td>"
+                   f"<td>{fmt(e)}</td><td>{f}</td></tr>" for a, b, c, d, e, f in rows)
+    return (f"<h2>Comparisons</h2><p>Reference point: {html.escape(comp['reference']['label'] or 'the study')}. "
+            f"{html.escape(comp['method'])}. p-values are two-sided; p (Holm) applies "
+            f"{html.escape(comp['multiple_testing'])}.</p>"
+            "<table><tr><th>comparison</th><th>measure</th><th>estimate [95 % CI]</th><th>p</th>"
+            f"<th>p (Holm)</th><th>pairing</th></tr>{body}</table>")
+
+
+def point_figures(directory, p, made):
+    tag = p["directory"].replace("/", "_")
+    suffix = f" ({p['label']})" if p["label"] else ""
+    d = p["diagnostics"]
+    units = d.get("pixel_units", "gray level fraction")
+
+    fig, ax = plt.subplots(figsize=(4.6, 4.6))
+    for o in p["observers"]:
+        fpf, tpf = roc(load(directory, o["statistics"]["present"]), load(directory, o["statistics"]["absent"]))
+        ax.plot(fpf, tpf, label=f"{o['name']} (AUC {o['auc']['value']:.3f})")
+    ax.plot([0, 1], [0, 1], ":", color="gray")
+    ax.set_xlabel("false positive fraction")
+    ax.set_ylabel("true positive fraction")
+    ax.legend(fontsize=7, loc="lower right")
+    path = f"figures/roc_{tag}.png"
+    save(fig, os.path.join(directory, path))
+    made.append(("ROC curves" + suffix, path, "Empirical ROC of the test statistics on held-out images."))
+
+    # The paper's Fig. 3, each side in its own units: voxels in gray levels, displayed pixels in
+    # the display's output units.
+    fig, axes = plt.subplots(1, 2, figsize=(8, 3.5))
+    for ax, label, mean, var, unit in ((axes[0], "voxels before S_g", d["volume_mean"], d["volume_variance"], "gray levels"),
+                                       (axes[1], "displayed pixels after S_g and S_v", d["pixel_mean"], d["pixel_variance"], units)):
+        ax.bar(["mean", "standard deviation"], [mean, np.sqrt(var)], color=["#55a868", "#c44e52"])
+        for xi, v in enumerate([mean, np.sqrt(var)]):
+            ax.annotate(f"{v:.4g}", (xi, v), ha="center", va="bottom", fontsize=8)
+        ax.set_ylabel(unit)
+        ax.set_title(f"{label}\nvariance {var:.4g} ({unit})$^2$", fontsize=9)
+    path = f"figures/variance_{tag}.png"
+    save(fig, os.path.join(directory, path))
+    made.append(("Mean and variance before and after S_g (the paper's Fig. 3)" + suffix, path,
+                 f"Signal-absent training images. Voxels in gray levels; the displayed pixels of the "
+                 f"left ROI in {units}."))
+
+    fig, axes = plt.subplots(1, 2, figsize=(9, 4.3))
+    for ax, key, label in ((axes[0], "covariance_left", "K of the left ROI"), (axes[1], "covariance_stereo", "K of both ROIs (stereo)")):
+        k = load(directory, d[key])
+        m = np.max(np.abs(k)) or 1.0
+        im = ax.imshow(k, cmap="RdBu_r", vmin=-m, vmax=m)
+        ax.set_title(label)
+        fig.colorbar(im, ax=ax, fraction=0.046).set_label(f"covariance ({units})$^2$", fontsize=8)
+    path = f"figures/covariance_{tag}.png"
+    save(fig, os.path.join(directory, path))
+    made.append(("Covariance matrices (the paper's Fig. 4)" + suffix, path,
+                 f"Left: the left ROI's pixels. Right: both ROIs; the off-diagonal blocks are the "
+                 f"left-right cross-covariance. Scale in ({units})^2, symmetric about 0."))
+
+    # The example pair with the signal's projection and the observers' regions marked.
+    ex = p["example"]
+    fig, axes = plt.subplots(1, 2, figsize=(9, 4.8))
+    for ax, eye in zip(axes, ("left", "right")):
+        ax.imshow(plt.imread(os.path.join(directory, ex[eye])), cmap="gray", vmin=0, vmax=1)
+        x0, y0, size = p["roi"][eye]
+        ax.add_patch(plt.Rectangle((x0 - 0.5, y0 - 0.5), size, size, fill=False, color="#ffb000", lw=1.2))
+        sx, sy = p["signal_pixel"][eye]
+        ax.plot([sx - 0.5], [sy - 0.5], "+", color="#ff3030", ms=10)
+        ax.set_title(f"{eye} eye")
+        ax.axis("off")
+    scale = ex.get("png_scale", 1.0)
+    offset = ex.get("png_offset", 0.0)
+    path = f"figures/example_{tag}.png"
+    save(fig, os.path.join(directory, path))
+    made.append(("Example stereo pair, as displayed" + suffix, path,
+                 f"Image 0 of the signal-present class. Orange: the observers' region of interest "
+                 f"in each eye; red cross: the signal centre's projection. Gray = 255 x {scale:.4g} "
+                 f"x (value - {offset:.4g}), values in {ex.get('units', units)}."))
+    for key, label in (("side_by_side_parallel", "parallel viewing"), ("anaglyph", "red-cyan anaglyph")):
+        made.append((f"Example stereo pair, {label}" + suffix, ex[key], "As displayed, for viewing."))
+
+    # The mean signal through the whole chain and the Hotelling templates, per eye.
+    panels = [("mean signal (present - absent)", load(directory, d["mean_signal"]))] if "mean_signal" in d else []
+    for o in p["observers"]:
+        if "template" in o:
+            panels.append((f"template {o['name']}", load(directory, o["template"])))
+    if panels:
+        rows = [(t, a[0], a[1]) if a.ndim == 3 else (t, a, None) for t, a in panels]
+        fig, axes = plt.subplots(len(rows), 2, figsize=(6, 2.6 * len(rows)), squeeze=False)
+        for r, (title, left, right) in enumerate(rows):
+            for c, (img, eye) in enumerate(((left, "left"), (right, "right"))):
+                ax = axes[r][c]
+                ax.axis("off")
+                if img is None:
+                    continue
+                m = np.max(np.abs(img)) or 1.0
+                im = ax.imshow(img, cmap="RdBu_r", vmin=-m, vmax=m)
+                ax.set_title(f"{title}, {eye}" if right is not None else title, fontsize=8)
+                fig.colorbar(im, ax=ax, fraction=0.046)
+        path = f"figures/signal_templates_{tag}.png"
+        save(fig, os.path.join(directory, path))
+        made.append(("Mean signal and Hotelling templates" + suffix, path,
+                     f"Over each eye's region of interest: the mean signal-present minus the mean "
+                     f"signal-absent displayed image ({units}), and each Hotelling observer's "
+                     f"trained template; symmetric scales about 0."))
+
+
 def main(directory):
     with open(os.path.join(directory, "results.json")) as f:
         results = json.load(f)
@@ -55,107 +293,23 @@ def main(directory):
     figures = os.path.join(directory, "figures")
     os.makedirs(figures, exist_ok=True)
     made = []  # (title, relative path, caption)
-
-    # SNR and AUC per observer with intervals, first point.
-    p0 = points[0]
-    names = [o["name"] for o in p0["observers"]]
-    snr = np.array([o["snr"]["corrected"] for o in p0["observers"]])
-    snr_ci = np.array([o["snr"]["ci"] for o in p0["observers"]])
-    auc = np.array([o["auc"]["value"] for o in p0["observers"]])
-    auc_ci = np.array([o["auc"]["ci"] for o in p0["observers"]])
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
-    x = np.arange(len(names))
-    axes[0].bar(x, snr, yerr=[snr - snr_ci[:, 0], snr_ci[:, 1] - snr], capsize=4, color="#4c72b0")
-    axes[0].set_ylabel("SNR (bias-corrected)")
-    axes[1].bar(x, auc, yerr=[auc - auc_ci[:, 0], auc_ci[:, 1] - auc], capsize=4, color="#dd8452")
-    axes[1].set_ylabel("AUC (held-out images)")
-    axes[1].set_ylim(0.5, 1.0)
-    for ax in axes:
-        ax.set_xticks(x)
-        ax.set_xticklabels(names, rotation=30, ha="right")
-    title = "SNR and AUC per observer" + (f" ({p0['label']})" if p0["label"] else "")
-    save(fig, os.path.join(figures, "snr_auc.png"))
-    made.append((title, "figures/snr_auc.png", "Bars: estimates; whiskers: 95 % intervals "
-                 "(exact noncentral-F interval for SNR, DeLong for AUC)."))
-
-    # SNR against each swept parameter.
-    for sweep in results["sweep"]:
-        key = sweep["key"]
-        fig, ax = plt.subplots(figsize=(6.5, 4))
-        for i, name in enumerate(names):
-            xs, ys, lo, hi = [], [], [], []
-            for p in points:
-                o = p["observers"][i]
-                xs.append(p["parameters"][key])
-                ys.append(o["snr"]["corrected"])
-                lo.append(o["snr"]["ci"][0])
-                hi.append(o["snr"]["ci"][1])
-            order = np.argsort(xs)
-            xs, ys, lo, hi = (np.array(v)[order] for v in (xs, ys, lo, hi))
-            ax.errorbar(xs, ys, yerr=[ys - lo, hi - ys], marker="o", capsize=3, label=name)
-        ax.set_xlabel(key)
-        ax.set_ylabel("SNR (bias-corrected)")
-        ax.legend(fontsize=7)
-        path = f"figures/sweep_{key.replace('.', '_')}.png"
-        save(fig, os.path.join(directory, path))
-        made.append((f"SNR against {key}", path, "Each point is a full study; whiskers: 95 % intervals."))
-
-    # ROC curves and the paper's Fig. 3 and 4, per point.
+    observer_summary(directory, points, figures, made)
+    sweep_plots(directory, results, points, made)
+    comparisons = comparison_section(directory, results, made)
     for p in points:
-        tag = p["directory"].replace("/", "_")
-        suffix = f" ({p['label']})" if p["label"] else ""
-        fig, ax = plt.subplots(figsize=(4.6, 4.6))
-        for o in p["observers"]:
-            present = np.load(os.path.join(directory, o["statistics"]["present"]))
-            absent = np.load(os.path.join(directory, o["statistics"]["absent"]))
-            fpf, tpf = roc(present, absent)
-            ax.plot(fpf, tpf, label=f"{o['name']} (AUC {o['auc']['value']:.3f})")
-        ax.plot([0, 1], [0, 1], ":", color="gray")
-        ax.set_xlabel("false positive fraction")
-        ax.set_ylabel("true positive fraction")
-        ax.legend(fontsize=7, loc="lower right")
-        path = f"figures/roc_{tag}.png"
-        save(fig, os.path.join(directory, path))
-        made.append(("ROC curves" + suffix, path, "Empirical ROC of the test statistics on held-out images."))
-
-        d = p["diagnostics"]
-        fig, ax = plt.subplots(figsize=(5, 3.5))
-        before, after = d["volume_variance"], d["pixel_variance"] * 255.0 ** 2
-        ax.bar(["voxels before S_g", "pixels after S_g"], [before, after], color=["#55a868", "#c44e52"])
-        ax.set_ylabel("variance (gray levels$^2$)")
-        ax.set_yscale("log")
-        ax.set_title(f"mean {d['volume_mean']:.1f} before, {255 * d['pixel_mean']:.1f} after")
-        path = f"figures/variance_{tag}.png"
-        save(fig, os.path.join(directory, path))
-        made.append(("Mean and variance before and after S_g (the paper's Fig. 3)" + suffix, path,
-                     "Signal-absent training images; after S_g in rendered units times 255."))
-
-        fig, axes = plt.subplots(1, 2, figsize=(9, 4.3))
-        for ax, key, label in ((axes[0], "covariance_left", "K of g_l"), (axes[1], "covariance_stereo", "K of L_g (stereo)")):
-            k = np.load(os.path.join(directory, d[key]))
-            m = np.max(np.abs(k)) or 1.0
-            im = ax.imshow(k, cmap="RdBu_r", vmin=-m, vmax=m)
-            ax.set_title(label)
-            fig.colorbar(im, ax=ax, fraction=0.046)
-        path = f"figures/covariance_{tag}.png"
-        save(fig, os.path.join(directory, path))
-        made.append(("Covariance matrices (the paper's Fig. 4)" + suffix, path,
-                     "Left: the left ROI's pixels. Right: both ROIs; the off-diagonal blocks are the "
-                     "left-right cross-covariance."))
-
-        for key, label in (("side_by_side_parallel", "parallel viewing"), ("anaglyph", "red-cyan anaglyph")):
-            made.append((f"Example stereo pair, {label}" + suffix, p["example"][key],
-                         "Image 0 of the signal-present class, as displayed."))
+        point_figures(directory, p, made)
 
     rows = []
     for p in points:
         for o in p["observers"]:
             rows.append(
-                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.3f} [{:.3f}, {:.3f}]</td>"
-                "<td>{:.3f} [{:.3f}, {:.3f}]</td><td>{:.3f}</td></tr>".format(
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3f}</td></tr>".format(
                     html.escape(p["label"] or "-"), html.escape(o["name"]), o["dimension"],
-                    o["snr"]["corrected"], *o["snr"]["ci"], o["auc"]["value"], *o["auc"]["ci"],
-                    o["auc_from_snr"]))
+                    ci_text(o["snr"]["corrected"], o["snr"]["ci"]),
+                    ci_text(o["snr_held_out"]["value"], o["snr_held_out"]["ci"]),
+                    ci_text(o["auc"]["value"], o["auc"]["ci"]), o["auc_from_snr"]))
+    failed = "".join(f"<li>{html.escape(f['label'] or 'point ' + str(f['index']))}: {html.escape(f['error'])}</li>"
+                     for f in results.get("failed_points", []))
     sections = "\n".join(
         f"<h2>{html.escape(t)}</h2>\n<img src=\"{html.escape(src)}\" alt=\"{html.escape(t)}\">"
         f"\n<p>{html.escape(cap)}</p>" for t, src, cap in made)
@@ -166,9 +320,14 @@ table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 8px}}<
 <body><h1>stereobs study</h1>
 <p>{len(points)} study point(s), {'complete' if results['complete'] else 'INCOMPLETE'},
 {results['seconds']:.1f} s on {results['threads']} threads, stereobs {html.escape(results['software']['version'])}.</p>
-<table><tr><th>point</th><th>observer</th><th>dim</th><th>SNR (corrected) [95 % CI]</th>
-<th>AUC [95 % CI]</th><th>Phi(SNR_t / sqrt 2)</th></tr>
+{'<p>Failed points:</p><ul>' + failed + '</ul>' if failed else ''}
+<table><tr><th>point</th><th>observer</th><th>dim</th>
+<th>SNR of the ideal template, bias-corrected [95 % CI]</th>
+<th>SNR of the trained template on held-out images [95 % CI]</th>
+<th>AUC on held-out images [95 % CI]</th>
+<th>AUC a Gaussian statistic with the held-out SNR would have</th></tr>
 {''.join(rows)}</table>
+{comparisons}
 {sections}
 <h2>Configuration</h2><pre>{html.escape(results['config_toml'])}</pre>
 </body></html>

@@ -34,17 +34,27 @@ std::vector<uint8_t> Anaglyph(const Image<uint8_t>& left, const Image<uint8_t>& 
 
 }  // namespace
 
-Image<uint8_t> ToGray(const Image<float>& image, float scale) {
+Image<uint8_t> ToGray(const Image<float>& image, float scale, float offset) {
   Image<uint8_t> out(image.width(), image.height());
   for (int64_t n = 0; n < image.size(); ++n)
-    out.data()[n] =
-        static_cast<uint8_t>(std::lround(255.0f * std::clamp(image.data()[n] * scale, 0.0f, 1.0f)));
+    out.data()[n] = static_cast<uint8_t>(
+        std::lround(255.0f * std::clamp((image.data()[n] - offset) * scale, 0.0f, 1.0f)));
   return out;
 }
 
+PngScale OwnRange(const Image<float>& left, const Image<float>& right) {
+  float lo = left.data()[0], hi = lo;
+  for (const Image<float>* img : {&left, &right})
+    for (int64_t n = 0; n < img->size(); ++n) {
+      lo = std::min(lo, img->data()[n]);
+      hi = std::max(hi, img->data()[n]);
+    }
+  return {hi > lo ? 1.0f / (hi - lo) : 1.0f, lo};
+}
+
 void WriteStereoPngs(const std::string& prefix, const Image<float>& left, const Image<float>& right,
-                     float scale) {
-  const Image<uint8_t> l = ToGray(left, scale), r = ToGray(right, scale);
+                     float scale, float offset) {
+  const Image<uint8_t> l = ToGray(left, scale, offset), r = ToGray(right, scale, offset);
   WritePngGray(prefix + "left.png", l);
   WritePngGray(prefix + "right.png", r);
   WritePngRgb(prefix + "side_by_side_cross.png", 2 * l.width(), l.height(), SideBySide(r, l));

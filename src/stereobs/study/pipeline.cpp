@@ -9,6 +9,7 @@
 #include "stereobs/core/parallel.h"
 #include "stereobs/core/random.h"
 #include "stereobs/display/display_config.h"
+#include "stereobs/io/stereo_images.h"
 #include "stereobs/object/object_config.h"
 #include "stereobs/observer/hotelling.h"
 #include "stereobs/observer/observer_config.h"
@@ -187,8 +188,11 @@ ExamplePair StudyPipeline::Example(const object::ImageKey& key) const {
   ExamplePair e;
   e.shown = display_.Apply(rendered, key);
   e.units = display_.Units();
-  if (display_.params().luminance)
-    e.png_scale = static_cast<float>(1 / display_.params().luminance->white());
+  if (display_.params().luminance) {
+    const io::PngScale range = io::OwnRange(e.shown.left, e.shown.right);
+    e.png_scale = range.scale;
+    e.png_offset = range.offset;
+  }
   return e;
 }
 
@@ -203,6 +207,7 @@ StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<boo
   struct Partial {
     std::vector<std::array<stats::ClassMoments, 2>> moments;
     stats::ClassMoments left_absent, stereo_absent, volume_absent;
+    Eigen::VectorXd stereo_present_sum;
   };
   auto make_partial = [&] {
     Partial p;
@@ -211,6 +216,7 @@ StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<boo
                            stats::ClassMoments(observers_.Dimension(o))});
     p.left_absent = stats::ClassMoments(roi_pixels);
     p.stereo_absent = stats::ClassMoments(2 * roi_pixels);
+    p.stereo_present_sum = Eigen::VectorXd::Zero(2 * roi_pixels);
     p.volume_absent = stats::ClassMoments(cube_.size * cube_.size * cube_.size);
     return p;
   };
@@ -239,6 +245,8 @@ StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<boo
             p.left_absent.Add(in.left);
             p.stereo_absent.Add(Concat(in.left, in.right));
             if (observers_.NeedsVolume()) p.volume_absent.Add(in.volume);
+          } else {
+            p.stereo_present_sum += Concat(in.left, in.right);
           }
           ++images;
           if (progress) progress->Add(1);
@@ -251,6 +259,7 @@ StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<boo
         for (size_t h = 0; h < 2; ++h) total.moments[o][h].Merge(p.moments[o][h]);
       total.left_absent.Merge(p.left_absent);
       total.stereo_absent.Merge(p.stereo_absent);
+      total.stereo_present_sum += p.stereo_present_sum;
       total.volume_absent.Merge(p.volume_absent);
     }
   }
@@ -309,6 +318,7 @@ StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<boo
     r.held_out = stats::HeldOutSnr({&statistics[o][1], &statistics[o][0]}, confidence_);
     r.statistics = std::move(statistics[o]);
     r.covariance = stats::PooledCovariance(moments[o][0], moments[o][1]);
+    r.template_w = templates[o].w;
     result.observers.push_back(std::move(r));
   }
 
@@ -317,6 +327,8 @@ StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<boo
   d.left_covariance = total.left_absent.Covariance();
   d.pixel_variance = d.left_covariance.diagonal().mean();
   d.stereo_covariance = total.stereo_absent.Covariance();
+  d.mean_signal = total.stereo_present_sum / static_cast<double>(moments[0][1].count()) -
+                  total.stereo_absent.mean();
   if (observers_.NeedsVolume()) {
     d.volume_mean = total.volume_absent.mean().mean();
     d.volume_variance = total.volume_absent.Covariance().diagonal().mean();

@@ -39,6 +39,7 @@ struct ObserverResult {
   double auc_from_snr = 0;                        // Phi(statistic_snr / sqrt 2)
   std::array<std::vector<double>, 2> statistics;  // test statistics [absent, present]
   Eigen::MatrixXd covariance;                     // pooled covariance of the training inputs
+  Eigen::VectorXd template_w;                     // the trained template K^-1 ds, on its inputs
 };
 
 // The paper's Fig. 3 and Fig. 4: the data before and after S_g, over the signal-absent
@@ -49,6 +50,9 @@ struct Diagnostics {
   Eigen::MatrixXd left_covariance;              // of the left ROI pixels, g_l (or L_l)
   Eigen::MatrixXd stereo_covariance;  // of both ROIs (L_g): its off-diagonal blocks are the
                                       // left-right cross-covariance
+  // The mean signal through the whole chain: the mean of both ROIs (left, then right, each row
+  // by row) over the signal-present training images minus that over the signal-absent ones.
+  Eigen::VectorXd mean_signal;
 };
 
 struct StudyResult {
@@ -63,8 +67,10 @@ struct StudyResult {
 // One full stereo pair as the observers' display shows it, for the report.
 struct ExamplePair {
   render::StereoPair shown;
-  float png_scale = 1;  // 1 / Lmax when the display is in luminance
-  std::string units;    // of `shown`: see DisplayModel::Units
+  // How the example's PNGs map values to gray: as they are (gray level fractions), or the
+  // pair's own luminance range onto [0, 255].
+  float png_scale = 1, png_offset = 0;
+  std::string units;  // of `shown`: see DisplayModel::Units
 };
 
 // The checks every command makes of a configuration: each stage (object, renderer, display,

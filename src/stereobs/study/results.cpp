@@ -146,6 +146,17 @@ size_t StudyResults::AddPoint(size_t index, const SweepPoint& point, const Study
   const std::string label = PointLabel(point);
   const std::string units = example.units;
 
+  const int64_t roi = result.roi[0].size;
+  auto as_images = [&](const Eigen::VectorXd& v, const std::string& file) {
+    // Both ROIs' pixels, left then right, as a (2, roi, roi) array; one eye's as (roi, roi).
+    const std::vector<double> values(v.data(), v.data() + v.size());
+    std::vector<int64_t> shape = {roi, roi};
+    if (v.size() == 2 * roi * roi) shape.insert(shape.begin(), 2);
+    io::WriteNpy((dir_ / file).string(), values, shape);
+    return file;
+  };
+  const std::string mean_signal =
+      as_images(result.diagnostics.mean_signal, name + "/mean_signal.npy");
   nlohmann::json observers = nlohmann::json::array();
   for (const ObserverResult& r : result.observers) {
     const std::string file = FileName(r.spec.name);
@@ -181,6 +192,9 @@ size_t StudyResults::AddPoint(size_t index, const SweepPoint& point, const Study
                            {"confidence", r.held_out.confidence}}},
                          {"auc_from_snr", r.auc_from_snr},
                          {"statistics", {{"absent", absent}, {"present", present}}}});
+    // The template as images, where its inputs are pixels.
+    if (r.spec.kind == observer::Kind::kHotelling && r.spec.view != observer::View::kVolume)
+      observers.back()["template"] = as_images(r.template_w, name + "/template_" + file + ".npy");
     std::string row = std::to_string(index);
     for (const auto& [key, value] : point) {
       row += ',';
@@ -200,7 +214,7 @@ size_t StudyResults::AddPoint(size_t index, const SweepPoint& point, const Study
   WriteMatrix(pdir / "covariance_left.npy", pdir / "covariance_left.png", d.left_covariance);
   WriteMatrix(pdir / "covariance_stereo.npy", pdir / "covariance_stereo.png", d.stereo_covariance);
   io::WriteStereoPngs((pdir / "example_").string(), example.shown.left, example.shown.right,
-                      example.png_scale);
+                      example.png_scale, example.png_offset);
   points_.push_back({{"index", index},
                      {"parameters", Parameters(point)},
                      {"label", label},
@@ -222,7 +236,8 @@ size_t StudyResults::AddPoint(size_t index, const SweepPoint& point, const Study
                        {"pixel_variance", d.pixel_variance},
                        {"pixel_units", units},
                        {"covariance_left", name + "/covariance_left.npy"},
-                       {"covariance_stereo", name + "/covariance_stereo.npy"}}},
+                       {"covariance_stereo", name + "/covariance_stereo.npy"},
+                       {"mean_signal", mean_signal}}},
                      {"example",
                       {{"left", name + "/example_left.png"},
                        {"right", name + "/example_right.png"},
