@@ -172,7 +172,7 @@ cli_test(sweep_over_an_unknown_key_is_an_error 1 "sweep over an unknown key"
          ${STEREOBS_BIN} run "--set" "sweep.display.crosstalkk=[0, 1]" --out ${TMP}/bad)
 cli_test(sweep_value_out_of_range_is_an_error 1 "display.crosstalk must be a number in \\[0, 1\\], got 1.5"
          ${STEREOBS_BIN} run "--set" "sweep.display.crosstalk=[0, 1.5]" --out ${TMP}/bad)
-foreach(example paper lumpy crosstalk_sweep stereo_angle_sweep)
+foreach(example paper lumpy crosstalk_sweep stereo_angle_sweep crosstalk_comparison)
   add_test(NAME cli.example_${example}_loads
            COMMAND ${STEREOBS_BIN} config --config ${PROJECT_SOURCE_DIR}/examples/${example}.toml)
 endforeach()
@@ -211,3 +211,10 @@ foreach(case null known_effect unpaired_and_reference)
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/comparisons.py ${STEREOBS_BIN}
                    ${TMP}/comparisons ${case})
 endforeach()
+add_test(NAME cli.example_crosstalk_comparison_runs_and_compares_with_its_reference
+         COMMAND bash -c "set -e; rm -rf ${TMP}/cc; \
+                          ${STEREOBS_BIN} run --config ${PROJECT_SOURCE_DIR}/examples/crosstalk_comparison.toml \
+                            $<JOIN:${SMALL_STUDY}, > --out ${TMP}/cc > ${TMP}/cc.log; \
+                          grep -q 'display.crosstalk = 0.2 vs display.crosstalk = 0.0, hotelling:left: AUC difference' ${TMP}/cc.log; \
+                          grep -q '\"reference_label\": \"display.crosstalk = 0.0\"' ${TMP}/cc/results.json; \
+                          test -s ${TMP}/cc/comparisons.csv; test -s ${TMP}/cc/figures/forest_auc.png")

@@ -4,7 +4,8 @@
 Stereo Hotelling D^2 >= left-only D^2 on the same data; every interval contains its point
 estimate; the AUC of the test statistics agrees with Phi(SNR_t / sqrt 2) within its interval
 widened by 0.05 (the statistics are close to Gaussian); counts add up; the peak memory is
-recorded.
+recorded; every comparison's interval holds its estimate and its Holm-adjusted p-value is at
+least its own.
 """
 import json
 import sys
@@ -24,4 +25,16 @@ for p in r["points"]:
         assert lo <= o["auc"]["value"] <= hi, (name, o["auc"])
         assert lo - 0.05 <= o["auc_from_snr"] <= hi + 0.05, (name, o["auc"], o["auc_from_snr"])
         assert o["train"]["absent"] + o["test"]["absent"] == p["images"] // 2, (name, p["images"])
+        lo, hi = o["snr_held_out"]["ci"]
+        assert lo <= o["snr_held_out"]["value"] <= hi, (name, o["snr_held_out"])
     print(p["label"] or "study", {n: round(o["snr"]["corrected"], 3) for n, o in obs.items()})
+# Every comparison's interval holds its estimate; Holm never lowers a p-value.
+comp = r["comparisons"]
+for c in comp["between_points"] + comp["between_observers"]:
+    for m in ("auc_difference", "snr_difference", "snr_ratio", "efficiency"):
+        if m in c:
+            lo, hi = c[m]["ci"]
+            assert lo <= c[m]["estimate"] <= hi, (c, m)
+            if "p_value" in c[m]:
+                assert 0 <= c[m]["p_value"] <= c[m]["p_holm"] <= 1, (c, m)
+assert len(comp["between_observers"]) > 0
