@@ -7,6 +7,7 @@
 #include <numeric>
 
 #include "stereobs/core/check.h"
+#include "stereobs/core/parallel.h"
 #include "stereobs/core/random.h"
 #include "stereobs/stats/snr.h"
 
@@ -146,7 +147,7 @@ Resamples DrawResamples(int64_t n_present, int64_t n_absent, int resamples, uint
   Resamples r;
   r.present.resize(static_cast<size_t>(resamples));
   r.absent.resize(static_cast<size_t>(resamples));
-  for (int k = 0; k < resamples; ++k) {
+  ParallelFor(0, resamples, [&](int64_t k) {
     for (uint32_t h = 0; h < 2; ++h) {
       const int64_t n = h ? n_present : n_absent;
       CounterRng rng(RandomStream{seed, Stream::kBootstrap, h, static_cast<uint32_t>(k)});
@@ -156,7 +157,7 @@ Resamples DrawResamples(int64_t n_present, int64_t n_absent, int resamples, uint
         index = static_cast<uint32_t>(
             (static_cast<uint64_t>(rng.NextWord()) * static_cast<uint64_t>(n)) >> 32);
     }
-  }
+  });
   return r;
 }
 
@@ -188,9 +189,11 @@ Difference SnrRatio(const TestStatistics& a, const TestStatistics& b, int power,
   const Resamples r = DrawResamples(static_cast<int64_t>(a.present->size()),
                                     static_cast<int64_t>(a.absent->size()), resamples, seed);
   std::vector<double> values(static_cast<size_t>(resamples));
-  for (size_t k = 0; k < values.size(); ++k)
+  ParallelFor(0, resamples, [&](int64_t i) {
+    const size_t k = static_cast<size_t>(i);
     values[k] = ratio(ResampledSnr(a, r.present[k], r.absent[k]),
                       ResampledSnr(b, r.present[k], r.absent[k]));
+  });
   return FromBootstrap(estimate, std::move(values), 1.0, confidence, true);
 }
 
