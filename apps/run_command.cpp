@@ -11,6 +11,7 @@
 #include "stereobs/core/parallel.h"
 #include "stereobs/core/process.h"
 #include "stereobs/io/output_directory.h"
+#include "stereobs/study/comparisons.h"
 #include "stereobs/study/pipeline.h"
 #include "stereobs/study/results.h"
 
@@ -78,7 +79,7 @@ void RunStudy(const RunOptions& o) {
   int64_t images = 0;
   for (const SweepPoint& p : points) {
     const study::StudyPipeline check(config.AtPoint(p));
-    check.CheckMemory(threads.threads());
+    check.CheckMemory(threads.threads(), study::StudyComparisons::MemoryNeeded(config.AtPoint(p)));
     images += 2 * check.images_per_class() * (config.GetBool("observer.resubstitution") ? 2 : 1);
   }
 

@@ -29,7 +29,10 @@ def run(build, out, threads=None, sets=()):
         cmd += ["--threads", str(threads)]
     for s in sets:
         cmd += ["--set", s]
-    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    # Progress goes to stderr as plain lines when it is not a terminal: kept out of the table.
+    p = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    if p.returncode != 0:
+        sys.exit(f"{' '.join(cmd)} failed ({p.returncode}):\n{p.stderr}")
     r = json.loads((Path(out) / "results.json").read_text())
     images = sum(p["images"] for p in r["points"])
     return r, images

@@ -49,15 +49,24 @@ double SampleCovariance(const std::vector<double>& x, double mx, const std::vect
   return s / static_cast<double>(x.size() - 1);
 }
 
+// StatisticSnr of the resampled cases, read in place (two passes, no copies).
 double ResampledSnr(const TestStatistics& s, const std::vector<uint32_t>& present,
                     const std::vector<uint32_t>& absent) {
-  std::vector<double> p(present.size()), a(absent.size());
-  for (size_t i = 0; i < present.size(); ++i) p[i] = (*s.present)[present[i]];
-  for (size_t j = 0; j < absent.size(); ++j) a[j] = (*s.absent)[absent[j]];
-  return StatisticSnr(p, a);
+  auto mean_var = [](const std::vector<double>& v, const std::vector<uint32_t>& at) {
+    double m = 0;
+    for (uint32_t i : at) m += v[i];
+    m /= static_cast<double>(at.size());
+    double q = 0;
+    for (uint32_t i : at) q += (v[i] - m) * (v[i] - m);
+    return std::pair{m, q / static_cast<double>(at.size() - 1)};
+  };
+  const auto [m1, v1] = mean_var(*s.present, present);
+  const auto [m0, v0] = mean_var(*s.absent, absent);
+  return (m1 - m0) / std::sqrt((v1 + v0) / 2);
 }
 
-// The percentile interval and the two-sided p-value of `null` from bootstrap values.
+}  // namespace
+
 Difference FromBootstrap(double estimate, std::vector<double> values, double null,
                          double confidence, bool paired) {
   Difference d;
@@ -89,8 +98,6 @@ Difference FromBootstrap(double estimate, std::vector<double> values, double nul
   if (estimate == null && d.standard_error == 0) d.p_value = 1;
   return d;
 }
-
-}  // namespace
 
 Placements ComputePlacements(const std::vector<double>& present,
                              const std::vector<double>& absent) {
@@ -161,39 +168,43 @@ Resamples DrawResamples(int64_t n_present, int64_t n_absent, int resamples, uint
   return r;
 }
 
+std::vector<double> BootstrapSnr(const TestStatistics& s, const Resamples& r) {
+  std::vector<double> values(r.present.size());
+  // Each resample writes its own slot: the same values on any thread count.
+  ParallelFor(0, static_cast<int64_t>(values.size()), [&](int64_t i) {
+    const size_t k = static_cast<size_t>(i);
+    values[k] = ResampledSnr(s, r.present[k], r.absent[k]);
+  });
+  return values;
+}
+
 Difference SnrDifference(const TestStatistics& a, const TestStatistics& b, bool paired,
                          double confidence, uint64_t seed, int resamples) {
-  const double estimate = StatisticSnr(*a.present, *a.absent) - StatisticSnr(*b.present, *b.absent);
-  const Resamples ra = DrawResamples(static_cast<int64_t>(a.present->size()),
-                                     static_cast<int64_t>(a.absent->size()), resamples, seed);
-  const Resamples rb =
-      paired ? ra
-             : DrawResamples(static_cast<int64_t>(b.present->size()),
-                             static_cast<int64_t>(b.absent->size()), resamples, seed + 1);
   if (paired) {
     STEREOBS_CHECK_EQ(a.present->size(), b.present->size());
     STEREOBS_CHECK_EQ(a.absent->size(), b.absent->size());
   }
-  std::vector<double> values(static_cast<size_t>(resamples));
-  for (size_t k = 0; k < values.size(); ++k)
-    values[k] =
-        ResampledSnr(a, ra.present[k], ra.absent[k]) - ResampledSnr(b, rb.present[k], rb.absent[k]);
+  const double estimate = StatisticSnr(*a.present, *a.absent) - StatisticSnr(*b.present, *b.absent);
+  const Resamples ra = DrawResamples(static_cast<int64_t>(a.present->size()),
+                                     static_cast<int64_t>(a.absent->size()), resamples, seed);
+  std::vector<double> values = BootstrapSnr(a, ra);
+  const std::vector<double> vb = BootstrapSnr(
+      b, paired ? ra
+                : DrawResamples(static_cast<int64_t>(b.present->size()),
+                                static_cast<int64_t>(b.absent->size()), resamples, seed + 1));
+  for (size_t k = 0; k < values.size(); ++k) values[k] -= vb[k];
   return FromBootstrap(estimate, std::move(values), 0.0, confidence, paired);
 }
 
 Difference SnrRatio(const TestStatistics& a, const TestStatistics& b, int power, double confidence,
                     uint64_t seed, int resamples) {
-  auto ratio = [power](double x, double y) { return std::pow(x / y, power); };
   const double estimate =
-      ratio(StatisticSnr(*a.present, *a.absent), StatisticSnr(*b.present, *b.absent));
+      std::pow(StatisticSnr(*a.present, *a.absent) / StatisticSnr(*b.present, *b.absent), power);
   const Resamples r = DrawResamples(static_cast<int64_t>(a.present->size()),
                                     static_cast<int64_t>(a.absent->size()), resamples, seed);
-  std::vector<double> values(static_cast<size_t>(resamples));
-  ParallelFor(0, resamples, [&](int64_t i) {
-    const size_t k = static_cast<size_t>(i);
-    values[k] = ratio(ResampledSnr(a, r.present[k], r.absent[k]),
-                      ResampledSnr(b, r.present[k], r.absent[k]));
-  });
+  std::vector<double> values = BootstrapSnr(a, r);
+  const std::vector<double> vb = BootstrapSnr(b, r);
+  for (size_t k = 0; k < values.size(); ++k) values[k] = std::pow(values[k] / vb[k], power);
   return FromBootstrap(estimate, std::move(values), 1.0, confidence, true);
 }
 

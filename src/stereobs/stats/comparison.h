@@ -60,6 +60,15 @@ struct Resamples {
 };
 Resamples DrawResamples(int64_t n_present, int64_t n_absent, int resamples, uint64_t seed);
 
+// StatisticSnr of `s` on each resample: the bootstrap distribution of its held-out SNR. With
+// the same resamples for two sets of statistics the two distributions are paired.
+std::vector<double> BootstrapSnr(const TestStatistics& s, const Resamples& resamples);
+
+// An estimate with the percentile interval of its bootstrap values and the two-sided p-value
+// of `null`, 2 min(P(v <= null), P(v >= null)), at least 1 / (number of values).
+Difference FromBootstrap(double estimate, std::vector<double> values, double null,
+                         double confidence, bool paired);
+
 // SNR_a - SNR_b of the test statistics (StatisticSnr). Paired uses the same resamples for both;
 // unpaired draws b's from seed + 1.
 Difference SnrDifference(const TestStatistics& a, const TestStatistics& b, bool paired,

@@ -111,55 +111,80 @@ StudyComparisons::StudyComparisons(const Config& c)
   c.Fail("compare.reference", "no sweep point has these values; the points are: " + labels);
 }
 
-uint64_t StudyComparisons::SeedFor(size_t a, size_t b, const std::string& x,
-                                   const std::string& y) const {
-  uint64_t h = 0xcbf29ce484222325ull ^ seed_;
-  h = Mix(h, std::to_string(a) + "/" + std::to_string(b));
-  return Mix(Mix(h, x), y);
+uint64_t StudyComparisons::MemoryNeeded(const Config& c) {
+  return 2 * static_cast<uint64_t>(c.GetInt("compare.resamples")) * 2 *
+         static_cast<uint64_t>(c.GetInt("study.images_per_class")) * sizeof(uint32_t);
+}
+
+const stats::Resamples& StudyComparisons::ResamplesFor(size_t n1, size_t n0, int set) {
+  const std::array<size_t, 3> key{n1, n0, static_cast<size_t>(set)};
+  auto it = resamples_cache_.find(key);
+  if (it == resamples_cache_.end()) {
+    const uint64_t seed = Mix(0xcbf29ce484222325ull ^ seed_, set ? "independent" : "paired");
+    it = resamples_cache_
+             .emplace(key, stats::DrawResamples(static_cast<int64_t>(n1), static_cast<int64_t>(n0),
+                                                resamples_, seed))
+             .first;
+  }
+  return it->second;
 }
 
 size_t StudyComparisons::AddPoint(size_t index, const SweepPoint& point,
                                   const StudyResult& result) {
   const size_t first = comparisons_.size();
-  Finished f{point, {}};
-  for (const ObserverResult& r : result.observers)
+  Finished f{point, {}, {}};
+  for (const ObserverResult& r : result.observers) {
     f.statistics.emplace_back(r.spec.name, r.statistics);
-  auto find = [&](const std::string& name) -> const std::array<std::vector<double>, 2>* {
-    for (const auto& [n, s] : f.statistics)
-      if (n == name) return &s;
-    return nullptr;
+    f.bootstrap.push_back(stats::BootstrapSnr(
+        Of(r.statistics), ResamplesFor(r.statistics[1].size(), r.statistics[0].size(), 0)));
+  }
+  auto find = [&](const std::string& name) -> std::optional<size_t> {
+    for (size_t o = 0; o < f.statistics.size(); ++o)
+      if (f.statistics[o].first == name) return o;
+    return std::nullopt;
+  };
+  auto stats_of = [&](size_t o) { return Of(f.statistics[o].second); };
+  auto snr_of = [&](size_t o) {
+    return stats::StatisticSnr(f.statistics[o].second[1], f.statistics[o].second[0]);
+  };
+  // A difference or a ratio of two observers' held-out SNRs on the same resamples.
+  auto combine = [&](size_t a, size_t b, bool ratio, int power) {
+    std::vector<double> values(f.bootstrap[a].size());
+    for (size_t k = 0; k < values.size(); ++k)
+      values[k] = ratio ? std::pow(f.bootstrap[a][k] / f.bootstrap[b][k], power)
+                        : f.bootstrap[a][k] - f.bootstrap[b][k];
+    const double estimate = ratio ? std::pow(snr_of(a) / snr_of(b), power) : snr_of(a) - snr_of(b);
+    return stats::FromBootstrap(estimate, std::move(values), ratio ? 1.0 : 0.0, confidence_, true);
   };
   // Observers of one point see the same images: always paired.
   for (const char* kind : {"hotelling", "cho"}) {
     const std::string stereo = std::string(kind) + ":stereo";
-    const auto* s = find(stereo);
+    const auto s = find(stereo);
     if (!s) continue;
     for (const char* eye : {":left", ":right"}) {
       const std::string other = std::string(kind) + eye;
-      const auto* o = find(other);
+      const auto o = find(other);
       if (!o) continue;
       Comparison c;
       c.kind = Comparison::Kind::kObservers;
       c.point = c.other_point = index;
       c.observer = stereo;
       c.other_observer = other;
-      const uint64_t seed = SeedFor(index, index, stereo, other);
-      c.auc = stats::AucDifference(Of(*s), Of(*o), true, confidence_);
-      c.snr = stats::SnrDifference(Of(*s), Of(*o), true, confidence_, seed, resamples_);
-      c.gain = stats::SnrRatio(Of(*s), Of(*o), 1, confidence_, seed, resamples_);
+      c.auc = stats::AucDifference(stats_of(*s), stats_of(*o), true, confidence_);
+      c.snr = combine(*s, *o, false, 1);
+      c.gain = combine(*s, *o, true, 1);
       comparisons_.push_back(std::move(c));
     }
   }
-  if (const auto* volume = find("hotelling:volume")) {
-    for (const auto& [name, s] : f.statistics) {
-      if (name == "hotelling:volume") continue;
+  if (const auto volume = find("hotelling:volume")) {
+    for (size_t o = 0; o < f.statistics.size(); ++o) {
+      if (o == *volume) continue;
       Comparison c;
       c.kind = Comparison::Kind::kObservers;
       c.point = c.other_point = index;
-      c.observer = name;
+      c.observer = f.statistics[o].first;
       c.other_observer = "hotelling:volume";
-      c.efficiency = stats::SnrRatio(Of(s), Of(*volume), 2, confidence_,
-                                     SeedFor(index, index, name, "hotelling:volume"), resamples_);
+      c.efficiency = combine(o, *volume, true, 2);
       comparisons_.push_back(std::move(c));
     }
   }
@@ -193,8 +218,14 @@ void StudyComparisons::CompareWithReference(size_t index, const Finished& f) {
     c.observer = c.other_observer = name;
     c.unpaired_because = unpaired;
     c.auc = stats::AucDifference(Of(s), Of(r), paired, confidence_);
-    c.snr = stats::SnrDifference(Of(s), Of(r), paired, confidence_,
-                                 SeedFor(index, reference_, name, name), resamples_);
+    // Paired: both on the shared resamples. Unpaired: this point on the independent set.
+    std::vector<double> values =
+        paired ? f.bootstrap[o]
+               : stats::BootstrapSnr(Of(s), ResamplesFor(s[1].size(), s[0].size(), 1));
+    const std::vector<double>& reference = ref.bootstrap[o];
+    for (size_t k = 0; k < values.size(); ++k) values[k] -= reference[k];
+    c.snr = stats::FromBootstrap(stats::StatisticSnr(s[1], s[0]) - stats::StatisticSnr(r[1], r[0]),
+                                 std::move(values), 0.0, confidence_, paired);
     comparisons_.push_back(std::move(c));
   }
 }

@@ -52,6 +52,9 @@ class StudyComparisons {
   // observers with each other; returns the position of its first new comparison.
   size_t AddPoint(size_t index, const SweepPoint& point, const StudyResult& result);
 
+  // The most memory the resamples take: two sets of indices for every test image.
+  static uint64_t MemoryNeeded(const Config& config);
+
   size_t reference() const { return reference_; }
   const std::vector<Comparison>& comparisons() const { return comparisons_; }
   // Holm-adjusted p-values over every p-value, in the order of comparisons() and, within one,
@@ -68,9 +71,13 @@ class StudyComparisons {
     SweepPoint point;
     // observer name and its test statistics [absent, present], in observer.list's order
     std::vector<std::pair<std::string, std::array<std::vector<double>, 2>>> statistics;
+    // each observer's held-out SNR on the study's shared resamples
+    std::vector<std::vector<double>> bootstrap;
   };
   void CompareWithReference(size_t index, const Finished& point);
-  uint64_t SeedFor(size_t a, size_t b, const std::string& x, const std::string& y) const;
+  // The study's resamples for n1 present and n0 absent test images: set 0 is shared by every
+  // paired comparison, set 1 (drawn independently) serves the unpaired side.
+  const stats::Resamples& ResamplesFor(size_t n1, size_t n0, int set);
 
   std::vector<SweepPoint> points_;
   size_t reference_ = 0;
@@ -80,6 +87,7 @@ class StudyComparisons {
   std::optional<Finished> reference_point_;
   std::map<size_t, Finished> waiting_;  // finished before the reference
   std::vector<Comparison> comparisons_;
+  std::map<std::array<size_t, 3>, stats::Resamples> resamples_cache_;
 };
 
 }  // namespace stereobs::study

@@ -70,8 +70,9 @@ uint64_t StudyPipeline::MemoryNeeded(int threads) const {
   return static_cast<uint64_t>(std::max(threads, 1)) * per_image + 9 * moments + statistics;
 }
 
-void StudyPipeline::CheckMemory(int threads) const {
-  RequireMemory(MemoryNeeded(threads), "the study on " + std::to_string(threads) + " threads",
+void StudyPipeline::CheckMemory(int threads, uint64_t extra) const {
+  RequireMemory(MemoryNeeded(threads) + extra,
+                "the study on " + std::to_string(threads) + " threads",
                 "lower volume.size, camera.width/height, observer.roi_size, "
                 "study.images_per_class or --threads");
 }

@@ -94,7 +94,8 @@ class StudyPipeline {
   // render copies, frames, moments, test statistics), checked against what this process may
   // use (AvailableMemoryBytes): an Error naming the keys, the bytes needed and available.
   uint64_t MemoryNeeded(int threads) const;
-  void CheckMemory(int threads) const;
+  // `extra`: what the caller holds beside the pipeline (the comparisons' resamples).
+  void CheckMemory(int threads, uint64_t extra = 0) const;
 
   int64_t images_per_class() const { return images_per_class_; }
   const observer::ObserverSet& observers() const { return observers_; }
