@@ -178,6 +178,7 @@ void AddReportCommand(CLI::App& app) {
   command->add_option("dir", *dir, "The study's output directory")->required();
   command->final_callback([dir] {
     CheckStudyDirectory(*dir);
+    const io::DirectoryLock lock = io::DirectoryLock::Acquire(*dir);
     BuildReport(*dir, /*required=*/true);
   });
 }

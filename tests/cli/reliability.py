@@ -191,6 +191,15 @@ def case_second_run_into_the_same_directory_is_refused():
     proc.communicate()
     assert second.returncode == 1, second
     assert "is in use by another stereobs run (process %d on" % proc.pid in second.stderr, second.stderr
+    # The report of a finished study waits for no run but is refused while one replaces it.
+    subprocess.run([STEREOBS, "run", "--out", out, "--force"] + FAST, check=True, capture_output=True)
+    proc = start(["run", "--out", out, "--force"] + SLOW)
+    wait_for_points(os.path.join(TMP, ".locked.stereobs-new"), 0, proc)
+    report = subprocess.run([STEREOBS, "report", out], capture_output=True, text=True)
+    proc.kill()
+    proc.communicate()
+    assert report.returncode == 1 and "in use by another stereobs run" in report.stderr, report.stderr
+    assert subprocess.run([STEREOBS, "report", out], capture_output=True).returncode == 0
 
 
 def case_full_disk_leaves_no_half_written_file():

@@ -163,6 +163,12 @@ OutputDirectory::~OutputDirectory() {
   Unlock(final_lock_);
 }
 
+DirectoryLock DirectoryLock::Acquire(const fs::path& dir) {
+  return DirectoryLock(LockDirectory(dir));
+}
+
+DirectoryLock::~DirectoryLock() { Unlock(fd_); }
+
 void OutputDirectory::Commit() {
   if (!staged()) return;
   if (::renameat2(AT_FDCWD, path_.c_str(), AT_FDCWD, final_.c_str(), RENAME_EXCHANGE) != 0) {

@@ -38,6 +38,20 @@ class OutputDirectory {
   int final_lock_ = -1, staging_lock_ = -1;
 };
 
+// The same lock alone, for a command that adds files to an output another command made
+// (stereobs report): refused, naming the holder, while a run holds the directory.
+class DirectoryLock {
+ public:
+  static DirectoryLock Acquire(const std::filesystem::path& dir);
+  DirectoryLock(DirectoryLock&& other) noexcept : fd_(other.fd_) { other.fd_ = -1; }
+  DirectoryLock& operator=(DirectoryLock&&) = delete;
+  ~DirectoryLock();
+
+ private:
+  explicit DirectoryLock(int fd) : fd_(fd) {}
+  int fd_;
+};
+
 // The name of the lock file in every directory stereobs writes.
 inline constexpr const char* kLockFileName = ".stereobs-lock";
 

@@ -77,6 +77,18 @@ TEST(OutputDirectory, a_second_open_is_refused_while_the_first_holds_it) {
   EXPECT_NE(message.find("in use by another stereobs run (process"), std::string::npos) << message;
 }
 
+TEST(DirectoryLock, is_refused_while_a_run_holds_the_directory_and_granted_after) {
+  const fs::path dir = Fresh("report");
+  {
+    OutputDirectory run = OutputDirectory::Open(dir.string(), false);
+    EXPECT_NE(ErrorOf([&] { DirectoryLock::Acquire(dir); }).find("in use by another stereobs run"),
+              std::string::npos);
+  }
+  const DirectoryLock lock = DirectoryLock::Acquire(dir);
+  EXPECT_NE(ErrorOf([&] { OutputDirectory::Open(dir.string(), true); }).find("in use"),
+            std::string::npos);
+}
+
 TEST(OutputDirectory, force_builds_beside_and_swaps_at_commit) {
   const fs::path dir = Fresh("swap");
   {
