@@ -218,3 +218,7 @@ add_test(NAME cli.example_crosstalk_comparison_runs_and_compares_with_its_refere
                           grep -q 'display.crosstalk = 0.2 vs display.crosstalk = 0.0, hotelling:left: AUC difference' ${TMP}/cc.log; \
                           grep -q '\"reference_label\": \"display.crosstalk = 0.0\"' ${TMP}/cc/results.json; \
                           test -s ${TMP}/cc/comparisons.csv; test -s ${TMP}/cc/figures/forest_auc.png")
+cli_test(compare_reference_must_name_a_sweep_point 1 "no sweep point has these values. the points are: display.crosstalk = 0.0. display.crosstalk = 0.2"
+         ${STEREOBS_BIN} config "--set" "sweep.display.crosstalk=[0, 0.2]" "--set" "compare.reference=display.crosstalk = 0.5")
+cli_test(compare_reference_must_name_swept_keys 1 "'camera.width' is not a swept key"
+         ${STEREOBS_BIN} run "--set" "sweep.display.crosstalk=[0, 0.2]" "--set" "compare.reference=camera.width = 3" --out ${TMP}/never)

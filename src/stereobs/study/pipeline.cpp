@@ -14,6 +14,7 @@
 #include "stereobs/observer/hotelling.h"
 #include "stereobs/observer/observer_config.h"
 #include "stereobs/render/volume_sampler.h"
+#include "stereobs/study/comparisons.h"
 
 namespace stereobs::study {
 namespace {
@@ -30,6 +31,7 @@ Eigen::VectorXd Concat(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
 }  // namespace
 
 void CheckConfig(const Config& config) {
+  StudyComparisons comparisons(config);  // the reference point must exist
   for (const SweepPoint& point : config.SweepPoints()) {
     const Config c = config.AtPoint(point);
     const object::ObjectModel model = object::CreateObjectModel(c);

@@ -74,8 +74,8 @@ struct ExamplePair {
 };
 
 // The checks every command makes of a configuration: each stage (object, renderer, display,
-// observers) is built for every sweep point, so that a value that does not fit with the
-// rest is an Error here, whichever command reads it.
+// observers) is built for every sweep point, and the comparisons' reference point is found,
+// so that a value that does not fit with the rest is an Error here, whichever command reads it.
 void CheckConfig(const Config& config);
 
 class StudyPipeline {
