@@ -21,7 +21,7 @@ bool SameValue(double a, double b) {
   return std::fabs(a - b) <= 1e-9 * std::max(1.0, std::fabs(a));
 }
 
-// FNV-1a: a portable hash for the bootstrap seed of each comparison.
+// FNV-1a: a portable hash, for the seeds of the study's two sets of resamples.
 uint64_t Mix(uint64_t h, const std::string& s) {
   for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ull;
   return (h ^ 0xff) * 0x100000001b3ull;
@@ -35,12 +35,6 @@ nlohmann::json DifferenceJson(const stats::Difference& d, double p_holm, bool wi
                       {"paired", d.paired}};
   if (with_p) j["p_value"] = d.p_value, j["p_holm"] = p_holm;
   return j;
-}
-
-std::string Number(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.17g", v);
-  return b;
 }
 
 std::string Interval(const stats::Difference& d, const char* format) {
@@ -291,10 +285,10 @@ std::string StudyComparisons::ToCsv() const {
     auto row = [&](const char* measure, const std::optional<stats::Difference>& d, bool with_p) {
       if (!d) return;
       csv += kind + "," + std::to_string(c.point) + "," + std::to_string(c.other_point) + "," +
-             c.observer + "," + c.other_observer + "," + measure + "," + Number(d->estimate) + "," +
-             Number(d->ci_low) + "," + Number(d->ci_high) + "," +
-             (with_p ? Number(d->p_value) + "," + Number(holm[next++]) : std::string(",")) + "," +
-             (d->paired ? "true" : "false") + "\n";
+             c.observer + "," + c.other_observer + "," + measure + "," + CsvNumber(d->estimate) +
+             "," + CsvNumber(d->ci_low) + "," + CsvNumber(d->ci_high) + "," +
+             (with_p ? CsvNumber(d->p_value) + "," + CsvNumber(holm[next++]) : std::string(",")) +
+             "," + (d->paired ? "true" : "false") + "\n";
     };
     row("auc_difference", c.auc, true);
     row("held_out_snr_difference", c.snr, true);

@@ -57,13 +57,13 @@ nlohmann::json Parameters(const SweepPoint& point) {
   return parameters;
 }
 
+}  // namespace
+
 std::string CsvNumber(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.17g", v);
   return b;
 }
-
-}  // namespace
 
 std::string PointLabel(const SweepPoint& point) {
   std::string label;

@@ -22,6 +22,9 @@
 
 namespace stereobs::study {
 
+// A number for the CSV files: 17 significant digits, so that it reads back as the same double.
+std::string CsvNumber(double v);
+
 // "display.crosstalk = 0.1, camera.stereo_angle = 2.0"; empty without sweeps.
 std::string PointLabel(const SweepPoint& point);
 
