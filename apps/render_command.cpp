@@ -14,29 +14,26 @@
 #include "stereobs/io/npy.h"
 #include "stereobs/io/output_directory.h"
 #include "stereobs/io/png.h"
+#include "stereobs/io/render_metadata.h"
 #include "stereobs/io/stereo_images.h"
 #include "stereobs/object/object_config.h"
 #include "stereobs/render/render_config.h"
 #include "stereobs/render/transmittance.h"
 #include "stereobs/render/volume_sampler.h"
+#include "stereobs/study/study_config.h"
 
 namespace stereobs::app {
 namespace {
 
 using RenderOptions = ImageOptions;
 
-nlohmann::json MatrixJson(const Mat4& m) {
-  nlohmann::json rows = nlohmann::json::array();
-  for (const auto& row : m.m) rows.push_back(row);
-  return rows;
-}
-
 void RunRender(const RenderOptions& o) {
   const Config config = o.common.Load();
   ThreadLimit threads(o.common.threads);
-  const object::ObjectModel model = object::CreateObjectModel(config);
+  const object::Randomness randomness = study::ReadRandomness(config);
+  const object::ObjectModel model = object::CreateObjectModel(config, randomness);
   const render::RenderSetup setup = render::CreateRenderSetup(config, model.extent());
-  const display::DisplayModel display = display::CreateDisplayModel(config);
+  const display::DisplayModel display = display::CreateDisplayModel(config, randomness.seed);
   const object::ImageKey key = o.Key();
   // The volume, its padded copy, and the frames: rendered, displayed, and their PNGs.
   const uint64_t frame_bytes = static_cast<uint64_t>(setup.rig.params().width) *
@@ -92,51 +89,12 @@ void RunRender(const RenderOptions& o) {
   nlohmann::json doc;
   doc["software"] = {{"name", "stereobs"}, {"version", STEREOBS_VERSION}};
   doc["image"] = {{"class", o.hypothesis}, {"index", o.index}};
-  doc["camera"] = {{"width", p.width},
-                   {"height", p.height},
-                   {"fov_y_degrees", Degrees(p.fov_y)},
-                   {"fov_x_degrees", Degrees(rig.HorizontalFov())},
-                   {"focal_distance", p.focal_distance},
-                   {"convergence_z", p.convergence_z},
-                   {"eye_separation", p.eye_separation},
-                   {"stereo_angle_degrees", Degrees(rig.StereoAngle())},
-                   {"method", render::StereoMethodName(p.method)},
-                   {"delta_pixels", rig.Delta()}};
-  nlohmann::json eyes;
-  for (const auto& [name, eye] :
-       {std::pair{"left", render::Eye::kLeft}, {"right", render::Eye::kRight}}) {
-    const render::Camera cam = rig.OffAxisEye(eye);
-    const Vec3 position = rig.EyePosition(eye);
-    eyes[name] = {{"position", {position.x, position.y, position.z}},
-                  {"projection", MatrixJson(cam.projection())}};
-  }
-  doc["eyes"] = eyes;
-  if (const object::Signal* s = model.signal()) {
-    const auto c = s->Centre();
-    const Extent3 e = model.extent();
-    const Vec3 world{c[0] + 0.5 - static_cast<double>(e.nx) / 2,
-                     c[1] + 0.5 - static_cast<double>(e.ny) / 2,
-                     c[2] + 0.5 - static_cast<double>(e.nz) / 2};
-    const auto pl = rig.OffAxisEye(render::Eye::kLeft).Project(world);
-    const auto pr = rig.OffAxisEye(render::Eye::kRight).Project(world);
-    doc["signal"] = {{"type", s->Name()},
-                     {"present", key.hypothesis == object::Hypothesis::kPresent},
-                     {"centre_world", {world.x, world.y, world.z}},
-                     {"pixel_left", pl},
-                     {"pixel_right", pr},
-                     {"disparity_pixels", pr[0] - pl[0]}};
-  }
-  doc["render"] = {{"mode", render::CompositeModeName(setup.caster.settings().mode)},
-                   {"step", setup.caster.settings().step},
-                   {"termination", setup.caster.settings().termination},
-                   {"transfer", setup.caster.transfer().Name()},
-                   {"png_scale", scale},
-                   {"seconds", seconds},
-                   {"threads", threads.threads()}};
-  doc["counters"] = {{"rays", counters.rays},
-                     {"rays_hit", counters.rays_hit},
-                     {"samples", counters.samples},
-                     {"samples_saved_by_early_termination", counters.samples_saved}};
+  doc.update(io::RenderMetadata(setup, counters));
+  if (const object::Signal* s = model.signal())
+    doc["signal"] = io::SignalMetadata(*s, model.extent(), rig, key);
+  doc["render"]["png_scale"] = scale;
+  doc["render"]["seconds"] = seconds;
+  doc["render"]["threads"] = threads.threads();
   const render::TransmittanceProfile t = render::MeasureTransmittance(
       volume, rig.Mono(), setup.caster.settings(), setup.caster.transfer());
   doc["transmittance"] = {{"depth", t.depth},

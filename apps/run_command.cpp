@@ -14,6 +14,7 @@
 #include "stereobs/study/comparisons.h"
 #include "stereobs/study/pipeline.h"
 #include "stereobs/study/results.h"
+#include "stereobs/study/run.h"
 
 namespace stereobs::app {
 namespace {
@@ -76,12 +77,7 @@ void RunStudy(const RunOptions& o) {
   ThreadLimit threads(o.common.threads);
   const std::vector<SweepPoint> points = config.SweepPoints();
   // Every point is checked before any runs, so a bad sweep value fails at once.
-  int64_t images = 0;
-  for (const SweepPoint& p : points) {
-    const study::StudyPipeline check(config.AtPoint(p));
-    check.CheckMemory(threads.threads(), study::StudyComparisons::MemoryNeeded(config.AtPoint(p)));
-    images += 2 * check.images_per_class() * (config.GetBool("observer.resubstitution") ? 2 : 1);
-  }
+  const int64_t images = study::CheckStudy(config, threads.threads());
 
   io::OutputDirectory out = io::OutputDirectory::Open(o.out, o.force);
   // The outputs are small (statistics, covariance images, example pairs): ask for 64 MiB per
@@ -97,34 +93,19 @@ void RunStudy(const RunOptions& o) {
   results.Save(false);
   ProgressReporter progress(images, "study");
   const auto start = std::chrono::steady_clock::now();
-  for (size_t k = 0; k < points.size() && !stop.signal(); ++k) {
-    const auto point_start = std::chrono::steady_clock::now();
-    study::StudyResult result;
-    study::ExamplePair example;
-    try {
-      const study::StudyPipeline pipeline(config.AtPoint(points[k]));
-      result = pipeline.Run(&progress, &stop.flag());
-      if (!result.complete) break;
-      study::CheckFinite(result);
-      // An example stereo pair as displayed: image 0 of the signal-present class, full frame.
-      example = pipeline.Example({object::Hypothesis::kPresent, 0});
-    } catch (const Error& e) {
-      progress.Interrupt();
-      const std::string label = study::PointLabel(points[k]);
-      std::printf("\npoint %zu%s failed: %s\n", k,
-                  label.empty() ? "" : (" (" + label + ")").c_str(), e.what());
-      results.AddFailure(k, points[k], e.what());
-      continue;
-    }
-    const double seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - point_start).count();
-    progress.Interrupt();
-    std::fputs(study::FormatPointTable(points[k], result).c_str(), stdout);
-    std::fflush(stdout);
-    const size_t first = results.AddPoint(k, points[k], result, example, seconds);
-    std::fputs(results.comparisons().Format(first).c_str(), stdout);
-    std::fflush(stdout);
-  }
+  study::RunStudyPoints(
+      config, results, &progress, &stop.flag(), [&](const study::PointOutcome& point) {
+        progress.Interrupt();
+        if (point.failed) {
+          const std::string label = study::PointLabel(*point.point);
+          std::printf("\npoint %zu%s failed: %s\n", point.index,
+                      label.empty() ? "" : (" (" + label + ")").c_str(), point.error.c_str());
+        } else {
+          std::fputs(point.table.c_str(), stdout);
+          std::fputs(point.comparisons.c_str(), stdout);
+        }
+        std::fflush(stdout);
+      });
   progress.Done();
 
   if (const int signal = stop.signal()) {

@@ -13,6 +13,7 @@
 #include "stereobs/io/npy.h"
 #include "stereobs/io/output_directory.h"
 #include "stereobs/object/object_config.h"
+#include "stereobs/study/study_config.h"
 
 namespace stereobs::app {
 namespace {
@@ -22,7 +23,8 @@ using VolumeOptions = ImageOptions;
 void RunVolume(const VolumeOptions& o) {
   const Config config = o.common.Load();
   ThreadLimit threads(o.common.threads);
-  const object::ObjectModel model = object::CreateObjectModel(config);
+  const object::ObjectModel model =
+      object::CreateObjectModel(config, study::ReadRandomness(config));
   const object::ImageKey key = o.Key();
   // The volume, and the NIfTI writer's copy of it.
   RequireMemory(2 * model.PeakBytes(), "generating and writing one volume",

@@ -22,7 +22,8 @@ void RenderDefaultStereoPair(benchmark::State& state, int threads, bool simd = t
   const Config config =
       study::LoadConfig(std::nullopt, {std::string("render.simd=") + (simd ? "true" : "false"),
                                        std::string("render.termination=") + termination});
-  const object::ObjectModel model = object::CreateObjectModel(config);
+  const object::ObjectModel model =
+      object::CreateObjectModel(config, study::ReadRandomness(config));
   const render::RenderSetup setup = render::CreateRenderSetup(config, model.extent());
   const object::Volume volume = model.Generate({object::Hypothesis::kPresent, 0});
   const render::PaddedVolume padded = render::Pad(volume, simd);

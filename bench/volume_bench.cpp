@@ -18,7 +18,8 @@ namespace {
 using namespace stereobs;
 
 object::ObjectModel DefaultModel(std::vector<std::string> sets = {}) {
-  return object::CreateObjectModel(study::LoadConfig(std::nullopt, sets));
+  const Config config = study::LoadConfig(std::nullopt, sets);
+  return object::CreateObjectModel(config, study::ReadRandomness(config));
 }
 
 // One 256^3 white-noise volume per iteration, on `threads` threads, by the default (fast) path

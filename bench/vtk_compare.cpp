@@ -86,7 +86,8 @@ int main(int argc, char** argv) {
   const int threads = 2;
   ThreadLimit limit(threads);
   const Config config = study::LoadConfig(std::nullopt, {});
-  const object::ObjectModel model = object::CreateObjectModel(config);
+  const object::ObjectModel model =
+      object::CreateObjectModel(config, study::ReadRandomness(config));
   const object::Volume volume = model.Generate({object::Hypothesis::kPresent, 0});
   const auto& grid = std::get<Grid3<uint8_t>>(volume);
   const Extent3 e = grid.extent();

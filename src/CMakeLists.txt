@@ -18,6 +18,7 @@ add_library(stereobs
   stereobs/io/nifti.cpp
   stereobs/io/npy.cpp
   stereobs/io/output_directory.cpp
+  stereobs/io/render_metadata.cpp
   stereobs/io/stereo_images.cpp
   stereobs/io/volume_file.cpp
   stereobs/object/backgrounds.cpp
@@ -40,6 +41,7 @@ add_library(stereobs
   stereobs/observer/hotelling.cpp
   stereobs/observer/observer_config.cpp
   stereobs/observer/observer_set.cpp
+  stereobs/observer/training.cpp
   stereobs/observer/roi.cpp
   stereobs/stats/comparison.cpp
   stereobs/stats/moments.cpp
@@ -47,6 +49,7 @@ add_library(stereobs
   stereobs/study/comparisons.cpp
   stereobs/study/pipeline.cpp
   stereobs/study/results.cpp
+  stereobs/study/run.cpp
   stereobs/study/study_config.cpp
 )
 target_include_directories(stereobs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

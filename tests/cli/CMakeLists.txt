@@ -222,3 +222,12 @@ cli_test(compare_reference_must_name_a_sweep_point 1 "no sweep point has these v
          ${STEREOBS_BIN} config "--set" "sweep.display.crosstalk=[0, 0.2]" "--set" "compare.reference=display.crosstalk = 0.5")
 cli_test(compare_reference_must_name_swept_keys 1 "'camera.width' is not a swept key"
          ${STEREOBS_BIN} run "--set" "sweep.display.crosstalk=[0, 0.2]" "--set" "compare.reference=camera.width = 3" --out ${TMP}/never)
+
+# Results stay the same bytes (pinned_results.json): the stage interfaces may change shape,
+# the numbers they give may not.
+foreach(case cho_noise resub fullframes display trim wholevol)
+  add_test(NAME cli.pinned.${case}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/pinned.py ${STEREOBS_BIN} ${case}
+                   ${TMP})
+  set_tests_properties(cli.pinned.${case} PROPERTIES TIMEOUT 300)
+endforeach()

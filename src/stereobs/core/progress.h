@@ -27,6 +27,9 @@ class ProgressReporter {
   // Ends the bar's line on a terminal, so that other output can follow; the bar resumes.
   void Interrupt();
 
+  int64_t done() const { return done_.load(); }
+  int64_t total() const { return total_; }
+
   // Off by default; the command line turns it on.
   static void SetEnabled(bool enabled);
 

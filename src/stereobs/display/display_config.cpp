@@ -39,7 +39,7 @@ void AddDisplayKeys(Schema& s) {
       .AtLeast(0);
 }
 
-DisplayModel CreateDisplayModel(const Config& c) {
+DisplayModel CreateDisplayModel(const Config& c, uint64_t seed) {
   DisplayParams p;
   const bool per_eye =
       !c.IsDefault("display.crosstalk_left") || !c.IsDefault("display.crosstalk_right");
@@ -77,7 +77,7 @@ DisplayModel CreateDisplayModel(const Config& c) {
       c.GetString("display.passive_fill") == "repeat" ? PassiveFill::kRepeat : PassiveFill::kBlack;
   p.duty = c.GetFloat("display.duty");
   p.noise_stddev = c.GetFloat("display.noise_stddev");
-  return DisplayModel(std::move(p), static_cast<uint64_t>(c.GetInt("study.seed")));
+  return DisplayModel(std::move(p), seed);
 }
 
 }  // namespace stereobs::display

@@ -9,7 +9,7 @@ namespace stereobs::display {
 void AddDisplayKeys(Schema& schema);
 
 // Checks what single keys cannot: Lmin below Lmax, a supported bit depth, one way of giving
-// the crosstalk.
-DisplayModel CreateDisplayModel(const Config& config);
+// the crosstalk. Reads the [display] table only; `seed` is the study's (display noise).
+DisplayModel CreateDisplayModel(const Config& config, uint64_t seed);
 
 }  // namespace stereobs::display

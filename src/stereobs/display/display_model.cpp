@@ -40,7 +40,8 @@ void ApplyLuminance(Image<float>& image, const LuminanceResponse& response) {
   for (int64_t n = 0; n < image.size(); ++n) p[n] = static_cast<float>(response(p[n]));
 }
 
-void ApplyPassive(render::StereoPair& pair, PassiveFill fill, float black, int64_t row0) {
+void ApplyPassive(render::StereoPair& pair, PassiveFill fill, float black) {
+  const int64_t row0 = pair.left.y0();
   for (auto [image, kept] : {std::pair{&pair.left, 0}, std::pair{&pair.right, 1}}) {
     for (int64_t y = 0; y < image->height(); ++y) {
       if ((row0 + y) % 2 == kept) continue;
@@ -63,14 +64,14 @@ void ApplyActive(render::StereoPair& pair, double duty) {
 }
 
 void AddDisplayNoise(render::StereoPair& pair, double noise_stddev, uint64_t seed,
-                     const object::ImageKey& key, const DisplayWindow& window) {
+                     const object::ImageKey& key) {
   const RandomStream stream{seed, Stream::kDisplayNoise, static_cast<uint32_t>(key.hypothesis),
                             key.index};
   const int64_t w = pair.left.width(), h = pair.left.height();
-  const int64_t frame_width = window.full_width > 0 ? window.full_width : w;
+  const int64_t x0 = pair.left.x0(), y0 = pair.left.y0(), frame_width = pair.left.frame_width();
   ParallelFor(0, h, [&](int64_t y) {
     for (int64_t x = 0; x < w; ++x) {
-      const auto pixel = static_cast<uint64_t>(window.x0 + x + frame_width * (window.y0 + y));
+      const auto pixel = static_cast<uint64_t>(x0 + x + frame_width * (y0 + y));
       pair.left(x, y) += static_cast<float>(noise_stddev * stream.NormalAt(2 * pixel));
       pair.right(x, y) += static_cast<float>(noise_stddev * stream.NormalAt(2 * pixel + 1));
     }
@@ -91,8 +92,7 @@ bool DisplayModel::IsIdentity() const {
 }
 
 render::StereoPair DisplayModel::Apply(const render::StereoPair& rendered,
-                                       const object::ImageKey& key,
-                                       const DisplayWindow& window) const {
+                                       const object::ImageKey& key) const {
   render::StereoPair pair = rendered;
   if (IsIdentity()) return pair;
   const DisplayParams& p = params_;
@@ -110,9 +110,9 @@ render::StereoPair DisplayModel::Apply(const render::StereoPair& rendered,
     // Light from the other eye's image adds above the display's black level.
     if (crosstalk) ApplyCrosstalk(pair, p.crosstalk_left, p.crosstalk_right, black);
   }
-  if (p.technology == Technology::kPassive) ApplyPassive(pair, p.passive_fill, black, window.y0);
+  if (p.technology == Technology::kPassive) ApplyPassive(pair, p.passive_fill, black);
   if (p.technology == Technology::kActive) ApplyActive(pair, p.duty);
-  if (p.noise_stddev > 0) AddDisplayNoise(pair, p.noise_stddev, seed_, key, window);
+  if (p.noise_stddev > 0) AddDisplayNoise(pair, p.noise_stddev, seed_, key);
   return pair;
 }
 

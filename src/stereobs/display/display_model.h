@@ -30,13 +30,6 @@ enum class PassiveFill {
   kRepeat,  // each of this eye's rows shown twice (line doubling)
 };
 
-// Where the images handed to Apply sit in the display's full frame (observers render only the
-// pixels they read): passive rows go by absolute row parity, and display noise by absolute pixel.
-struct DisplayWindow {
-  int64_t x0 = 0, y0 = 0;
-  int64_t full_width = 0;  // 0: the images are the full frame
-};
-
 struct DisplayParams {
   double crosstalk_left = 0;   // beta_l: fraction of the right image reaching the left eye
   double crosstalk_right = 0;  // beta_r: fraction of the left image reaching the right eye
@@ -53,8 +46,9 @@ class DisplayModel {
   DisplayModel(DisplayParams params, uint64_t seed);
 
   bool IsIdentity() const;
-  render::StereoPair Apply(const render::StereoPair& rendered, const object::ImageKey& key,
-                           const DisplayWindow& window = {}) const;
+  // The images may be windows of the frame (Image::PlaceIn): passive rows go by the frame's row
+  // parity and display noise by the frame's pixel, so a window shows what the whole frame does.
+  render::StereoPair Apply(const render::StereoPair& rendered, const object::ImageKey& key) const;
   const DisplayParams& params() const { return params_; }
   // "identity", or the active steps: "crosstalk 0.05/0.05, 8 bits, GSDF 0.5-350 cd/m^2, ..."
   std::string Describe() const;
@@ -72,12 +66,12 @@ void ApplyCrosstalk(render::StereoPair& pair, double beta_left, double beta_righ
                     double black = 0);
 void QuantizeToBits(Image<float>& image, int bits);
 void ApplyLuminance(Image<float>& image, const LuminanceResponse& response);
-// Passive: the left eye keeps rows 0, 2, 4, ...; the right eye rows 1, 3, 5, ...
-void ApplyPassive(render::StereoPair& pair, PassiveFill fill, float black, int64_t row0 = 0);
+// Passive: the left eye keeps the frame's rows 0, 2, 4, ...; the right eye rows 1, 3, 5, ...
+void ApplyPassive(render::StereoPair& pair, PassiveFill fill, float black);
 void ApplyActive(render::StereoPair& pair, double duty);
 // Adds noise_stddev z per pixel from the image's display-noise stream: left pixel (x, y) of the
 // full frame takes normal draw 2 (x + W y), right pixel draw 2 (x + W y) + 1, W the frame width.
 void AddDisplayNoise(render::StereoPair& pair, double noise_stddev, uint64_t seed,
-                     const object::ImageKey& key, const DisplayWindow& window = {});
+                     const object::ImageKey& key);
 
 }  // namespace stereobs::display

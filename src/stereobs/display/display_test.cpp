@@ -7,7 +7,6 @@
 #include "stereobs/core/parallel.h"
 #include "stereobs/core/test_support.h"
 #include "stereobs/display/display_config.h"
-#include "stereobs/study/study_config.h"
 
 namespace stereobs::display {
 namespace {
@@ -26,7 +25,8 @@ render::StereoPair KnownPair(int64_t w = 6, int64_t h = 5) {
 }
 
 DisplayModel FromSets(const std::vector<std::string>& sets) {
-  return CreateDisplayModel(study::LoadConfig(std::nullopt, sets));
+  return CreateDisplayModel(
+      stereobs::testing::ConfigOf(stereobs::testing::StageSchema<AddDisplayKeys>(), sets), 1);
 }
 
 const object::ImageKey kKey{object::Hypothesis::kPresent, 3};
@@ -235,6 +235,39 @@ TEST(DisplayConfig, bad_input_is_an_error_naming_the_field) {
       << m;
   m = ErrorOf([] { FromSets({"display.crosstalk=0.1", "display.crosstalk_left=0.2"}); });
   EXPECT_NE(m.find("either display.crosstalk"), std::string::npos) << m;
+}
+
+}  // namespace
+}  // namespace stereobs::display
+
+namespace stereobs::display {
+namespace {
+
+TEST(Display, a_window_shows_what_the_whole_frame_shows_there) {
+  // Passive rows go by the frame's row parity and display noise by the frame's pixel: a window
+  // placed in the frame gets exactly the frame's pixels.
+  const DisplayModel d = FromSets({"display.technology=passive", "display.noise_stddev=0.02",
+                                   "display.crosstalk=0.1", "display.passive_fill=repeat"});
+  const render::StereoPair frame = KnownPair(9, 8);
+  const int64_t x0 = 2, y0 = 3, w = 5, h = 4;
+  render::StereoPair window{Image<float>(w, h), Image<float>(w, h)};
+  for (int64_t y = 0; y < h; ++y)
+    for (int64_t x = 0; x < w; ++x) {
+      window.left(x, y) = frame.left(x0 + x, y0 + y);
+      window.right(x, y) = frame.right(x0 + x, y0 + y);
+    }
+  window.left.PlaceIn(x0, y0, 9, 8);
+  window.right.PlaceIn(x0, y0, 9, 8);
+  const render::StereoPair all = d.Apply(frame, kKey), part = d.Apply(window, kKey);
+  EXPECT_EQ(part.left.x0(), x0);
+  EXPECT_EQ(part.left.frame_width(), 9);
+  // Repeated rows read the row above (left) or below (right), which a window lacks at its edges
+  // (the study's window has a row to spare above and below).
+  for (int64_t y = 1; y + 1 < h; ++y)
+    for (int64_t x = 0; x < w; ++x) {
+      EXPECT_EQ(part.left(x, y), all.left(x0 + x, y0 + y)) << x << "," << y;
+      EXPECT_EQ(part.right(x, y), all.right(x0 + x, y0 + y)) << x << "," << y;
+    }
 }
 
 }  // namespace

@@ -98,8 +98,8 @@ namespace {
 std::shared_ptr<const Signal> CreateSignal(const Config& c, const Extent3& e) {
   const std::string& type = c.GetString("signal.type");
   if (type == "none") return nullptr;
-  // World coordinates put the volume's centre at the origin, x right, y up, z away from the
-  // viewer; voxel (i, j, k) sits at (i + 1/2 - n/2, ...). The front face is z = -nz/2.
+  // World coordinates (core/grid.h): the offsets are world x and y; the depth is measured from
+  // the front face, z = -nz/2, which is voxel coordinate -1/2.
   const double depth = c.GetFloat("signal.depth");
   const double ox = c.GetFloat("signal.offset_x"), oy = c.GetFloat("signal.offset_y");
   const double nx = static_cast<double>(e.nx), ny = static_cast<double>(e.ny),
@@ -114,7 +114,7 @@ std::shared_ptr<const Signal> CreateSignal(const Config& c, const Extent3& e) {
     c.Fail("signal.offset_y", "the signal centre must lie inside the volume: |offset_y| < " +
                                   FormatConfigValue(ny / 2));
   SignalShape shape;
-  shape.centre = {ox + nx / 2 - 0.5, oy + ny / 2 - 0.5, depth - 0.5};
+  shape.centre = {WorldToVoxel(ox, e.nx), WorldToVoxel(oy, e.ny), depth - 0.5};
   shape.amplitude = c.GetFloat("signal.amplitude");
   shape.size = c.GetFloat("signal.size");
   if (type == "sphere") return std::make_shared<SphereSignal>(shape);
@@ -122,27 +122,25 @@ std::shared_ptr<const Signal> CreateSignal(const Config& c, const Extent3& e) {
   return std::make_shared<CubeSignal>(shape);
 }
 
-RandomEngine EngineOf(const Config& c) {
-  return c.GetString("study.rng") == "mt19937" ? RandomEngine::kMt19937 : RandomEngine::kPhilox;
-}
-
 }  // namespace
 
-ObjectModel CreateObjectModel(const Config& c) {
-  const uint64_t seed = static_cast<uint64_t>(c.GetInt("study.seed"));
+ObjectModel CreateObjectModel(const Config& c, const Randomness& randomness) {
+  const uint64_t seed = randomness.seed;
   const std::string& type = c.GetString("background.type");
   const int64_t n = c.GetInt("volume.size");
   Extent3 extent{n, n, n};
   const VoxelType voxel_type =
       c.GetString("volume.voxel_type") == "uint8" ? VoxelType::kUint8 : VoxelType::kFloat32;
-  if (EngineOf(c) == RandomEngine::kMt19937 && type != "white")
-    c.Fail("study.rng", "the Mersenne Twister is available for background.type = \"white\" only");
+  if (randomness.engine == RandomEngine::kMt19937 && type != "white")
+    c.Fail("background.type",
+           "the Mersenne Twister (study.rng = \"mt19937\") makes white noise only; use "
+           "study.rng = \"philox\" or background.type = \"white\"");
 
   std::shared_ptr<const Background> background;
   if (type == "white") {
-    background =
-        std::make_shared<WhiteNoise>(c.GetFloat("background.white.mean"),
-                                     c.GetFloat("background.white.stddev"), seed, EngineOf(c));
+    background = std::make_shared<WhiteNoise>(c.GetFloat("background.white.mean"),
+                                              c.GetFloat("background.white.stddev"), seed,
+                                              randomness.engine);
   } else if (type == "lumpy") {
     LumpyParams p;
     p.dc = c.GetFloat("background.lumpy.dc");

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "stereobs/core/config.h"
+#include "stereobs/object/backgrounds.h"
 #include "stereobs/object/object_model.h"
 
 namespace stereobs::object {
@@ -9,9 +10,15 @@ namespace stereobs::object {
 // Adds [volume], [background...], [signal] and [imaging] with their defaults (the paper's).
 void AddObjectKeys(Schema& schema);
 
-// Builds the object model of a configuration; study.seed and study.rng must be in its schema.
-// Checks what single keys cannot: the signal inside the volume, a readable background file, and
-// enough memory for one volume.
-ObjectModel CreateObjectModel(const Config& config);
+// The random streams of a study: the seed of every stream and the engine of white noise.
+struct Randomness {
+  uint64_t seed = 1;
+  RandomEngine engine = RandomEngine::kPhilox;
+};
+
+// Builds the object model of a configuration, reading its own tables only. Checks what single
+// keys cannot: the signal inside the volume, a readable background file, and enough memory for
+// one volume.
+ObjectModel CreateObjectModel(const Config& config, const Randomness& randomness);
 
 }  // namespace stereobs::object

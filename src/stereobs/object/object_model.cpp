@@ -59,8 +59,12 @@ Volume ObjectModel::GenerateRegion(const ImageKey& key, const VoxelBox& box) con
     STEREOBS_CHECK(box.lo[a] >= 0 && box.hi[a] <= (a == 0   ? extent_.nx
                                                    : a == 1 ? extent_.ny
                                                             : extent_.nz));
-  if (UsesGrayFastPath()) return GenerateWhiteGray(key, box, nullptr);
-  return std::visit([&](const auto& g) -> Volume { return Crop(g, box); }, Generate(key));
+  Volume region =
+      UsesGrayFastPath()
+          ? Volume(GenerateWhiteGray(key, box, nullptr))
+          : std::visit([&](const auto& g) -> Volume { return Crop(g, box); }, Generate(key));
+  std::visit([&](auto& g) { g.PlaceIn(box.lo, extent_); }, region);
+  return region;
 }
 
 Grid3<uint8_t> ObjectModel::GenerateWhiteGray(const ImageKey& key, const VoxelBox& box,

@@ -24,9 +24,9 @@ class ObjectModel {
 
   // With `progress`, reports one unit per slice (extent().nz in all).
   Volume Generate(const ImageKey& key, ProgressReporter* progress = nullptr) const;
-  // The voxels of `box` alone (a volume of the box's extent), the same values as those voxels
-  // of Generate(key). The default white-noise case computes only them; other cases generate
-  // the whole volume and crop it.
+  // The voxels of `box` alone (a volume of the box's extent, placed at box.lo of the whole
+  // volume: Grid3::PlaceIn), the same values as those voxels of Generate(key). The default
+  // white-noise case computes only them; other cases generate the whole volume and crop it.
   Volume GenerateRegion(const ImageKey& key, const VoxelBox& box) const;
   // The straightforward computation, always in double precision through the whole chain; the
   // fast path of Generate must equal it bit for bit.

@@ -321,7 +321,10 @@ TEST(ObjectConfig, volume_too_large_for_memory_says_how_much_it_needs) {
 }
 
 TEST(ObjectConfig, mersenne_twister_needs_white_noise) {
-  const std::string m = ErrorOf([] { MakeModel({"study.rng=mt19937", "background.type=lumpy"}); });
+  const std::string m = ErrorOf([] {
+    MakeModel({"background.type=lumpy"}, {1, RandomEngine::kMt19937});
+  });
+  EXPECT_NE(m.find("background.type"), std::string::npos) << m;
   EXPECT_NE(m.find("study.rng"), std::string::npos) << m;
 }
 

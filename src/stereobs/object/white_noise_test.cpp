@@ -176,7 +176,8 @@ TEST(WhiteNoise, float_voxels_keep_the_unclipped_gaussian) {
 }
 
 TEST(WhiteNoise, mersenne_twister_option_is_reproducible_with_the_right_moments) {
-  const ObjectModel model = MakeModel({"volume.size=64", "signal.type=none", "study.rng=mt19937"});
+  const ObjectModel model =
+      MakeModel({"volume.size=64", "signal.type=none"}, {1, RandomEngine::kMt19937});
   const Volume a = model.Generate({Hypothesis::kAbsent, 5});
   EXPECT_EQ(a, model.Generate({Hypothesis::kAbsent, 5}));
   EXPECT_NE(a, model.Generate({Hypothesis::kAbsent, 6}));

@@ -49,7 +49,35 @@ void AddObserverKeys(Schema& s) {
       .AtLeast(0);
 }
 
-ObserverSet CreateObserverSet(const Config& c) {
+ObserverSettings ReadObserverSettings(const Config& c) {
+  ObserverSettings s;
+  s.roi_size = c.GetInt("observer.roi_size");
+  s.volume_roi_size = c.GetInt("observer.volume_roi_size");
+  s.train_fraction = c.GetFloat("observer.train_fraction");
+  s.resubstitution = c.GetBool("observer.resubstitution");
+  s.confidence = c.GetFloat("observer.confidence");
+  s.internal_noise = c.GetFloat("observer.internal_noise");
+  return s;
+}
+
+Eigen::MatrixXd CreateChannels(const Config& c, int64_t size) {
+  const std::string& type = c.GetString("observer.channels");
+  const int count = static_cast<int>(c.GetInt("observer.channel_count"));
+  if (type == "lg") return LaguerreGaussChannels(size, count, c.GetFloat("observer.lg_width"));
+  if (type == "gabor") {
+    std::vector<double> orientations;
+    for (double d : c.GetFloatList("observer.gabor_orientations"))
+      orientations.push_back(d * M_PI / 180);
+    if (orientations.empty() || c.GetFloatList("observer.gabor_frequencies").empty())
+      c.Fail("observer.gabor_frequencies", "Gabor channels need frequencies and orientations");
+    return GaborChannels(size, c.GetFloatList("observer.gabor_frequencies"), orientations,
+                         c.GetFloat("observer.gabor_width_factor"));
+  }
+  return DogChannels(size, count, c.GetFloat("observer.dog_sigma0"),
+                     c.GetFloat("observer.dog_alpha"), c.GetFloat("observer.dog_q"));
+}
+
+ObserverSet CreateObserverSet(const Config& c, uint64_t seed) {
   std::vector<ObserverSpec> specs;
   const auto& names = c.GetStringList("observer.list");
   for (size_t i = 0; i < names.size(); ++i) {
@@ -59,26 +87,8 @@ ObserverSet CreateObserverSet(const Config& c) {
     specs.push_back(ParseObserver(names[i]));
   }
   if (specs.empty()) c.Fail("observer.list", "name at least one observer");
-  const int64_t size = c.GetInt("observer.roi_size");
-  const std::string& type = c.GetString("observer.channels");
-  const int count = static_cast<int>(c.GetInt("observer.channel_count"));
-  Eigen::MatrixXd channels;
-  if (type == "lg") {
-    channels = LaguerreGaussChannels(size, count, c.GetFloat("observer.lg_width"));
-  } else if (type == "gabor") {
-    std::vector<double> orientations;
-    for (double d : c.GetFloatList("observer.gabor_orientations"))
-      orientations.push_back(d * M_PI / 180);
-    if (orientations.empty() || c.GetFloatList("observer.gabor_frequencies").empty())
-      c.Fail("observer.gabor_frequencies", "Gabor channels need frequencies and orientations");
-    channels = GaborChannels(size, c.GetFloatList("observer.gabor_frequencies"), orientations,
-                             c.GetFloat("observer.gabor_width_factor"));
-  } else {
-    channels = DogChannels(size, count, c.GetFloat("observer.dog_sigma0"),
-                           c.GetFloat("observer.dog_alpha"), c.GetFloat("observer.dog_q"));
-  }
-  const int64_t cube = c.GetInt("observer.volume_roi_size");
-  return ObserverSet(std::move(specs), std::move(channels), size * size, cube * cube * cube);
+  const ObserverSettings settings = ReadObserverSettings(c);
+  return ObserverSet(std::move(specs), CreateChannels(c, settings.roi_size), settings, seed);
 }
 
 }  // namespace stereobs::observer

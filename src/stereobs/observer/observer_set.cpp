@@ -1,7 +1,10 @@
 #include "stereobs/observer/observer_set.h"
 
+#include <cmath>
+
 #include "stereobs/core/check.h"
 #include "stereobs/core/error.h"
+#include "stereobs/stats/snr.h"
 
 namespace stereobs::observer {
 
@@ -51,13 +54,44 @@ std::string ViewName(View view) {
 }
 
 ObserverSet::ObserverSet(std::vector<ObserverSpec> specs, Eigen::MatrixXd channels,
-                         Eigen::Index roi_pixels, Eigen::Index volume_voxels)
+                         ObserverSettings settings, uint64_t seed)
     : specs_(std::move(specs)),
       channels_(std::move(channels)),
-      roi_pixels_(roi_pixels),
-      volume_voxels_(volume_voxels) {
+      settings_(settings),
+      seed_(seed),
+      roi_pixels_(settings.roi_size * settings.roi_size),
+      volume_voxels_(settings.volume_roi_size * settings.volume_roi_size *
+                     settings.volume_roi_size) {
+  STEREOBS_CHECK(settings_.roi_size > 0 && settings_.volume_roi_size > 0);
+  STEREOBS_CHECK(settings_.train_fraction > 0 && settings_.train_fraction < 1);
+  STEREOBS_CHECK(settings_.confidence > 0 && settings_.confidence < 1);
   for (const ObserverSpec& s : specs_)
     if (s.kind == Kind::kCho) STEREOBS_CHECK_EQ(channels_.rows(), roi_pixels_);
+}
+
+ImageSplit ObserverSet::Split(int64_t images_per_class) const {
+  const ObserverSettings& s = settings_;
+  ImageSplit split;
+  split.train = s.resubstitution ? images_per_class
+                                 : static_cast<int64_t>(std::floor(
+                                       s.train_fraction * static_cast<double>(images_per_class)));
+  split.first_test = s.resubstitution ? 0 : split.train;
+  split.test = images_per_class - split.first_test;
+  if (split.test < 2 || split.train < 2)
+    throw Error("leaves fewer than 2 training or test images per class");
+  for (size_t o = 0; o < specs_.size(); ++o) {
+    const int64_t needed = stats::MinimumTrainingImages(Dimension(o));
+    if (2 * split.train < needed)
+      throw Error(
+          "observer '" + specs_[o].name + "' has " + std::to_string(Dimension(o)) +
+          " dimensions and needs at least " + std::to_string(needed) + " training images (" +
+          std::to_string(needed / 2) + " per class), it would have " +
+          std::to_string(2 * split.train) + "; raise study.images_per_class to at least " +
+          std::to_string(static_cast<int64_t>(std::ceil(
+              static_cast<double>(needed / 2) / (s.resubstitution ? 1.0 : s.train_fraction)))) +
+          " or shrink observer.roi_size");
+  }
+  return split;
 }
 
 Eigen::Index ObserverSet::Dimension(size_t o) const {

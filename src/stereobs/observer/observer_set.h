@@ -8,6 +8,7 @@
 #pragma once
 
 #include <Eigen/Dense>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -32,21 +33,47 @@ struct ObserverInputs {
   Eigen::VectorXd volume;       // voxels of the cube around the signal
 };
 
+// How the observers are trained and tested ([observer] keys other than the list and channels).
+struct ObserverSettings {
+  int64_t roi_size = 16;        // pixels, each eye's square region of interest
+  int64_t volume_roi_size = 6;  // voxels, the volume observer's cube
+  double train_fraction = 0.5;  // of each class's images, for training
+  bool resubstitution = false;  // test on the training images themselves
+  double confidence = 0.95;     // of the intervals
+  double internal_noise = 0;    // CHO: added channel variance, a fraction of each channel's
+};
+
+// Which images of each class train and which test: images 0 .. train - 1 train, images
+// first_test .. first_test + test - 1 test.
+struct ImageSplit {
+  int64_t train = 0, first_test = 0, test = 0;
+};
+
 class ObserverSet {
  public:
   // `channels`: the channel matrix (roi_size^2 x J) for CHO observers; may be empty when none.
-  ObserverSet(std::vector<ObserverSpec> specs, Eigen::MatrixXd channels, Eigen::Index roi_pixels,
-              Eigen::Index volume_voxels);
+  // `seed`: of the internal noise's streams.
+  ObserverSet(std::vector<ObserverSpec> specs, Eigen::MatrixXd channels, ObserverSettings settings,
+              uint64_t seed);
+
+  // The split of images_per_class images per class; an Error when it leaves fewer than 2
+  // training or test images per class, or too few training images for an observer's dimension.
+  ImageSplit Split(int64_t images_per_class) const;
 
   size_t size() const { return specs_.size(); }
   const ObserverSpec& spec(size_t o) const { return specs_[o]; }
   Eigen::Index Dimension(size_t o) const;
   Eigen::VectorXd Features(size_t o, const ObserverInputs& inputs) const;
   bool NeedsVolume() const;
+  const ObserverSettings& settings() const { return settings_; }
+  const Eigen::MatrixXd& channels() const { return channels_; }
+  uint64_t seed() const { return seed_; }
 
  private:
   std::vector<ObserverSpec> specs_;
   Eigen::MatrixXd channels_;
+  ObserverSettings settings_;
+  uint64_t seed_;
   Eigen::Index roi_pixels_, volume_voxels_;
 };
 

@@ -102,7 +102,10 @@ TEST(Roi, is_centred_on_the_projection_and_must_fit) {
 TEST(ObserverSet, names_parse_and_dimensions_follow_the_view) {
   std::vector<ObserverSpec> specs;
   for (const std::string& n : ObserverNames()) specs.push_back(ParseObserver(n));
-  const ObserverSet set(specs, LaguerreGaussChannels(4, 3, 2), 16, 27);
+  ObserverSettings settings;
+  settings.roi_size = 4;
+  settings.volume_roi_size = 3;
+  const ObserverSet set(specs, LaguerreGaussChannels(4, 3, 2), settings, 1);
   EXPECT_EQ(set.Dimension(0), 32);  // hotelling:stereo
   EXPECT_EQ(set.Dimension(1), 16);  // hotelling:left
   EXPECT_EQ(set.Dimension(3), 27);  // hotelling:volume

@@ -22,12 +22,13 @@ Roi RoiAround(double px, double py, int64_t size, int64_t width, int64_t height,
   return roi;
 }
 
-Eigen::VectorXd ExtractRoi(const Image<float>& image, const Roi& roi, int64_t origin_x,
-                           int64_t origin_y) {
+Eigen::VectorXd ExtractRoi(const Image<float>& image, const Roi& roi) {
+  const int64_t x0 = roi.x0 - image.x0(), y0 = roi.y0 - image.y0();
+  STEREOBS_CHECK(x0 >= 0 && y0 >= 0 && x0 + roi.size <= image.width() &&
+                 y0 + roi.size <= image.height());
   Eigen::VectorXd v(roi.size * roi.size);
   for (int64_t y = 0; y < roi.size; ++y)
-    for (int64_t x = 0; x < roi.size; ++x)
-      v[y * roi.size + x] = image(roi.x0 - origin_x + x, roi.y0 - origin_y + y);
+    for (int64_t x = 0; x < roi.size; ++x) v[y * roi.size + x] = image(x0 + x, y0 + y);
   return v;
 }
 
@@ -48,11 +49,16 @@ Eigen::VectorXd ExtractCube(const object::Volume& volume, const VoxelCube& c) {
   Eigen::VectorXd v(c.size * c.size * c.size);
   std::visit(
       [&](const auto& g) {
+        const int64_t i0 = c.i0 - g.origin()[0], j0 = c.j0 - g.origin()[1],
+                      k0 = c.k0 - g.origin()[2];
+        const Extent3& e = g.extent();
+        STEREOBS_CHECK(i0 >= 0 && j0 >= 0 && k0 >= 0 && i0 + c.size <= e.nx &&
+                       j0 + c.size <= e.ny && k0 + c.size <= e.nz);
         int64_t n = 0;
         for (int64_t k = 0; k < c.size; ++k)
           for (int64_t j = 0; j < c.size; ++j)
             for (int64_t i = 0; i < c.size; ++i)
-              v[n++] = static_cast<double>(g(c.i0 + i, c.j0 + j, c.k0 + k));
+              v[n++] = static_cast<double>(g(i0 + i, j0 + j, k0 + k));
       },
       volume);
   return v;

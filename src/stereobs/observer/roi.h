@@ -20,16 +20,15 @@ struct Roi {
 // [c, c + 1)); an Error naming the eye when it does not fit in a width x height image.
 Roi RoiAround(double px, double py, int64_t size, int64_t width, int64_t height, const char* eye);
 
-// The ROI's pixels of `image` whose top-left pixel is (origin_x, origin_y) of the full frame,
-// row by row.
-Eigen::VectorXd ExtractRoi(const Image<float>& image, const Roi& roi, int64_t origin_x = 0,
-                           int64_t origin_y = 0);
+// The ROI's pixels (in frame coordinates) of `image`, a frame or a window of one, row by row.
+Eigen::VectorXd ExtractRoi(const Image<float>& image, const Roi& roi);
 
 // A cube of size^3 voxels centred on voxel coordinates c (nearest voxel corner), x fastest.
 struct VoxelCube {
   int64_t i0 = 0, j0 = 0, k0 = 0, size = 0;
 };
 VoxelCube CubeAround(const std::array<double, 3>& centre, int64_t size, const Extent3& extent);
+// The cube's voxels (in whole-volume coordinates) of `volume`, a whole volume or a region.
 Eigen::VectorXd ExtractCube(const object::Volume& volume, const VoxelCube& cube);
 
 }  // namespace stereobs::observer

@@ -33,11 +33,13 @@ struct PacketVolume {
 // The packets address words with 32-bit byte offsets: padded volumes of more voxels than this
 // go through the scalar loop, and get no corner words.
 constexpr size_t kMaxPacketVoxels = size_t{1} << 29;
+// The most rays CompositePackets takes at once (a tile row of the ray caster).
+constexpr int64_t kMaxPacketRow = 16;
 
 // The corner words of a padded volume, one per voxel held and one more.
 std::vector<uint32_t, LargeAllocator<uint32_t>> CornerWords(const PaddedGrid<uint8_t>& grid);
 
-// Composites `count` rays; writes out[r] and taken[r] (samples taken) for each.
+// Composites `count` <= kMaxPacketRow rays; writes out[r] and taken[r] (samples taken) for each.
 void CompositePackets(const PacketVolume& volume, const VoxelRay* rays, size_t count, float alpha0,
                       float termination, float* out, int64_t* taken);
 

@@ -12,7 +12,7 @@ struct Box {
   Vec3 lo, hi;
 };
 
-// The world box of a volume of nx x ny x nz voxels centred at the origin.
+// The world box of a volume of nx x ny x nz voxels centred at the origin (core/grid.h).
 Box VolumeBox(double nx, double ny, double nz);
 
 struct Interval {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <type_traits>
 
 #include "stereobs/core/check.h"
@@ -131,12 +132,38 @@ float MarchDispatch(const Reader& r, const VoxelRay& ray, const TF& tf, const Re
   return 0;
 }
 
+// One row of rays, one at a time; rays that miss the volume leave their pixels black.
+template <typename Reader, typename TF>
+void MarchRow(const Reader& r, const VoxelRay* rays, size_t count, const TF& tf,
+              const RenderSettings& s, float* out, RenderCounters& counters) {
+  for (size_t i = 0; i < count; ++i)
+    if (rays[i].n != 0) out[i] = MarchDispatch(r, rays[i], tf, s, counters);
+}
+
+// One row of rays in SIMD packets.
+void PacketRow(const PacketVolume& volume, const VoxelRay* rays, size_t count, float alpha0,
+               float termination, float* out, RenderCounters& counters) {
+  int64_t taken[kMaxPacketRow];
+  CompositePackets(volume, rays, count, alpha0, termination, out, taken);
+  for (size_t i = 0; i < count; ++i) {
+    counters.samples += taken[i];
+    counters.samples_saved += rays[i].n - taken[i];
+  }
+}
+
 }  // namespace
 
 RayCaster::RayCaster(RenderSettings settings, std::shared_ptr<const TransferFunction> transfer)
     : settings_(settings), transfer_(std::move(transfer)) {
   STEREOBS_CHECK(settings_.step > 0 && transfer_ != nullptr);
   STEREOBS_CHECK(settings_.termination >= 0 && settings_.termination < 1);
+  const std::optional<float> ramp = transfer_->GrayRampOpacity();
+  if (ramp) ramp_ = PaperTransfer(*ramp);
+  const bool packets = settings_.simd && ramp && settings_.mode == CompositeMode::kFrontToBack &&
+                       settings_.sampling == Sampling::kTrilinear;
+  kernel_ = packets ? RenderKernel::kPackets
+            : ramp  ? RenderKernel::kRampScalar
+                    : RenderKernel::kGeneric;
 }
 
 Image<float> RayCaster::Render(const object::Volume& volume, const Camera& camera,
@@ -155,31 +182,32 @@ Image<float> RayCaster::Render(const PaddedVolume& volume, const Camera& camera,
   STEREOBS_CHECK(window.x0 + window.width <= camera.width());
   STEREOBS_CHECK(window.y0 + window.height <= camera.height());
   Image<float> image(window.width, window.height);
+  image.PlaceIn(window.x0, window.y0, camera.width(), camera.height());
   // Square tiles keep neighbouring rays, which read the same voxels, close in time.
-  constexpr int64_t kTile = 16;
+  constexpr int64_t kTile = kMaxPacketRow;
   const int64_t tiles_x = (window.width + kTile - 1) / kTile;
   const int64_t tiles = tiles_x * ((window.height + kTile - 1) / kTile);
   std::vector<RenderCounters> tile_counters(static_cast<size_t>(tiles));
   const Extent3 extent = std::visit([](const auto& g) { return g.volume_extent; }, volume);
   const RaySetup setup = RaySetupFor(camera, extent, settings_.step);
+  const auto termination = static_cast<float>(settings_.termination);
   std::visit(
       [&](const auto& grid) {
         const VolumeSampler reader(grid);
-        const auto* paper = dynamic_cast<const PaperTransfer*>(transfer_.get());
         using Voxel = typename std::decay_t<decltype(grid)>::value_type;
-        // The default case goes in SIMD packets, bit-identical to the scalar loop.
-        const bool packets = settings_.simd && std::is_same_v<Voxel, uint8_t> && paper != nullptr &&
-                             settings_.mode == CompositeMode::kFrontToBack &&
-                             settings_.sampling == Sampling::kTrilinear &&
-                             grid.data.size() < kMaxPacketVoxels;
-        std::vector<uint32_t, LargeAllocator<uint32_t>>
-            built;  // corner words, where the volume came without them
-        const uint32_t* words = nullptr;
+        // The packets need 8-bit voxels and word offsets within 32 bits; they read the corner
+        // words, built here when the volume came without them. Other volumes go one ray at a
+        // time, bit-identical.
+        std::vector<uint32_t, LargeAllocator<uint32_t>> built;
+        std::optional<PacketVolume> packets;
         if constexpr (std::is_same_v<Voxel, uint8_t>) {
-          if (packets) {
+          if (kernel_ == RenderKernel::kPackets && grid.data.size() < kMaxPacketVoxels) {
             if (grid.corners.empty()) built = CornerWords(grid);
-            words = (grid.corners.empty() ? built.data() : grid.corners.data()) +
-                    (reader.origin - grid.data.data());
+            const uint32_t* words = (grid.corners.empty() ? built.data() : grid.corners.data()) +
+                                    (reader.origin - grid.data.data());
+            packets =
+                PacketVolume{words, static_cast<int32_t>(reader.sy),
+                             static_cast<int32_t>(reader.sz), static_cast<int32_t>(reader.shift)};
           }
         }
         // One task per tile: each pixel is computed once, whatever the thread count.
@@ -200,29 +228,13 @@ Image<float> RayCaster::Render(const PaddedVolume& volume, const Camera& camera,
               ++c.rays;
               c.rays_hit += r.n > 0;
             }
-            if constexpr (std::is_same_v<Voxel, uint8_t>) {
-              if (packets) {
-                const PacketVolume pv{words, static_cast<int32_t>(reader.sy),
-                                      static_cast<int32_t>(reader.sz),
-                                      static_cast<int32_t>(reader.shift)};
-                float colors[kTile];
-                int64_t taken[kTile];
-                CompositePackets(pv, rays, count, paper->alpha0(),
-                                 static_cast<float>(settings_.termination), colors, taken);
-                for (size_t r = 0; r < count; ++r) {
-                  image(tx + static_cast<int64_t>(r), y) = colors[r];
-                  c.samples += taken[r];
-                  c.samples_saved += rays[r].n - taken[r];
-                }
-                continue;
-              }
-            }
-            for (size_t r = 0; r < count; ++r) {
-              if (rays[r].n == 0) continue;
-              image(tx + static_cast<int64_t>(r), y) =
-                  paper ? MarchDispatch(reader, rays[r], *paper, settings_, c)
-                        : MarchDispatch(reader, rays[r], *transfer_, settings_, c);
-            }
+            float* out = &image(tx, y);
+            if (packets)
+              PacketRow(*packets, rays, count, ramp_.alpha0(), termination, out, c);
+            else if (kernel_ == RenderKernel::kGeneric)
+              MarchRow(reader, rays, count, *transfer_, settings_, out, c);
+            else
+              MarchRow(reader, rays, count, ramp_, settings_, out, c);
           }
         });
       },
@@ -288,8 +300,12 @@ StereoPair RayCaster::RenderStereo(const PaddedVolume& padded, const StereoRig& 
   // last delta, so column x of the final left image is column x + delta of its frustum.
   PixelWindow left = window;
   left.x0 += d;
-  return {Render(padded, rig.ParallelEye(Eye::kLeft), left, counters),
-          Render(padded, rig.ParallelEye(Eye::kRight), window, counters)};
+  StereoPair pair{Render(padded, rig.ParallelEye(Eye::kLeft), left, counters),
+                  Render(padded, rig.ParallelEye(Eye::kRight), window, counters)};
+  // Both in the final (trimmed) frame.
+  pair.left.PlaceIn(window.x0, window.y0, p.width, p.height);
+  pair.right.PlaceIn(window.x0, window.y0, p.width, p.height);
+  return pair;
 }
 
 }  // namespace stereobs::render

@@ -21,6 +21,7 @@
 #include "stereobs/object/volume.h"
 #include "stereobs/render/camera.h"
 #include "stereobs/render/transfer_function.h"
+#include "stereobs/render/transfer_functions.h"
 #include "stereobs/render/volume_sampler.h"
 
 namespace stereobs::render {
@@ -58,8 +59,17 @@ struct PixelWindow {
   int64_t x0 = 0, y0 = 0, width = 0, height = 0;
 };
 
+// Each image knows its place in the eye's frame (Image::PlaceIn) when it is a window of it.
 struct StereoPair {
   Image<float> left, right;
+};
+
+// How the caster marches its rays, chosen once from its settings and transfer function.
+enum class RenderKernel {
+  kPackets,     // SIMD packets (packet_caster.h) on 8-bit volumes, the gray ramp inline; other
+                // volumes take kRampScalar
+  kRampScalar,  // one ray at a time, the gray ramp inline
+  kGeneric,     // one ray at a time through the transfer function's virtual call
 };
 
 class RayCaster {
@@ -69,6 +79,7 @@ class RayCaster {
 
   RayCaster(RenderSettings settings, std::shared_ptr<const TransferFunction> transfer);
 
+  // The images are placed in the camera's frame (a window of it when given one).
   Image<float> Render(const object::Volume& volume, const Camera& camera,
                       RenderCounters* counters = nullptr) const;
   Image<float> Render(const object::Volume& volume, const Camera& camera, const PixelWindow& window,
@@ -90,10 +101,13 @@ class RayCaster {
 
   const RenderSettings& settings() const { return settings_; }
   const TransferFunction& transfer() const { return *transfer_; }
+  RenderKernel kernel() const { return kernel_; }
 
  private:
   RenderSettings settings_;
   std::shared_ptr<const TransferFunction> transfer_;
+  RenderKernel kernel_;
+  PaperTransfer ramp_{0};  // the gray ramp, for kPackets and kRampScalar
 };
 
 // The samples a chord of length `chord` gets: the m >= 0 with (m + 1/2) step < chord.

@@ -13,12 +13,17 @@
 #include "stereobs/render/render_config.h"
 #include "stereobs/render/transfer_functions.h"
 #include "stereobs/render/transmittance.h"
-#include "stereobs/study/study_config.h"
 
 namespace stereobs::render {
 namespace {
 
 using stereobs::testing::ErrorOf;
+
+// The object and render stages' keys alone.
+Config StageConfig(const std::vector<std::string>& sets) {
+  return stereobs::testing::ConfigOf(
+      stereobs::testing::StageSchema<object::AddObjectKeys, AddRenderKeys>(), sets);
+}
 
 // A small scene: a 32^3 volume seen whole by 48 x 48 eyes.
 RigParams SmallRig(double eye_separation = 0) {
@@ -42,9 +47,8 @@ RenderSettings Settings(CompositeMode mode = CompositeMode::kFrontToBack, double
 object::Volume Constant(float v, int64_t n = 32) { return Grid3<float>(Extent3{n, n, n}, v); }
 
 object::Volume Noise(int64_t n = 32, uint32_t index = 0) {
-  const Config c =
-      study::LoadConfig(std::nullopt, {"volume.size=" + std::to_string(n), "signal.type=none"});
-  return object::CreateObjectModel(c).Generate({object::Hypothesis::kAbsent, index});
+  const Config c = StageConfig({"volume.size=" + std::to_string(n), "signal.type=none"});
+  return object::CreateObjectModel(c, {}).Generate({object::Hypothesis::kAbsent, index});
 }
 
 // The chord of a ray through the front face z = -n/2 and the back face z = n/2, when it meets
@@ -279,8 +283,8 @@ TEST(RayCaster, a_signal_in_front_raises_the_pixels_where_it_projects) {
       "signal.depth=6",          "signal.offset_x=5",         "camera.width=48",
       "camera.height=48",        "camera.fov_y=30",           "camera.focal_distance=96",
       "camera.eye_separation=10"};
-  const Config config = study::LoadConfig(std::nullopt, sets);
-  const object::ObjectModel model = object::CreateObjectModel(config);
+  const Config config = StageConfig(sets);
+  const object::ObjectModel model = object::CreateObjectModel(config, {});
   const RenderSetup setup = CreateRenderSetup(config, model.extent());
   const StereoPair with =
       setup.caster.RenderStereo(model.Generate({object::Hypothesis::kPresent, 0}), setup.rig);
@@ -333,7 +337,7 @@ TEST(TransferFunction, papers_and_tables_and_opacity_correction) {
 TEST(RenderConfig, bad_cameras_and_steps_are_errors_naming_the_field) {
   auto error = [](std::vector<std::string> sets) {
     return ErrorOf([&] {
-      const Config c = study::LoadConfig(std::nullopt, sets);
+      const Config c = StageConfig(sets);
       CreateRenderSetup(c, {256, 256, 256});
     });
   };
@@ -351,17 +355,85 @@ TEST(RenderConfig, bad_cameras_and_steps_are_errors_naming_the_field) {
   m = error({"transfer.type=table", "transfer.table_values=[0, 10, 5]",
              "transfer.table_colors=[0, 1, 1]", "transfer.table_opacities=[0, 1, 1]"});
   EXPECT_NE(m.find("values must increase"), std::string::npos) << m;
-  m = ErrorOf([] { study::LoadConfig(std::nullopt, {"camera.width=0"}); });
+  m = ErrorOf([] { StageConfig({"camera.width=0"}); });
   EXPECT_NE(m.find("camera.width must be an integer in [1, 16384], got 0"), std::string::npos) << m;
-  m = ErrorOf([] { study::LoadConfig(std::nullopt, {"camera.fov_y=180"}); });
+  m = ErrorOf([] { StageConfig({"camera.fov_y=180"}); });
   EXPECT_NE(m.find("camera.fov_y must be a number in (0, 180)"), std::string::npos) << m;
 }
 
 TEST(RenderConfig, stereo_angle_sets_the_eye_separation) {
-  const Config c = study::LoadConfig(std::nullopt, {"camera.stereo_angle=6"});
+  const Config c = StageConfig({"camera.stereo_angle=6"});
   const RenderSetup s = CreateRenderSetup(c, {256, 256, 256});
   EXPECT_NEAR(s.rig.params().eye_separation, 2 * 768 * std::tan(Radians(3)), 1e-9);
   EXPECT_NEAR(Degrees(s.rig.StereoAngle()), 6, 1e-12);
+}
+
+}  // namespace
+}  // namespace stereobs::render
+
+namespace stereobs::render {
+namespace {
+
+TEST(RayCaster, the_kernel_is_chosen_once_from_what_the_transfer_function_supports) {
+  const auto paper = std::make_shared<PaperTransfer>(0.05f);
+  const auto table = std::make_shared<TableTransfer>(
+      std::vector<float>{0, 255}, std::vector<float>{0, 1}, std::vector<float>{0, 0.05f});
+  RenderSettings s = Settings(CompositeMode::kFrontToBack, 1e-6);
+  EXPECT_EQ(RayCaster(s, paper).kernel(), RenderKernel::kPackets);
+  EXPECT_EQ(RayCaster(s, table).kernel(), RenderKernel::kGeneric);
+  // An opacity-corrected ramp is no longer the ramp.
+  EXPECT_EQ(RayCaster(s, std::make_shared<OpacityCorrected>(paper, 0.25, 1.0)).kernel(),
+            RenderKernel::kGeneric);
+  s.sampling = Sampling::kNearest;
+  EXPECT_EQ(RayCaster(s, paper).kernel(), RenderKernel::kRampScalar);
+  s.sampling = Sampling::kTrilinear;
+  s.simd = false;
+  EXPECT_EQ(RayCaster(s, paper).kernel(), RenderKernel::kRampScalar);
+  s.simd = true;
+  s.mode = CompositeMode::kMaximum;
+  EXPECT_EQ(RayCaster(s, paper).kernel(), RenderKernel::kRampScalar);
+  EXPECT_EQ(paper->GrayRampOpacity(), 0.05f);
+  EXPECT_FALSE(table->GrayRampOpacity().has_value());
+}
+
+TEST(RayCaster, a_placed_region_renders_its_window_as_the_whole_volume_does) {
+  const object::Volume whole = Noise(64, 2);
+  const RigParams p = SmallRig(20);
+  for (const StereoMethod method : {StereoMethod::kOffAxis, StereoMethod::kParallelTrim}) {
+    RigParams q = p;
+    q.method = method;
+    if (method == StereoMethod::kParallelTrim)
+      q.eye_separation = 4 * 2 * q.focal_distance * std::tan(StereoRig(q).HorizontalFov() / 2) /
+                         static_cast<double>(q.width);
+    const StereoRig rig(q);
+    const RayCaster caster(Settings(CompositeMode::kFrontToBack, 1e-6),
+                           std::make_shared<PaperTransfer>(0.05f));
+    const PixelWindow window{13, 9, 17, 11};
+    const object::VoxelBox box = caster.Footprint(rig, window, {64, 64, 64});
+    ASSERT_FALSE(box.empty());
+    const auto& g = std::get<Grid3<uint8_t>>(whole);
+    Grid3<uint8_t> region(
+        Extent3{box.hi[0] - box.lo[0], box.hi[1] - box.lo[1], box.hi[2] - box.lo[2]});
+    for (int64_t k = 0; k < region.extent().nz; ++k)
+      for (int64_t j = 0; j < region.extent().ny; ++j)
+        for (int64_t i = 0; i < region.extent().nx; ++i)
+          region(i, j, k) = g(box.lo[0] + i, box.lo[1] + j, box.lo[2] + k);
+    region.PlaceIn(box.lo, g.extent());
+    EXPECT_TRUE(region.IsRegion());
+    const StereoPair part = caster.RenderStereo(Pad(object::Volume(region)), rig, window);
+    const StereoPair full = caster.RenderStereo(whole, rig);
+    for (const auto& [mine, frame] :
+         {std::pair{&part.left, &full.left}, {&part.right, &full.right}}) {
+      // The window knows its place in the (trimmed) frame.
+      EXPECT_EQ(mine->x0(), 13);
+      EXPECT_EQ(mine->y0(), 9);
+      EXPECT_EQ(mine->frame_width(), q.width);
+      EXPECT_EQ(mine->frame_height(), q.height);
+      for (int64_t y = 0; y < window.height; ++y)
+        for (int64_t x = 0; x < window.width; ++x)
+          ASSERT_EQ((*mine)(x, y), (*frame)(window.x0 + x, window.y0 + y));
+    }
+  }
 }
 
 }  // namespace

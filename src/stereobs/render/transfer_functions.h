@@ -18,6 +18,7 @@ class PaperTransfer final : public TransferFunction {
     return {c, alpha0_ * c};
   }
   std::string Name() const override { return "paper"; }
+  std::optional<float> GrayRampOpacity() const override { return alpha0_; }
   float alpha0() const { return alpha0_; }
 
  private:

@@ -66,10 +66,9 @@ TransmittanceProfile MeasureTransmittance(const object::Volume& volume, const Ca
                      (static_cast<double>(m) + 0.5) * settings.step <= static_cast<double>(d);
                    ++m) {
                 const double t = hit.enter + (static_cast<double>(m) + 0.5) * settings.step;
-                const Vec3 p = ray.origin + ray.direction * t;
-                const float u = static_cast<float>(p.x + nx / 2 - 0.5),
-                            v = static_cast<float>(p.y + ny / 2 - 0.5),
-                            w = static_cast<float>(p.z + nz / 2 - 0.5);
+                const std::array<double, 3> p = WorldToVoxel(ray.origin + ray.direction * t, e);
+                const float u = static_cast<float>(p[0]), v = static_cast<float>(p[1]),
+                            w = static_cast<float>(p[2]);
                 const float value = settings.sampling == Sampling::kTrilinear
                                         ? sampler.Trilinear(u, v, w)
                                         : sampler.Nearest(u, v, w);

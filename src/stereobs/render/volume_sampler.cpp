@@ -12,7 +12,9 @@ template <typename T>
 PaddedGrid<T> PadGrid(const Grid3<T>& g) {
   const Extent3 e = g.extent();
   PaddedGrid<T> p;
-  p.extent = p.volume_extent = e;
+  p.extent = e;
+  p.offset = g.origin();
+  p.volume_extent = g.whole_extent();
   p.data.resize(static_cast<size_t>((e.nx + 2) * (e.ny + 2) * (e.nz + 2)));
   const int64_t sy = e.nx + 2, sz = sy * (e.ny + 2);
   ParallelFor(0, e.nz + 2, [&](int64_t pk) {
@@ -37,18 +39,6 @@ PaddedVolume Pad(const object::Volume& volume, bool corners) {
   auto* bytes = std::get_if<PaddedGrid<uint8_t>>(&padded);
   if (bytes && corners && bytes->data.size() < kMaxPacketVoxels)
     bytes->corners = CornerWords(*bytes);
-  return padded;
-}
-
-PaddedVolume PadRegion(const object::Volume& region, std::array<int64_t, 3> offset,
-                       const Extent3& whole, bool corners) {
-  PaddedVolume padded = Pad(region, corners);
-  std::visit(
-      [&](auto& g) {
-        g.offset = offset;
-        g.volume_extent = whole;
-      },
-      padded);
   return padded;
 }
 

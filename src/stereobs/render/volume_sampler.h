@@ -37,15 +37,13 @@ using PaddedVolume = std::variant<PaddedGrid<uint8_t>, PaddedGrid<float>>;
 
 // With `corners`, an 8-bit volume also gets the corner words of the SIMD packets, four times
 // its bytes (a renderer given a volume without them builds them for each image it renders);
-// volumes too large for the packets (kMaxPacketVoxels) get none.
+// volumes too large for the packets (kMaxPacketVoxels) get none. A region of a larger volume
+// (Grid3::PlaceIn) keeps its place: rays are clipped to the whole volume's box and may only read
+// voxels of the region (RayCaster::Footprint gives one that holds every voxel a set of rays
+// reads).
 PaddedVolume Pad(const object::Volume& volume, bool corners = true);
-// A region of a larger volume, whose voxel (0, 0, 0) is voxel `offset` of a volume of extent
-// `whole`. Rays may only read voxels of the region (RayCaster::Footprint gives one that holds
-// every voxel a set of rays reads).
-PaddedVolume PadRegion(const object::Volume& region, std::array<int64_t, 3> offset,
-                       const Extent3& whole, bool corners = true);
 
-// The bytes Pad or PadRegion allocates for voxels of this extent and type, corner words
+// The bytes Pad allocates for voxels of this extent and type, corner words
 // included: for memory checks before a volume is made.
 uint64_t PaddedBytes(const Extent3& extent, object::VoxelType type, bool corners = true);
 

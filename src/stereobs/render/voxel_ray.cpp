@@ -14,10 +14,10 @@ VoxelRay ToVoxelRay(const Ray& ray, const Extent3& e, double step) {
   if (!hit.hit) return r;
   r.n = SampleCount(hit.exit - hit.enter, step);
   const double t = hit.enter + 0.5 * step;
-  // World (x, y, z) to voxel coordinates: x + n/2 - 1/2.
-  r.u = static_cast<float>(ray.origin.x + ray.direction.x * t + nx / 2 - 0.5);
-  r.v = static_cast<float>(ray.origin.y + ray.direction.y * t + ny / 2 - 0.5);
-  r.w = static_cast<float>(ray.origin.z + ray.direction.z * t + nz / 2 - 0.5);
+  const std::array<double, 3> first = WorldToVoxel(ray.origin + ray.direction * t, e);
+  r.u = static_cast<float>(first[0]);
+  r.v = static_cast<float>(first[1]);
+  r.w = static_cast<float>(first[2]);
   r.du = static_cast<float>(ray.direction.x * step);
   r.dv = static_cast<float>(ray.direction.y * step);
   r.dw = static_cast<float>(ray.direction.z * step);

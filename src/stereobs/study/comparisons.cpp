@@ -5,6 +5,7 @@
 #include <cstdlib>
 
 #include "stereobs/core/error.h"
+#include "stereobs/observer/observer_config.h"
 #include "stereobs/study/results.h"
 
 namespace stereobs::study {
@@ -64,7 +65,7 @@ bool KeepsImagesPaired(const std::string& key) {
 
 StudyComparisons::StudyComparisons(const Config& c)
     : points_(c.SweepPoints()),
-      confidence_(c.GetFloat("observer.confidence")),
+      confidence_(observer::ReadObserverSettings(c).confidence),
       resamples_(static_cast<int>(c.GetInt("compare.resamples"))),
       seed_(static_cast<uint64_t>(c.GetInt("study.seed"))) {
   const std::string& text = c.GetString("compare.reference");

@@ -18,9 +18,11 @@
 #include "stereobs/core/config.h"
 #include "stereobs/core/progress.h"
 #include "stereobs/display/display_model.h"
+#include "stereobs/object/object_config.h"
 #include "stereobs/object/object_model.h"
 #include "stereobs/observer/observer_set.h"
 #include "stereobs/observer/roi.h"
+#include "stereobs/observer/training.h"
 #include "stereobs/render/render_config.h"
 #include "stereobs/stats/comparison.h"
 #include "stereobs/stats/moments.h"
@@ -28,19 +30,7 @@
 
 namespace stereobs::study {
 
-struct ObserverResult {
-  observer::ObserverSpec spec;
-  Eigen::Index dimension = 0;
-  std::array<int64_t, 2> train{}, test{};         // [absent, present]
-  stats::SnrEstimate snr;                         // of the trained template (Hotelling D^2)
-  stats::AucEstimate auc;                         // from the test statistics
-  double statistic_snr = 0;                       // SNR of the test statistics
-  stats::Difference held_out;                     // the same, with its interval
-  double auc_from_snr = 0;                        // Phi(statistic_snr / sqrt 2)
-  std::array<std::vector<double>, 2> statistics;  // test statistics [absent, present]
-  Eigen::MatrixXd covariance;                     // pooled covariance of the training inputs
-  Eigen::VectorXd template_w;                     // the trained template K^-1 ds, on its inputs
-};
+using observer::ObserverResult;
 
 // The paper's Fig. 3 and Fig. 4: the data before and after S_g, over the signal-absent
 // training images.
@@ -98,18 +88,23 @@ class StudyPipeline {
   void CheckMemory(int threads, uint64_t extra = 0) const;
 
   int64_t images_per_class() const { return images_per_class_; }
+  // The images Run processes: both classes' training and test images (the same images twice
+  // with observer.resubstitution).
+  int64_t ImagesPerRun() const { return 2 * (split_.train + split_.test); }
+  const observer::ImageSplit& split() const { return split_; }
+  const object::ObjectModel& model() const { return model_; }
+  const render::RenderSetup& render() const { return render_; }
   const observer::ObserverSet& observers() const { return observers_; }
   const display::DisplayModel& display() const { return display_; }
 
  private:
+  object::Randomness randomness_;
   object::ObjectModel model_;
   render::RenderSetup render_;
   display::DisplayModel display_;
   observer::ObserverSet observers_;
-  uint64_t seed_;
-  int64_t images_per_class_, train_per_class_;
-  bool resubstitution_;
-  double confidence_, internal_noise_;
+  int64_t images_per_class_;
+  observer::ImageSplit split_;
   std::array<observer::Roi, 2> roi_;
   render::PixelWindow window_;  // covers both ROIs, in both eyes (or the whole frame)
   observer::VoxelCube cube_;

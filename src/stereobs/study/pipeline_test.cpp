@@ -87,7 +87,8 @@ TEST(Pipeline, xray_snr_from_rendered_images_matches_the_render_operator) {
   const StudyPipeline pipeline(config);
   const StudyResult r = pipeline.Run();
   // A: render each unit impulse (over a zero background) into the observers' windows.
-  const object::ObjectModel model = object::CreateObjectModel(config);
+  const object::ObjectModel model =
+      object::CreateObjectModel(config, study::ReadRandomness(config));
   const render::RenderSetup setup = render::CreateRenderSetup(config, model.extent());
   const Extent3 e = model.extent();
   const Eigen::Index p = 2 * 9;

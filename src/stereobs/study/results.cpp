@@ -127,6 +127,34 @@ void CheckFinite(const StudyResult& result) {
     throw Error("the pixel covariance is not finite: the statistics degenerated");
 }
 
+nlohmann::json ObserverJson(const ObserverResult& r) {
+  return {{"name", r.spec.name},
+          {"view", observer::ViewName(r.spec.view)},
+          {"kind", r.spec.kind == observer::Kind::kCho ? "cho" : "hotelling"},
+          {"dimension", r.dimension},
+          {"train", {{"absent", r.train[0]}, {"present", r.train[1]}}},
+          {"test", {{"absent", r.test[0]}, {"present", r.test[1]}}},
+          {"snr",
+           {{"plug_in", r.snr.snr},
+            {"d2", r.snr.d2},
+            {"corrected", r.snr.snr_corrected},
+            {"snr2_corrected", r.snr.snr2_corrected},
+            {"ci", {r.snr.ci_low, r.snr.ci_high}},
+            {"confidence", r.snr.confidence}}},
+          {"auc",
+           {{"value", r.auc.auc},
+            {"variance", r.auc.variance},
+            {"ci", {r.auc.ci_low, r.auc.ci_high}},
+            {"confidence", r.auc.confidence}}},
+          {"statistic_snr", r.statistic_snr},
+          {"snr_held_out",
+           {{"value", r.held_out.estimate},
+            {"ci", {r.held_out.ci_low, r.held_out.ci_high}},
+            {"standard_error", r.held_out.standard_error},
+            {"confidence", r.held_out.confidence}}},
+          {"auc_from_snr", r.auc_from_snr}};
+}
+
 StudyResults::StudyResults(fs::path dir, const Config& config, int threads)
     : dir_(std::move(dir)),
       config_(config),
@@ -166,32 +194,8 @@ size_t StudyResults::AddPoint(size_t index, const SweepPoint& point, const Study
                  {static_cast<int64_t>(r.statistics[0].size())});
     io::WriteNpy((dir_ / present).string(), r.statistics[1],
                  {static_cast<int64_t>(r.statistics[1].size())});
-    observers.push_back({{"name", r.spec.name},
-                         {"view", observer::ViewName(r.spec.view)},
-                         {"kind", r.spec.kind == observer::Kind::kCho ? "cho" : "hotelling"},
-                         {"dimension", r.dimension},
-                         {"train", {{"absent", r.train[0]}, {"present", r.train[1]}}},
-                         {"test", {{"absent", r.test[0]}, {"present", r.test[1]}}},
-                         {"snr",
-                          {{"plug_in", r.snr.snr},
-                           {"d2", r.snr.d2},
-                           {"corrected", r.snr.snr_corrected},
-                           {"snr2_corrected", r.snr.snr2_corrected},
-                           {"ci", {r.snr.ci_low, r.snr.ci_high}},
-                           {"confidence", r.snr.confidence}}},
-                         {"auc",
-                          {{"value", r.auc.auc},
-                           {"variance", r.auc.variance},
-                           {"ci", {r.auc.ci_low, r.auc.ci_high}},
-                           {"confidence", r.auc.confidence}}},
-                         {"statistic_snr", r.statistic_snr},
-                         {"snr_held_out",
-                          {{"value", r.held_out.estimate},
-                           {"ci", {r.held_out.ci_low, r.held_out.ci_high}},
-                           {"standard_error", r.held_out.standard_error},
-                           {"confidence", r.held_out.confidence}}},
-                         {"auc_from_snr", r.auc_from_snr},
-                         {"statistics", {{"absent", absent}, {"present", present}}}});
+    observers.push_back(ObserverJson(r));
+    observers.back()["statistics"] = {{"absent", absent}, {"present", present}};
     // The template as images, where its inputs are pixels.
     if (r.spec.kind == observer::Kind::kHotelling && r.spec.view != observer::View::kVolume)
       observers.back()["template"] = as_images(r.template_w, name + "/template_" + file + ".npy");

@@ -35,6 +35,9 @@ std::string FormatPointTable(const SweepPoint& point, const StudyResult& result)
 // or infinite (statistics that degenerated), so that no result is written as null.
 void CheckFinite(const StudyResult& result);
 
+// An observer's entry of results.json, without its files (statistics, template).
+nlohmann::json ObserverJson(const ObserverResult& result);
+
 class StudyResults {
  public:
   StudyResults(std::filesystem::path dir, const Config& config, int threads);

@@ -36,6 +36,12 @@ const Schema& StudySchema() {
   return schema;
 }
 
+object::Randomness ReadRandomness(const Config& c) {
+  return {static_cast<uint64_t>(c.GetInt("study.seed")), c.GetString("study.rng") == "mt19937"
+                                                             ? object::RandomEngine::kMt19937
+                                                             : object::RandomEngine::kPhilox};
+}
+
 Config LoadConfig(const std::optional<std::string>& path, const std::vector<std::string>& sets) {
   Config config(StudySchema());
   if (path) config.MergeFile(*path);

@@ -1,0 +1,117 @@
+#include "stereobs/observer/training.h"
+
+#include <cmath>
+
+#include "stereobs/core/check.h"
+#include "stereobs/core/random.h"
+
+namespace stereobs::observer {
+
+TrainingMoments::TrainingMoments(const ObserverSet& set) : set_(&set) {
+  for (size_t o = 0; o < set.size(); ++o)
+    moments_.push_back(
+        {stats::ClassMoments(set.Dimension(o)), stats::ClassMoments(set.Dimension(o))});
+}
+
+void TrainingMoments::Add(object::Hypothesis h, const ObserverInputs& inputs) {
+  for (size_t o = 0; o < moments_.size(); ++o)
+    moments_[o][static_cast<size_t>(h)].Add(set_->Features(o, inputs));
+}
+
+void TrainingMoments::Merge(const TrainingMoments& other) {
+  STEREOBS_CHECK_EQ(moments_.size(), other.moments_.size());
+  for (size_t o = 0; o < moments_.size(); ++o)
+    for (size_t h = 0; h < 2; ++h) moments_[o][h].Merge(other.moments_[o][h]);
+}
+
+TrainingMoments AccumulateTraining(
+    const ObserverSet& set, int64_t train,
+    const std::function<ObserverInputs(const object::ImageKey&)>& inputs) {
+  TrainingMoments total(set);
+  for (int64_t begin = 0; begin < train; begin += kTrainingGroup) {
+    TrainingMoments group(set);
+    for (int64_t i = begin; i < std::min(train, begin + kTrainingGroup); ++i)
+      for (object::Hypothesis h : {object::Hypothesis::kAbsent, object::Hypothesis::kPresent})
+        group.Add(h, inputs({h, static_cast<uint32_t>(i)}));
+    total.Merge(group);
+  }
+  return total;
+}
+
+TrainedObservers::TrainedObservers(const ObserverSet& set, const TrainingMoments& moments)
+    : set_(&set), noise_sd_(set.size(), 0.0) {
+  constexpr auto kAbsent = object::Hypothesis::kAbsent, kPresent = object::Hypothesis::kPresent;
+  for (size_t o = 0; o < set.size(); ++o) {
+    const stats::ClassMoments &absent = moments.Of(o, kAbsent), &present = moments.Of(o, kPresent);
+    const bool cho = set.spec(o).kind == Kind::kCho;
+    const double internal = cho ? set.settings().internal_noise : 0.0;
+    templates_.push_back(TrainHotelling(absent, present, set.spec(o).name, internal));
+    covariances_.push_back(stats::PooledCovariance(absent, present));
+    train_.push_back({absent.count(), present.count()});
+    if (internal > 0) {
+      // The internal noise n ~ N(0, internal diag K) seen through the template.
+      const Eigen::VectorXd k = covariances_[o].diagonal();
+      noise_sd_[o] = std::sqrt(internal * templates_[o].w.cwiseAbs2().dot(k));
+    }
+  }
+}
+
+double TrainedObservers::Statistic(size_t o, const ObserverInputs& inputs,
+                                   const object::ImageKey& key) const {
+  double value = templates_[o].w.dot(set_->Features(o, inputs));
+  if (noise_sd_[o] > 0) {
+    const RandomStream noise{set_->seed(), Stream::kInternalNoise,
+                             static_cast<uint32_t>(key.hypothesis), key.index};
+    value += noise_sd_[o] * noise.NormalAt(o);
+  }
+  return value;
+}
+
+std::vector<double> TrainedObservers::Score(const ObserverInputs& inputs,
+                                            const object::ImageKey& key) const {
+  std::vector<double> values(set_->size());
+  for (size_t o = 0; o < values.size(); ++o) values[o] = Statistic(o, inputs, key);
+  return values;
+}
+
+ObserverResult ResultOf(const ObserverSpec& spec, const HotellingTemplate& trained,
+                        Eigen::MatrixXd covariance, std::array<int64_t, 2> train,
+                        std::array<std::vector<double>, 2> statistics, double confidence) {
+  ObserverResult r;
+  r.spec = spec;
+  r.dimension = trained.w.size();
+  r.train = train;
+  r.test = {static_cast<int64_t>(statistics[0].size()), static_cast<int64_t>(statistics[1].size())};
+  r.snr = stats::EstimateHotellingSnr(trained.d2, r.train[0], r.train[1], r.dimension, confidence);
+  r.auc = stats::EstimateAuc(statistics[1], statistics[0], confidence);
+  r.statistic_snr = stats::StatisticSnr(statistics[1], statistics[0]);
+  r.auc_from_snr = stats::AucFromSnr(r.statistic_snr);
+  r.held_out = stats::HeldOutSnr({&statistics[1], &statistics[0]}, confidence);
+  r.statistics = std::move(statistics);
+  r.covariance = std::move(covariance);
+  r.template_w = trained.w;
+  return r;
+}
+
+stats::ClassMoments GroupedMoments(const Eigen::MatrixXd& inputs) {
+  const int64_t n = inputs.rows();
+  stats::ClassMoments total(inputs.cols());
+  for (int64_t begin = 0; begin < n; begin += kTrainingGroup) {
+    stats::ClassMoments group(inputs.cols());
+    for (int64_t i = begin; i < std::min(n, begin + kTrainingGroup); ++i)
+      group.Add(Eigen::VectorXd(inputs.row(i).transpose()));
+    total.Merge(group);
+  }
+  return total;
+}
+
+std::vector<ObserverResult> TrainedObservers::Results(Statistics statistics) const {
+  STEREOBS_CHECK_EQ(statistics.size(), set_->size());
+  std::vector<ObserverResult> results;
+  for (size_t o = 0; o < set_->size(); ++o)
+    results.push_back(ResultOf(set_->spec(o), templates_[o], covariances_[o], train_[o],
+                               std::move(statistics[o]), set_->settings().confidence));
+  return results;
+}
+
+}  // namespace stereobs::observer

@@ -1,0 +1,108 @@
+// Training and testing the observers of a set. The images of each class are split into a
+// training and a test part (ObserverSet::Split); the training images' inputs accumulate
+// mergeable moments (TrainingMoments) in groups of kTrainingGroup consecutive images merged in
+// index order, so the moments are the same bits whether the groups ran on one thread or many;
+// the templates are then fixed (TrainedObservers), each test image gives one statistic per
+// observer, and Results turns the statistics into SNR and AUC with their intervals.
+//
+//   TrainingMoments moments = AccumulateTraining(set, inputs_of);   // or group by group
+//   TrainedObservers trained(set, moments);
+//   double t = trained.Statistic(o, inputs, key);                  // per test image
+//   std::vector<ObserverResult> results = trained.Results(std::move(statistics));
+#pragma once
+
+#include <Eigen/Dense>
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "stereobs/object/image_key.h"
+#include "stereobs/observer/hotelling.h"
+#include "stereobs/observer/observer_set.h"
+#include "stereobs/stats/comparison.h"
+#include "stereobs/stats/moments.h"
+#include "stereobs/stats/snr.h"
+
+namespace stereobs::observer {
+
+// Training images are accumulated in groups of this many consecutive indices per class, each
+// group on its own and then merged in index order.
+inline constexpr int64_t kTrainingGroup = 16;
+
+// The moments of every observer's features over the training images, per class.
+class TrainingMoments {
+ public:
+  explicit TrainingMoments(const ObserverSet& set);
+
+  void Add(object::Hypothesis h, const ObserverInputs& inputs);
+  void Merge(const TrainingMoments& other);
+  const stats::ClassMoments& Of(size_t observer, object::Hypothesis h) const {
+    return moments_[observer][static_cast<size_t>(h)];
+  }
+
+ private:
+  const ObserverSet* set_;
+  std::vector<std::array<stats::ClassMoments, 2>> moments_;
+};
+
+// The moments of training images 0 .. train - 1 of both classes, `inputs(key)` giving each
+// image's inputs, grouped and merged as the study does (one thread).
+TrainingMoments AccumulateTraining(
+    const ObserverSet& set, int64_t train,
+    const std::function<ObserverInputs(const object::ImageKey&)>& inputs);
+
+// What the study reports for one observer.
+struct ObserverResult {
+  ObserverSpec spec;
+  Eigen::Index dimension = 0;
+  std::array<int64_t, 2> train{}, test{};         // [absent, present]
+  stats::SnrEstimate snr;                         // of the trained template (Hotelling D^2)
+  stats::AucEstimate auc;                         // from the test statistics
+  double statistic_snr = 0;                       // SNR of the test statistics
+  stats::Difference held_out;                     // the same, with its interval
+  double auc_from_snr = 0;                        // Phi(statistic_snr / sqrt 2)
+  std::array<std::vector<double>, 2> statistics;  // test statistics [absent, present]
+  Eigen::MatrixXd covariance;                     // pooled covariance of the training inputs
+  Eigen::VectorXd template_w;                     // the trained template K^-1 ds, on its inputs
+};
+
+// One observer's result: its trained template, the pooled covariance and counts of its
+// training inputs, and its test statistics [absent, present].
+ObserverResult ResultOf(const ObserverSpec& spec, const HotellingTemplate& trained,
+                        Eigen::MatrixXd covariance, std::array<int64_t, 2> train,
+                        std::array<std::vector<double>, 2> statistics, double confidence);
+
+// The moments of the rows of `inputs` (one image per row, in index order), grouped and merged
+// as the study groups its training images.
+stats::ClassMoments GroupedMoments(const Eigen::MatrixXd& inputs);
+
+// Test statistics [observer][class][image].
+using Statistics = std::vector<std::array<std::vector<double>, 2>>;
+
+// The templates of a set's observers, trained on `moments`: Errors name the observer whose
+// covariance is singular or whose inputs are not finite.
+class TrainedObservers {
+ public:
+  TrainedObservers(const ObserverSet& set, const TrainingMoments& moments);
+
+  // Observer o's test statistic w^T x for the image `key` with these inputs, plus the CHO's
+  // internal noise (a normal draw from the image's own stream, so any image can be scored
+  // alone).
+  double Statistic(size_t o, const ObserverInputs& inputs, const object::ImageKey& key) const;
+  // Every observer's statistic of one image.
+  std::vector<double> Score(const ObserverInputs& inputs, const object::ImageKey& key) const;
+  // Each observer's result from its test statistics.
+  std::vector<ObserverResult> Results(Statistics statistics) const;
+
+  const HotellingTemplate& Template(size_t o) const { return templates_[o]; }
+
+ private:
+  const ObserverSet* set_;
+  std::vector<HotellingTemplate> templates_;
+  std::vector<Eigen::MatrixXd> covariances_;  // pooled, of the training inputs
+  std::vector<std::array<int64_t, 2>> train_;
+  std::vector<double> noise_sd_;  // the internal noise seen through each template
+};
+
+}  // namespace stereobs::observer
