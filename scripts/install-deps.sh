@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Installs the Debian packages stereobs needs, only those that are missing. The report uses
-# Debian's /usr/bin/python3 with its numpy and matplotlib.
+# Installs the Debian packages stereobs needs, only those that are missing. The report and the
+# Python module use Debian's /usr/bin/python3 with its numpy, matplotlib, pybind11 and pytest.
 # Runs as root directly, otherwise through sudo. Extra packages may be named as arguments
 # (./dev vtk-bench adds VTK and a virtual X server).
 set -euo pipefail
@@ -11,6 +11,7 @@ packages=(
   zlib1g-dev libpng-dev libniftiio-dev libnifti2-dev
   libgtest-dev libbenchmark-dev
   python3 python3-numpy python3-matplotlib
+  python3-dev python3-pybind11 pybind11-dev python3-pytest
   "$@"
 )
 

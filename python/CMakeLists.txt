@@ -1,0 +1,22 @@
+# The Python module `stereobs`: a package in build/python/stereobs, the compiled part
+# (_stereobs) beside its Python part. Use it with PYTHONPATH=build/python /usr/bin/python3.
+set(STEREOBS_PY_DIR ${CMAKE_BINARY_DIR}/python/stereobs)
+pybind11_add_module(_stereobs module.cpp)
+target_link_libraries(_stereobs PRIVATE stereobs stereobs_warnings)
+set_target_properties(_stereobs PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${STEREOBS_PY_DIR})
+
+add_custom_command(
+  OUTPUT ${STEREOBS_PY_DIR}/__init__.py
+  COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_SOURCE_DIR}/stereobs/__init__.py
+          ${STEREOBS_PY_DIR}/__init__.py
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/stereobs/__init__.py)
+add_custom_target(stereobs_python ALL DEPENDS ${STEREOBS_PY_DIR}/__init__.py _stereobs)
+
+if(STEREOBS_BUILD_TESTS)
+  add_test(NAME python.pytest
+           COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider
+                   ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+  set_tests_properties(python.pytest PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;STEREOBS_CLI=$<TARGET_FILE:stereobs_cli>;STEREOBS_SOURCE_DIR=${PROJECT_SOURCE_DIR}"
+    TIMEOUT 900)
+endif()

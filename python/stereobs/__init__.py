@@ -1,0 +1,227 @@
+"""stereobs from Python: every stage of the pipeline on numpy arrays, and the study in one call.
+
+    import stereobs
+    config = stereobs.Config(overrides={"volume.size": 64, "study.images_per_class": 500})
+    g = stereobs.volume(config, "present", 0)          # (z, y, x) uint8
+    left, right, meta = stereobs.render(config, cls="present", index=0)
+    shown_left, shown_right = stereobs.display(config, left, right)
+    results = stereobs.run(config)                     # the dict results.json holds
+
+Errors in a configuration or an argument raise stereobs.Error, a ValueError, with the message
+the command line prints (it names the key). See docs/python.md.
+"""
+
+import json
+import math
+import os
+import shutil
+import tempfile
+
+import numpy as np
+
+from . import _stereobs
+
+__all__ = ["Config", "Error", "volume", "render", "display", "inputs", "hotelling", "cho",
+           "run", "__version__"]
+
+Error = _stereobs.Error
+Error.__module__ = "stereobs"
+__version__ = _stereobs.version
+
+
+def _toml_value(value, key):
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        if not math.isfinite(value):
+            raise Error(f"{key} must be a finite number, got {value}")
+        return repr(float(value))
+    if isinstance(value, str):
+        return json.dumps(value)  # a TOML basic string: JSON's escapes are TOML's
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(_toml_value(v, key) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{" + ", ".join(f"{_toml_key(k)} = {_toml_value(v, key)}"
+                               for k, v in value.items()) + "}"
+    raise Error(f"{key}: a value of type {type(value).__name__} has no TOML form")
+
+
+def _toml_key(part):
+    part = str(part)
+    bare = part and all(c.isalnum() or c in "_-" for c in part)
+    return part if bare else json.dumps(part)
+
+
+def _dict_to_toml(d, prefix=()):
+    """A nested dict as TOML lines of dotted keys; [sweep] keys may be dotted strings."""
+    lines = []
+    for k, v in d.items():
+        path = prefix + (str(k),)
+        if isinstance(v, dict) and not (prefix and prefix[0] == "sweep"):
+            lines += _dict_to_toml(v, path)
+        else:
+            lines.append(".".join(_toml_key(p) for p in path) + " = " +
+                         _toml_value(v, ".".join(path)))
+    return lines
+
+
+class Config:
+    """A study's configuration, exactly as the command line reads it.
+
+    Config()                              the built-in defaults (the paper's study)
+    Config("study.toml")                  a TOML file
+    Config(toml="volume.size = 64")       a TOML string
+    Config({"volume": {"size": 64}})      a dict, nested by table (or with dotted keys)
+    overrides: a dict {"volume.size": 64} or a list ["volume.size=64"], applied last, as
+    --set is. Sweeps: {"sweep": {"display.crosstalk": [0, 0.1]}}.
+    """
+
+    def __init__(self, source=None, *, toml=None, overrides=None):
+        self._c = _stereobs.Config()
+        if isinstance(source, Config):
+            self._c.merge_string(source.to_toml(), "<Config>")
+            for key, values in source._c.sweeps():
+                self._c.set(f"sweep.{key}={_toml_value(values, key)}")
+        elif isinstance(source, dict):
+            self._c.merge_string("\n".join(_dict_to_toml(source)) + "\n", "<dict>")
+        elif isinstance(source, (str, os.PathLike)):
+            self._c.merge_file(os.fspath(source))
+        elif source is not None:
+            raise Error("Config() takes a file name, a dict or another Config")
+        if toml is not None:
+            self._c.merge_string(toml, "<toml>")
+        if isinstance(overrides, dict):
+            overrides = [f"{k}={_toml_value(v, k)}" for k, v in overrides.items()]
+        for assignment in overrides or []:
+            self._c.set(assignment)
+
+    def with_overrides(self, overrides):
+        """A copy with more overrides (a dict or a list of "key=value")."""
+        return Config(self, overrides=overrides)
+
+    def check(self):
+        """Every stage's cross-field checks for every sweep point, as `stereobs config` does."""
+        self._c.check()
+        return self
+
+    def to_toml(self):
+        """Every key, as `stereobs config` prints it; reads back to the same configuration."""
+        return self._c.to_toml()
+
+    def to_dict(self):
+        """Every key's value, nested by table; "sweep" lists the sweeps (key -> values)."""
+        d = json.loads(self._c.to_json())
+        sweeps = self._c.sweeps()
+        if sweeps:
+            d["sweep"] = {key: list(values) for key, values in sweeps}
+        return d
+
+    def __getitem__(self, key):
+        node = self.to_dict()
+        for part in key.split("."):
+            if not isinstance(node, dict) or part not in node:
+                raise KeyError(key)
+            node = node[part]
+        return node
+
+    def __repr__(self):
+        return f"stereobs.Config({len(self.to_toml().splitlines())} lines of TOML)"
+
+
+def _config(config):
+    if config is None:
+        return Config()
+    if isinstance(config, Config):
+        return config
+    return Config(config)
+
+
+def volume(config=None, cls="present", index=0):
+    """The volume g of image `index` of class `cls` ("present" or "absent"): a (z, y, x) array,
+    uint8 or float32 as volume.voxel_type says, voxel (i, j, k) at [k, j, i]."""
+    return _stereobs.volume(_config(config)._c, cls, int(index))
+
+
+def render(config=None, volume=None, cls="present", index=0):
+    """The stereo pair of a volume: (left, right, meta). `volume`: a (z, y, x) uint8 or float32
+    array of your own (float64 is converted to float32), or None for the configuration's image
+    `index` of class `cls`. left and right are float32 (height, width) arrays, the renderer's
+    values before the display; meta describes the camera, eyes, signal and ray caster."""
+    return _stereobs.render(_config(config)._c, volume, cls, int(index))
+
+
+def display(config=None, left=None, right=None, cls="present", index=0):
+    """The pair as the display shows it to each eye (crosstalk, gray levels, luminance,
+    technology, display noise). `cls` and `index` pick the display noise's stream. Returns
+    (left, right); their units are gray level fractions, or cd/m^2 with a luminance model."""
+    if left is None or right is None:
+        raise Error("display() needs the left and right images")
+    shown_left, shown_right, _ = _stereobs.display(_config(config)._c, np.asarray(left),
+                                                   np.asarray(right), cls, int(index))
+    return shown_left, shown_right
+
+
+def inputs(config=None, cls="present", index=0):
+    """What the study's observers read from an image: {"left": (roi, roi), "right": (roi,
+    roi)} pixels of each eye's region of interest after the display, and "volume" (cube^3
+    voxels) when an observer reads the volume. `index` may be a sequence (or range) of
+    indices: the arrays are then stacked, one image per row, (n, roi, roi)."""
+    many = not isinstance(index, (int, np.integer))
+    indices = [int(i) for i in index] if many else [int(index)]
+    stacked = _stereobs.inputs(_config(config)._c, cls, indices)
+    return stacked if many else {k: v[0] for k, v in stacked.items()}
+
+
+def hotelling(train_absent, train_present, test_absent, test_present, confidence=0.95):
+    """The Hotelling observer trained on the train arrays and tested on the test arrays (one
+    image per row; any trailing shape is flattened). Returns the fields of an observer in
+    results.json (snr, auc, snr_held_out, ...) with "template" and "statistics" as arrays.
+    Training images are grouped as the study groups them, so the study's own inputs give the
+    study's numbers exactly."""
+    return _stereobs.hotelling(np.asarray(train_absent), np.asarray(train_present),
+                               np.asarray(test_absent), np.asarray(test_present),
+                               float(confidence))
+
+
+def cho(train_absent, train_present, test_absent, test_present, confidence=0.95,
+        internal_noise=0.0, seed=1, first_test_index=None, config=None, **channels):
+    """The channelized Hotelling observer on square regions: arrays of (images, size, size) for
+    one eye, or (images, 2, size, size) for the stereo pair (left, then right). Channel options
+    are the observer.* keys without the prefix (channels="gabor", channel_count=5,
+    lg_width=8.0, ...), over `config`'s. Internal noise draws from the study's stream of
+    (seed, class, first_test_index + row), first_test_index defaulting to the training images'
+    count, as the study's default split has it."""
+    base = _config(config)
+    if channels:
+        base = base.with_overrides({"observer." + k: v for k, v in channels.items()})
+    ta = np.asarray(train_absent)
+    stereo = ta.ndim == 4
+    if ta.ndim not in (3, 4) or (stereo and ta.shape[1] != 2):
+        raise Error("cho() needs (images, size, size) or (images, 2, size, size) arrays")
+    first = len(ta) if first_test_index is None else int(first_test_index)
+    return _stereobs.cho(base._c, ta, np.asarray(train_present), np.asarray(test_absent),
+                         np.asarray(test_present), stereo, float(confidence),
+                         float(internal_noise), int(seed), first)
+
+
+def run(config=None, out=None, progress=None, force=False, threads=0):
+    """Runs the study (every sweep point) and returns the dict results.json holds. With `out`,
+    the results directory stays there (as `stereobs run --out`; `force` replaces a study
+    already there); without, it is made in a temporary directory and removed. `progress`:
+    called as progress(done, total) in images a few times a second. Ctrl-C stops the run after
+    the image in progress, saves what is finished (marked incomplete), and raises
+    KeyboardInterrupt. `threads`: 0 for all cores; the results are the same for any number."""
+    c = _config(config)
+    temporary = None
+    if out is None:
+        temporary = tempfile.mkdtemp(prefix="stereobs-")
+        out = os.path.join(temporary, "study")
+    try:
+        path = _stereobs.run(c._c, os.fspath(out), bool(force), int(threads), progress)
+        with open(path, encoding="utf-8") as f:
+            return json.load(f)
+    finally:
+        if temporary is not None:
+            shutil.rmtree(temporary, ignore_errors=True)

@@ -1,0 +1,225 @@
+"""The Python module against the command line and the study: the same bytes, the same numbers."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+
+import numpy as np
+import pytest
+
+import stereobs
+
+CLI = os.environ.get("STEREOBS_CLI", "build/apps/stereobs")
+
+# A study small enough for a test: 64^3 volumes, 6 x 6 regions of interest.
+SMALL = {
+    "volume.size": 64,
+    "observer.roi_size": 6,
+    "observer.volume_roi_size": 3,
+    "observer.lg_width": 3.0,
+    "observer.channel_count": 3,
+    "study.images_per_class": 200,
+    "compare.resamples": 200,
+}
+
+
+def cli(*args):
+    """Runs the command line (an argument vector, no shell); returns its stdout."""
+    done = subprocess.run([CLI, *args], capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
+def sets(overrides):
+    out = []
+    for k, v in overrides.items():
+        out += ["--set", f"{k}={v}"]
+    return out
+
+
+def test_render_equals_the_command_lines_files_byte_for_byte(tmp_path):
+    overrides = {"volume.size": 64, "camera.width": 96, "camera.height": 80,
+                 "display.crosstalk": 0.1, "display.bits": 8}
+    cli("render", "--out", str(tmp_path / "r"), "--class", "absent", "--index", "3",
+        *sets(overrides))
+    config = stereobs.Config(overrides=overrides)
+    left, right, meta = stereobs.render(config, cls="absent", index=3)
+    for name, image in (("left", left), ("right", right)):
+        saved = np.load(tmp_path / "r" / f"{name}.npy")
+        assert saved.dtype == image.dtype and saved.shape == image.shape
+        assert saved.tobytes() == image.tobytes()
+    shown_left, shown_right = stereobs.display(config, left, right, cls="absent", index=3)
+    assert np.load(tmp_path / "r" / "displayed_left.npy").tobytes() == shown_left.tobytes()
+    assert np.load(tmp_path / "r" / "displayed_right.npy").tobytes() == shown_right.tobytes()
+    with open(tmp_path / "r" / "meta.json", encoding="utf-8") as f:
+        cli_meta = json.load(f)
+    assert meta["camera"] == cli_meta["camera"]
+    assert meta["signal"] == cli_meta["signal"]
+    assert meta["counters"] == cli_meta["counters"]
+
+
+def test_arrays_come_out_without_copies():
+    config = stereobs.Config(overrides={"volume.size": 32, "camera.width": 64,
+                                        "camera.height": 64})
+    g = stereobs.volume(config, "present", 0)
+    left, _, _ = stereobs.render(config)
+    assert g.shape == (32, 32, 32) and g.dtype == np.uint8
+    # The library's own buffers, owned through a capsule rather than copied into numpy.
+    assert not g.flags["OWNDATA"] and not left.flags["OWNDATA"]
+    assert g.base is not None and left.base is not None
+
+
+def test_a_users_numpy_volume_renders_like_the_same_volume_as_a_file(tmp_path):
+    rng = np.random.default_rng(5)
+    g = rng.integers(0, 256, size=(48, 40, 32), dtype=np.uint8)  # (z, y, x)
+    path = tmp_path / "mine.npy"
+    np.save(path, g)
+    base = {"camera.width": 80, "camera.height": 64}
+    from_array, right_a, meta = stereobs.render(stereobs.Config(overrides=base), volume=g)
+    from_file = stereobs.Config(overrides={**base, "background.type": "file",
+                                           "background.file.path": str(path),
+                                           "signal.type": "none"})
+    left_f, right_f, _ = stereobs.render(from_file)
+    assert from_array.tobytes() == left_f.tobytes()
+    assert right_a.tobytes() == right_f.tobytes()
+    assert meta["volume"]["shape"] == [48, 40, 32]
+    # The file's voxels are the array's, (z, y, x) in both.
+    assert stereobs.volume(from_file, "absent", 0).tobytes() == g.tobytes()
+
+
+def test_hotelling_and_cho_on_the_studys_inputs_equal_the_studys_results():
+    config = stereobs.Config(overrides={
+        **SMALL, "observer.list": ["hotelling:stereo", "hotelling:left", "cho:stereo"]})
+    results = stereobs.run(config)
+    assert results["complete"]
+    observers = {o["name"]: o for o in results["points"][0]["observers"]}
+    n = SMALL["study.images_per_class"]
+    train, test = range(0, n // 2), range(n // 2, n)
+    pieces = {(cls, part): stereobs.inputs(config, cls, idx)
+              for cls in ("absent", "present") for part, idx in (("train", train), ("test", test))}
+
+    def stereo(cls, part):
+        x = pieces[(cls, part)]
+        return np.concatenate([x["left"].reshape(len(x["left"]), -1),
+                               x["right"].reshape(len(x["right"]), -1)], axis=1)
+
+    def check(mine, theirs):
+        for field in ("snr", "auc", "snr_held_out", "train", "test", "dimension"):
+            assert mine[field] == theirs[field], field
+        assert mine["statistic_snr"] == theirs["statistic_snr"]
+
+    h = stereobs.hotelling(stereo("absent", "train"), stereo("present", "train"),
+                           stereo("absent", "test"), stereo("present", "test"))
+    check(h, observers["hotelling:stereo"])
+    left = stereobs.hotelling(*(pieces[(c, p)]["left"] for c, p in
+                                (("absent", "train"), ("present", "train"),
+                                 ("absent", "test"), ("present", "test"))))
+    check(left, observers["hotelling:left"])
+
+    def pair(cls, part):
+        x = pieces[(cls, part)]
+        return np.stack([x["left"], x["right"]], axis=1)
+
+    c = stereobs.cho(pair("absent", "train"), pair("present", "train"),
+                     pair("absent", "test"), pair("present", "test"), config=config)
+    check(c, observers["cho:stereo"])
+    assert h["template"].shape == (72,)
+    assert len(h["statistics"]["absent"]) == n - n // 2
+
+
+def test_run_writes_the_results_directory_and_reports_progress(tmp_path):
+    seen = []
+    out = tmp_path / "study"
+    results = stereobs.run(stereobs.Config(overrides=SMALL), out=out,
+                           progress=lambda done, total: seen.append((done, total)))
+    with open(out / "results.json", encoding="utf-8") as f:
+        assert json.load(f) == results
+    assert results["complete"] and results["finished_points"] == [0]
+    assert seen and seen[-1][0] == seen[-1][1] == 2 * SMALL["study.images_per_class"]
+    # The command line on the same configuration: the same numbers.
+    cli("run", "--out", str(tmp_path / "cli"), *sets(SMALL))
+    with open(tmp_path / "cli" / "results.json", encoding="utf-8") as f:
+        theirs = json.load(f)
+    assert theirs["points"][0]["observers"] == results["points"][0]["observers"]
+
+
+def test_ctrl_c_stops_a_run_cleanly_and_keeps_what_is_finished(tmp_path):
+    out = tmp_path / "study"
+    config = stereobs.Config(overrides={**SMALL, "sweep.display.crosstalk": [0, 0.1, 0.2, 0.3],
+                                        "study.images_per_class": 3000})
+    timer = threading.Timer(1.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            stereobs.run(config, out=out)
+    finally:
+        timer.cancel()
+    with open(out / "results.json", encoding="utf-8") as f:
+        saved = json.load(f)
+    assert saved["complete"] is False
+    assert saved["stopped"] == "KeyboardInterrupt"
+    assert saved["points_total"] == 4 and len(saved["finished_points"]) < 4
+
+
+def test_bad_keys_raise_value_errors_naming_the_key():
+    cases = [
+        (lambda: stereobs.Config(overrides={"volume.sise": 64}), "volume.sise"),
+        (lambda: stereobs.Config({"display": {"crosstalk": 2.0}}), "display.crosstalk"),
+        (lambda: stereobs.Config(toml="[camera]\nwidth = -1\n"), "camera.width"),
+        (lambda: stereobs.render(stereobs.Config(overrides={"camera.focal_distance": 10})),
+         "camera.focal_distance"),
+        (lambda: stereobs.Config(overrides={"signal.depth": float("nan")}), "signal.depth"),
+        (lambda: stereobs.Config(overrides={"display.bits": 9}).check(), "display.bits"),
+        (lambda: stereobs.run(stereobs.Config(overrides={"study.images_per_class": 10})),
+         "study.images_per_class"),
+    ]
+    for make, key in cases:
+        with pytest.raises(ValueError) as error:
+            make()
+        assert key in str(error.value)
+        assert isinstance(error.value, stereobs.Error)
+    with pytest.raises(ValueError, match="present.*absent"):
+        stereobs.volume(None, "maybe", 0)
+
+
+def test_config_round_trips_through_toml_and_dict():
+    config = stereobs.Config({"volume": {"size": 48}, "display.crosstalk": 0.05,
+                              "sweep": {"camera.stereo_angle": [1.0, 2.0]}},
+                             overrides=["observer.roi_size=8"])
+    d = config.to_dict()
+    assert d["volume"]["size"] == 48 and d["observer"]["roi_size"] == 8
+    assert d["sweep"] == {"camera.stereo_angle": [1.0, 2.0]}
+    assert config["display.crosstalk"] == 0.05
+    again = stereobs.Config(toml=config.to_toml())
+    assert again.to_dict()["display"] == d["display"]
+    assert stereobs.Config(d).to_dict() == d
+
+
+def test_the_worked_example_reproduces_the_studys_table_and_plots(tmp_path):
+    source = os.environ.get("STEREOBS_SOURCE_DIR", ".")
+    script = os.path.join(source, "examples", "python", "default_study.py")
+    done = subprocess.run([sys.executable, script, "--quick", "--out", str(tmp_path)],
+                          capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    with open(tmp_path / "default_table.txt", encoding="utf-8") as f:
+        rows = f.read().splitlines()[1:]
+    quick = stereobs.Config(overrides={"volume.size": 64, "observer.roi_size": 8,
+                                       "observer.volume_roi_size": 4,
+                                       "study.images_per_class": 400, "compare.resamples": 200})
+    cli_out = tmp_path / "cli"
+    cli("run", "--out", str(cli_out), "--set", "volume.size=64", "--set", "observer.roi_size=8",
+        "--set", "observer.volume_roi_size=4", "--set", "study.images_per_class=400",
+        "--set", "compare.resamples=200")
+    with open(cli_out / "results.json", encoding="utf-8") as f:
+        observers = json.load(f)["points"][0]["observers"]
+    assert [r.split()[0] for r in rows] == [o["name"] for o in observers]
+    for row, o in zip(rows, observers):
+        assert float(row.split()[1]) == round(o["snr"]["corrected"], 3)
+    assert quick.to_dict()["volume"]["size"] == 64
+    png = tmp_path / "snr_against_crosstalk.png"
+    with open(png, "rb") as f:
+        assert f.read(8) == b"\x89PNG\r\n\x1a\n"
+    assert "4 crosstalk values" in done.stdout
