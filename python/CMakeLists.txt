@@ -3,6 +3,8 @@
 set(STEREOBS_PY_DIR ${CMAKE_BINARY_DIR}/python/stereobs)
 pybind11_add_module(_stereobs module.cpp)
 target_link_libraries(_stereobs PRIVATE stereobs stereobs_warnings)
+# Where scripts/report.py is, for report().
+target_compile_definitions(_stereobs PRIVATE STEREOBS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(_stereobs PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${STEREOBS_PY_DIR})
 
 add_custom_command(

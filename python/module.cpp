@@ -250,6 +250,7 @@ PYBIND11_MODULE(_stereobs, m) {
   m.doc() = "stereobs: computational observers for stereoscopic displays (compiled part)";
   py::register_exception<Error>(m, "Error", PyExc_ValueError);
   m.attr("version") = STEREOBS_VERSION;
+  m.attr("source_dir") = STEREOBS_SOURCE_DIR;
 
   py::class_<Config>(m, "Config")
       .def(py::init([] { return Config(study::StudySchema()); }))

@@ -15,6 +15,7 @@ import json
 import math
 import os
 import shutil
+import subprocess
 import tempfile
 
 import numpy as np
@@ -22,7 +23,7 @@ import numpy as np
 from . import _stereobs
 
 __all__ = ["Config", "Error", "volume", "render", "display", "inputs", "hotelling", "cho",
-           "run", "__version__"]
+           "run", "report", "__version__"]
 
 Error = _stereobs.Error
 Error.__module__ = "stereobs"
@@ -206,13 +207,31 @@ def cho(train_absent, train_present, test_absent, test_present, confidence=0.95,
                          float(internal_noise), int(seed), first)
 
 
-def run(config=None, out=None, progress=None, force=False, threads=0):
+def report(out):
+    """Builds out/report.html and its figures from a finished study's files, as
+    `stereobs report` does (Debian's /usr/bin/python3 with matplotlib)."""
+    script = os.path.join(_stereobs.source_dir, "scripts", "report.py")
+    with open(os.path.join(os.fspath(out), "results.json"), encoding="utf-8") as f:
+        if not json.load(f).get("complete"):
+            raise Error(f"the study in '{os.fspath(out)}' is incomplete; the report needs a "
+                        "complete study")
+    done = subprocess.run(["/usr/bin/python3", script, os.fspath(out)], capture_output=True,
+                          text=True, check=False)
+    if done.returncode != 0:
+        raise Error(f"building the report of '{os.fspath(out)}' failed: {done.stderr.strip()}")
+    return os.path.join(os.fspath(out), "report.html")
+
+
+def run(config=None, out=None, progress=None, force=False, threads=0, report_html=False):
     """Runs the study (every sweep point) and returns the dict results.json holds. With `out`,
     the results directory stays there (as `stereobs run --out`; `force` replaces a study
     already there); without, it is made in a temporary directory and removed. `progress`:
     called as progress(done, total) in images a few times a second. Ctrl-C stops the run after
     the image in progress, saves what is finished (marked incomplete), and raises
-    KeyboardInterrupt. `threads`: 0 for all cores; the results are the same for any number."""
+    KeyboardInterrupt. `threads`: 0 for all cores; the results are the same for any number.
+    `report_html`: with `out`, also build out/report.html (report())."""
+    if report_html and out is None:
+        raise Error("report_html needs out, the directory the report is written to")
     c = _config(config)
     temporary = None
     if out is None:
@@ -221,7 +240,10 @@ def run(config=None, out=None, progress=None, force=False, threads=0):
     try:
         path = _stereobs.run(c._c, os.fspath(out), bool(force), int(threads), progress)
         with open(path, encoding="utf-8") as f:
-            return json.load(f)
+            results = json.load(f)
+        if report_html:
+            report(out)
+        return results
     finally:
         if temporary is not None:
             shutil.rmtree(temporary, ignore_errors=True)

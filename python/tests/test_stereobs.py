@@ -133,8 +133,9 @@ def test_hotelling_and_cho_on_the_studys_inputs_equal_the_studys_results():
 def test_run_writes_the_results_directory_and_reports_progress(tmp_path):
     seen = []
     out = tmp_path / "study"
-    results = stereobs.run(stereobs.Config(overrides=SMALL), out=out,
+    results = stereobs.run(stereobs.Config(overrides=SMALL), out=out, report_html=True,
                            progress=lambda done, total: seen.append((done, total)))
+    assert (out / "report.html").is_file()
     with open(out / "results.json", encoding="utf-8") as f:
         assert json.load(f) == results
     assert results["complete"] and results["finished_points"] == [0]

@@ -121,3 +121,33 @@ TEST(ObserverSet, names_parse_and_dimensions_follow_the_view) {
 
 }  // namespace
 }  // namespace stereobs::observer
+
+namespace stereobs::observer {
+namespace {
+
+TEST(Roi, eye_regions_sit_on_the_projection_and_one_window_holds_both) {
+  render::RigParams p;
+  p.width = 128;
+  p.height = 96;
+  p.eye_separation = 40;
+  const render::StereoRig rig(p);
+  const Vec3 world{3.0, -2.0, -20.0};  // in front of the plane of zero parallax
+  const EyeRegions r = PlaceEyeRegions(8, rig, world);
+  for (int eye = 0; eye < 2; ++eye) {
+    const auto at =
+        rig.OffAxisEye(eye == 0 ? render::Eye::kLeft : render::Eye::kRight).Project(world);
+    EXPECT_EQ(r.signal_x[eye], at[0]);
+    EXPECT_EQ(r.roi[eye], RoiAround(at[0], at[1], 8, 128, 96, "eye"));
+    // Inside the window, with a row to spare above and below.
+    EXPECT_GE(r.roi[eye].x0, r.window.x0);
+    EXPECT_LE(r.roi[eye].x0 + 8, r.window.x0 + r.window.width);
+    EXPECT_GE(r.roi[eye].y0 - 1, r.window.y0);
+    EXPECT_LE(r.roi[eye].y0 + 9, r.window.y0 + r.window.height);
+  }
+  EXPECT_NE(r.signal_x[0], r.signal_x[1]);  // disparity
+  const std::string m = ErrorOf([&] { PlaceEyeRegions(120, rig, world); });
+  EXPECT_NE(m.find("does not fit"), std::string::npos) << m;
+}
+
+}  // namespace
+}  // namespace stereobs::observer

@@ -1,5 +1,6 @@
 #include "stereobs/observer/roi.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -20,6 +21,25 @@ Roi RoiAround(double px, double py, int64_t size, int64_t width, int64_t height,
                 " image; move the signal (signal.offset_x, signal.offset_y) or shrink "
                 "observer.roi_size");
   return roi;
+}
+
+EyeRegions PlaceEyeRegions(int64_t size, const render::StereoRig& rig, const Vec3& world) {
+  const render::RigParams& p = rig.params();
+  EyeRegions r;
+  const char* names[2] = {"left", "right"};
+  for (int eye = 0; eye < 2; ++eye) {
+    const auto at =
+        rig.OffAxisEye(eye == 0 ? render::Eye::kLeft : render::Eye::kRight).Project(world);
+    r.signal_x[eye] = at[0];
+    r.signal_y[eye] = at[1];
+    r.roi[eye] = RoiAround(at[0], at[1], size, p.width, p.height, names[eye]);
+  }
+  const int64_t x0 = std::min(r.roi[0].x0, r.roi[1].x0),
+                y0 = std::max<int64_t>(0, std::min(r.roi[0].y0, r.roi[1].y0) - 1);
+  const int64_t x1 = std::max(r.roi[0].x0, r.roi[1].x0) + size;
+  const int64_t y1 = std::min<int64_t>(p.height, std::max(r.roi[0].y0, r.roi[1].y0) + size + 1);
+  r.window = {x0, y0, x1 - x0, y1 - y0};
+  return r;
 }
 
 Eigen::VectorXd ExtractRoi(const Image<float>& image, const Roi& roi) {

@@ -94,34 +94,24 @@ StudyPipeline::StudyPipeline(const Config& c)
   // Where the signal's centre projects in each eye.
   const auto centre = signal->Centre();
   const Extent3 e = model_.extent();
-  const Vec3 world = VoxelToWorld(centre, e);
   const render::RigParams& rig = render_.rig.params();
-  const int64_t size = observers_.settings().roi_size;
-  const char* names[2] = {"left", "right"};
-  for (int eye = 0; eye < 2; ++eye) {
-    const auto p =
-        render_.rig.OffAxisEye(eye == 0 ? render::Eye::kLeft : render::Eye::kRight).Project(world);
-    signal_px_[eye] = p[0];
-    signal_py_[eye] = p[1];
-    try {
-      roi_[eye] = observer::RoiAround(p[0], p[1], size, rig.width, rig.height, names[eye]);
-    } catch (const Error& err) {
-      c.Fail("observer.roi_size", err.what());
-    }
+  observer::EyeRegions eyes;
+  try {
+    eyes = observer::PlaceEyeRegions(observers_.settings().roi_size, render_.rig,
+                                     VoxelToWorld(centre, e));
+  } catch (const Error& err) {
+    c.Fail("observer.roi_size", err.what());
   }
+  roi_ = eyes.roi;
+  signal_px_ = eyes.signal_x;
+  signal_py_ = eyes.signal_y;
   try {
     split_ = observers_.Split(images_per_class_);
   } catch (const Error& err) {
     c.Fail("study.images_per_class", err.what());
   }
 
-  // One window holding both ROIs (crosstalk brings each eye's pixels at the other's ROI), a row
-  // larger above and below for the passive display's neighbouring rows.
-  const int64_t x0 = std::min(roi_[0].x0, roi_[1].x0),
-                y0 = std::max<int64_t>(0, std::min(roi_[0].y0, roi_[1].y0) - 1);
-  const int64_t x1 = std::max(roi_[0].x0, roi_[1].x0) + size;
-  const int64_t y1 = std::min<int64_t>(rig.height, std::max(roi_[0].y0, roi_[1].y0) + size + 1);
-  window_ = {x0, y0, x1 - x0, y1 - y0};
+  window_ = eyes.window;
   if (full_frames_) window_ = {0, 0, rig.width, rig.height};
   if (observers_.NeedsVolume()) {
     try {
