@@ -93,9 +93,14 @@ void RunStudy(const RunOptions& o) {
   results.Save(false);
   ProgressReporter progress(images, "study");
   const auto start = std::chrono::steady_clock::now();
+  bool warned = false;  // once per run: every point's warning is in results.json
   study::RunStudyPoints(
       config, results, &progress, &stop.flag(), [&](const study::PointOutcome& point) {
         progress.Interrupt();
+        if (!point.warning.empty() && !warned) {
+          std::fprintf(stderr, "stereobs: warning: %s\n", point.warning.c_str());
+          warned = true;
+        }
         if (point.failed) {
           const std::string label = study::PointLabel(*point.point);
           std::printf("\npoint %zu%s failed: %s\n", point.index,

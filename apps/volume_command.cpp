@@ -1,4 +1,5 @@
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -13,6 +14,7 @@
 #include "stereobs/io/npy.h"
 #include "stereobs/io/output_directory.h"
 #include "stereobs/object/object_config.h"
+#include "stereobs/study/pipeline.h"
 #include "stereobs/study/study_config.h"
 
 namespace stereobs::app {
@@ -34,7 +36,8 @@ void RunVolume(const VolumeOptions& o) {
 
   const auto start = std::chrono::steady_clock::now();
   ProgressReporter progress(model.extent().nz, "volume");
-  const object::Volume volume = model.Generate(key, &progress);
+  object::ObjectModel::Clipping clipping;
+  const object::Volume volume = model.Generate(key, &progress, &clipping);
   progress.Done();
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -65,6 +68,18 @@ void RunVolume(const VolumeOptions& o) {
                   {"variance", stats.variance},
                   {"min", stats.min},
                   {"max", stats.max}};
+  doc["clipped_voxels"] = clipping.clipped;
+  doc["clipped_fraction"] = clipping.fraction();
+  doc["warnings"] = nlohmann::json::array();
+  if (clipping.fraction() > study::kClipWarningFraction) {
+    char text[256];
+    std::snprintf(text, sizeof text,
+                  "%.3g %% of the voxels fall outside [0, 255] and are clipped to gray levels 0 "
+                  "or 255 (more than %.1f %%)",
+                  100 * clipping.fraction(), 100 * study::kClipWarningFraction);
+    doc["warnings"].push_back(text);
+    std::fprintf(stderr, "stereobs: warning: %s\n", text);
+  }
   doc["files"] = {{"nifti", "volume.nii.gz"}, {"npy", "volume.npy"}};
   doc["layout"] =
       "voxel (i, j, k) is NIfTI index [i, j, k] and NPY index [k, j, i]; i right, j up, k away "

@@ -2,7 +2,7 @@
 """The study-level benchmark: whole studies through `stereobs run`, figures side by side.
 
   python3 bench/study_bench.py [--build build] [--full-frames] [--scaling-images N]
-                               [--repeat R]
+                               [--repeat R] [--backgrounds]
 
 1. The full default study (7000 images, 256^3, ROI observers) on all cores: seconds, images per
    second, peak memory.
@@ -11,6 +11,11 @@
    another); prints the median speedup and checks that all give the same results.
 3. With --full-frames, the full default study again with study.full_frames=true: every image's
    whole volume generated and both whole frames rendered.
+
+4. With --backgrounds instead: the default study with background.type = white, lumpy and
+   clustered_lumpy (N images per class each), R times in turn on all cores; prints each one's
+   images per second and the median ratios lumpy / white and clustered / white against their
+   targets (1/3 and 1/5).
 
 Each run's seconds and peak memory come from its results.json (the pipeline's own clock and
 getrusage), so start-up and the report are not counted.
@@ -55,7 +60,10 @@ def main():
     ap.add_argument("--full-frames", action="store_true")
     ap.add_argument("--scaling-images", type=int, default=1500)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--backgrounds", action="store_true")
     a = ap.parse_args()
+    if a.backgrounds:
+        return backgrounds(a)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         print(f"{'study':<44} {'images':>6} {'seconds':>9} {'images/s':>10} {'peak MiB':>9} "
@@ -82,6 +90,32 @@ def main():
               f"identical results: {'yes' if same_threads else 'NO'}")
         if not same_threads or (a.full_frames and not same):
             sys.exit(1)
+
+
+def backgrounds(a):
+    """White, lumpy and clustered lumpy studies side by side, in turn, R times."""
+    kinds = ["white", "lumpy", "clustered_lumpy"]
+    rates = {k: [] for k in kinds}
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        print(f"{'study':<44} {'images':>6} {'seconds':>9} {'images/s':>10} {'peak MiB':>9} "
+              f"{'threads':>7}")
+        for k in range(a.repeat):
+            for kind in kinds:
+                r, n = run(a.build, tmp / kind, None, [f"background.type={kind}",
+                                                       f"study.images_per_class={a.scaling_images}"])
+                row(f"{kind} {k + 1}", r, n)
+                rates[kind].append(n / r["seconds"])
+    ok = True
+    for kind, target in (("lumpy", 1 / 3), ("clustered_lumpy", 1 / 5)):
+        ratios = sorted(x / w for x, w in zip(rates[kind], rates["white"]))
+        median = ratios[len(ratios) // 2]
+        ok = ok and median >= target
+        print(f"{kind} / white images per second: median {median:.2f} (runs: "
+              f"{', '.join(f'{x:.2f}' for x in ratios)}); target at least {target:.2f}: "
+              f"{'met' if median >= target else 'NOT MET'}")
+    if not ok:
+        sys.exit(1)
 
 
 if __name__ == "__main__":

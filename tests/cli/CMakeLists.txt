@@ -68,7 +68,7 @@ add_test(NAME cli.paper_example_is_the_default_configuration
 add_test(NAME cli.lumpy_example_generates
          COMMAND ${EXPECT} 0 "mean 1[0-9][0-9]" -- ${STEREOBS_BIN} volume
                  --config ${PROJECT_SOURCE_DIR}/examples/lumpy.toml --set volume.size=64
-                 --set background.lumpy.mean_count=16 --out ${TMP}/lumpy --force)
+                 --out ${TMP}/lumpy --force)
 
 # stereobs render on a small scene.
 set(SMALL_SCENE --set volume.size=48 --set signal.depth=6 --set camera.width=64 --set camera.height=48
@@ -107,7 +107,7 @@ cli_test(render_refuses_an_unsupported_bit_depth 1 "display.bits = 9: supported 
 set(SMALL_STUDY --set volume.size=32 --set signal.depth=6 --set signal.size=3 --set camera.width=48
                 --set camera.height=48 --set camera.fov_y=30 --set camera.focal_distance=96
                 --set camera.eye_separation=12 --set observer.roi_size=5
-                --set observer.volume_roi_size=3 --set study.images_per_class=150)
+                --set observer.volume_roi_size=3 --set study.images_per_class=200)
 add_test(NAME cli.run_writes_results_statistics_and_covariances
          COMMAND bash -c "set -e; rm -rf ${TMP}/s; \
                           ${STEREOBS_BIN} run $<JOIN:${SMALL_STUDY}, > --out ${TMP}/s | tee ${TMP}/s.log; \
@@ -231,3 +231,27 @@ foreach(case cho_noise resub fullframes display trim wholevol)
                    ${TMP})
   set_tests_properties(cli.pinned.${case} PROPERTIES TIMEOUT 300)
 endforeach()
+
+# The lumpy example as a study: calibrated (AUC neither 0.5 nor 1), no clipping, stereo ahead.
+add_test(NAME cli.lumpy_example_study_is_neither_chance_nor_certainty
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_lumpy.py ${STEREOBS_BIN}
+                 ${PROJECT_SOURCE_DIR}/examples/lumpy.toml ${TMP})
+set_tests_properties(cli.lumpy_example_study_is_neither_chance_nor_certainty PROPERTIES TIMEOUT 600)
+
+# Clipping is counted and warned about once, on the console and in the files.
+cli_test(volume_warns_when_the_background_clips 0 "warning: .* of the voxels fall outside"
+         ${STEREOBS_BIN} volume --set volume.size=32 --set background.type=lumpy
+         --set background.lumpy.amplitude=400 --set background.lumpy.density=100000
+         --out ${TMP}/clipping --force)
+add_test(NAME cli.run_warns_once_when_the_backgrounds_clip
+         COMMAND bash -c "set -e; rm -rf ${TMP}/clip_run; \
+                          ${STEREOBS_BIN} run --set volume.size=64 --set observer.roi_size=6 \
+                            --set observer.volume_roi_size=3 --set study.images_per_class=200 \
+                            --set background.white.stddev=80 --set compare.resamples=100 \
+                            --set sweep.signal.amplitude=[8,9] \
+                            --out ${TMP}/clip_run 2> ${TMP}/clip_run.err > /dev/null; \
+                          test $(grep -c 'warning: .*clipped' ${TMP}/clip_run.err) -eq 1; \
+                          /usr/bin/python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); \
+                            assert len(r[\"warnings\"]) == 2, r[\"warnings\"]; \
+                            assert r[\"points\"][0][\"diagnostics\"][\"clipped_fraction\"] > 0.001' \
+                            ${TMP}/clip_run/results.json")

@@ -262,6 +262,15 @@ KeySpec& Schema::StringList(const std::string& key, std::vector<std::string> def
   return Add(MakeSpec(key, ValueType::kStringList, std::move(def), doc));
 }
 
+void Schema::Renamed(const std::string& old_key, const std::string& replacement) {
+  renamed_[old_key] = replacement;
+}
+
+const std::string* Schema::RenamedTo(std::string_view old_key) const {
+  const auto it = renamed_.find(old_key);
+  return it == renamed_.end() ? nullptr : &it->second;
+}
+
 const KeySpec* Schema::Find(std::string_view key) const {
   for (const KeySpec& spec : keys_)
     if (spec.key == key) return &spec;
@@ -405,6 +414,8 @@ class ConfigMerger {
 
   std::string UnknownKeyMessage(const std::string& key) const {
     const Schema& schema = config_.schema();
+    if (const std::string* replacement = schema.RenamedTo(key))
+      return "'" + key + "' is no longer a key: " + *replacement;
     std::string message = "unknown key '" + key + "'";
     if (auto suggestion = schema.Suggest(key)) message += "; did you mean '" + *suggestion + "'?";
     const std::string table = TableOf(key);

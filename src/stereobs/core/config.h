@@ -73,6 +73,11 @@ class Schema {
   KeySpec& FloatList(const std::string& key, std::vector<double> def, const std::string& doc);
   KeySpec& StringList(const std::string& key, std::vector<std::string> def, const std::string& doc);
 
+  // A key that no longer exists: configurations giving it get an error that says what
+  // replaced it ("is now background.lumpy.density, lumps per 256^3 voxels").
+  void Renamed(const std::string& old_key, const std::string& replacement);
+  const std::string* RenamedTo(std::string_view old_key) const;
+
   const KeySpec* Find(std::string_view key) const;
   // True when some key lies below this table name ("background" for "background.mean").
   bool IsTable(std::string_view prefix) const;
@@ -83,6 +88,7 @@ class Schema {
  private:
   KeySpec& Add(KeySpec spec);
   std::vector<KeySpec> keys_;
+  std::map<std::string, std::string, std::less<>> renamed_;
 };
 
 // The most points (combinations of swept values) a study may have.

@@ -6,6 +6,7 @@
 #include "stereobs/core/grid.h"
 #include "stereobs/core/progress.h"
 #include "stereobs/object/image_key.h"
+#include "stereobs/object/signal.h"
 
 namespace stereobs::object {
 
@@ -17,6 +18,11 @@ class Background {
   // progress per slice when `progress` is given.
   virtual void Generate(const ImageKey& key, Grid3<double>& field,
                         ProgressReporter* progress = nullptr) const = 0;
+  // The voxels of `box` alone, of a volume of extent `whole`, into `region` (the box's
+  // extent): the same values, bit for bit, as those voxels of Generate. This default generates
+  // the whole volume and copies the box; backgrounds that can compute a box alone override it.
+  virtual void GenerateRegion(const ImageKey& key, const Extent3& whole, const VoxelBox& box,
+                              Grid3<double>& region) const;
   virtual std::string Name() const = 0;
 };
 

@@ -11,6 +11,17 @@
 
 namespace stereobs::object {
 
+void Background::GenerateRegion(const ImageKey& key, const Extent3& whole, const VoxelBox& box,
+                                Grid3<double>& region) const {
+  Grid3<double> field(whole);
+  Generate(key, field);
+  ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
+    for (int64_t j = box.lo[1]; j < box.hi[1]; ++j)
+      std::copy(&field(box.lo[0], j, k), &field(box.lo[0], j, k) + (box.hi[0] - box.lo[0]),
+                &region(0, j - box.lo[1], k - box.lo[2]));
+  });
+}
+
 // ---------------------------------------------------------------------------------------------
 // White noise
 
@@ -33,6 +44,20 @@ WhiteNoise::WhiteNoise(double mean, double stddev, uint64_t seed, RandomEngine e
     }
     thresholds_[g] = lo;
   }
+  // Smallest word with value >= 0 and smallest with value > 255, by the same bisection.
+  auto first_word = [&](auto reaches) {
+    uint64_t lo = 0, hi = kWords;
+    while (lo < hi) {
+      const uint64_t mid = lo + (hi - lo) / 2;
+      if (reaches(ValueFromWord(static_cast<uint32_t>(mid))))
+        hi = mid;
+      else
+        lo = mid + 1;
+    }
+    return lo;
+  };
+  clip_words_ = {first_word([](double v) { return v >= 0.0; }),
+                 first_word([](double v) { return v > 255.0; })};
   guide_.resize(size_t{1} << (32 - kGuideShift));
   for (size_t cell = 0; cell < guide_.size(); ++cell)
     guide_[cell] = QuantizeGray(ValueFromWord(static_cast<uint32_t>(cell << kGuideShift)));
@@ -71,19 +96,34 @@ void WhiteNoise::Generate(const ImageKey& key, Grid3<double>& field,
   });
 }
 
+void WhiteNoise::GenerateRegion(const ImageKey& key, const Extent3& whole, const VoxelBox& box,
+                                Grid3<double>& region) const {
+  if (engine_ == RandomEngine::kMt19937) return Background::GenerateRegion(key, whole, box, region);
+  const RandomStream stream = StreamFor(key);
+  ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
+    for (int64_t j = box.lo[1]; j < box.hi[1]; ++j) {
+      double* out = &region(0, j - box.lo[1], k - box.lo[2]);
+      const int64_t first = box.lo[0] + whole.nx * (j + whole.ny * k);
+      for (int64_t i = 0; i < box.hi[0] - box.lo[0]; ++i)
+        out[i] = ValueFromWord(stream.WordAt(static_cast<uint64_t>(first + i)));
+    }
+  });
+}
+
 // ---------------------------------------------------------------------------------------------
 // Lumpy
 
 LumpyBackground::LumpyBackground(const LumpyParams& params, uint64_t seed)
     : params_(params), seed_(seed) {
-  STEREOBS_CHECK(params.width > 0.0 && params.mean_count >= 0.0);
+  STEREOBS_CHECK(params.width > 0.0 && params.density >= 0.0);
 }
 
 std::vector<LumpyBackground::Lump> LumpyBackground::DrawLumps(const ImageKey& key,
                                                               const Extent3& e) const {
   CounterRng rng(
       RandomStream{seed_, Stream::kLumps, static_cast<uint32_t>(key.hypothesis), key.index});
-  const uint64_t count = rng.Poisson(params_.mean_count);
+  const uint64_t count =
+      rng.Poisson(params_.density * (static_cast<double>(e.Count()) / kDensityVoxels));
   std::vector<Lump> lumps(count);
   // Uniform over the volume's box, [-1/2, n - 1/2) in voxel coordinates.
   for (Lump& l : lumps) {
@@ -106,48 +146,87 @@ IndexRange RangeAround(double centre, double radius, int64_t n) {
           std::min<int64_t>(n - 1, static_cast<int64_t>(std::floor(centre + radius)))};
 }
 
+// The same, within voxels [lo, hi) of the axis.
+IndexRange Within(IndexRange r, int64_t lo, int64_t hi) {
+  return {std::max(r.lo, lo), std::min(r.hi, hi - 1)};
+}
+
+VoxelBox WholeBox(const Extent3& e) { return {{0, 0, 0}, {e.nx, e.ny, e.nz}}; }
+
+// row[i] += a g[i]: one multiplication and one addition per element, whatever the vector width
+// the processor's clone uses (no fused multiply-add: -ffp-contract=off).
+__attribute__((target_clones("avx2", "default"))) void AddScaledRow(float* row, const float* g,
+                                                                    float a, int64_t n) {
+  for (int64_t i = 0; i < n; ++i) row[i] += a * g[i];
+}
+
 }  // namespace
 
 void LumpyBackground::Generate(const ImageKey& key, Grid3<double>& field,
                                ProgressReporter* progress) const {
-  const Extent3 e = field.extent();
+  Accumulate(key, field.extent(), WholeBox(field.extent()), field, progress);
+}
+
+void LumpyBackground::GenerateRegion(const ImageKey& key, const Extent3& whole, const VoxelBox& box,
+                                     Grid3<double>& region) const {
+  Accumulate(key, whole, box, region, nullptr);
+}
+
+void LumpyBackground::Accumulate(const ImageKey& key, const Extent3& e, const VoxelBox& box,
+                                 Grid3<double>& region, ProgressReporter* progress) const {
   const std::vector<Lump> lumps = DrawLumps(key, e);
   const double s = params_.width, radius = kCutoffWidths * s;
   const double inv_two_s2 = 1.0 / (2.0 * s * s);
-  // Separable: exp(-|d|^2/2s^2) = gx gy gz, each factor tabulated once per lump and axis.
+  // Separable: exp(-|d|^2/2s^2) = gx gy gz, each factor tabulated once per lump and axis, over
+  // the voxels of the box it reaches; lumps that miss the box are left out.
   struct Factors {
     IndexRange x, y, z;
-    std::vector<double> gx, gy, gz;
+    std::vector<float> gx, gy, gz;
   };
-  std::vector<Factors> factors(lumps.size());
-  auto tabulate = [&](double c, int64_t n, IndexRange& range, std::vector<double>& g) {
-    range = RangeAround(c, radius, n);
+  std::vector<Factors> factors;
+  std::vector<const Lump*> reaching;
+  for (const Lump& l : lumps) {
+    Factors f;
+    f.x = Within(RangeAround(l.x, radius, e.nx), box.lo[0], box.hi[0]);
+    f.y = Within(RangeAround(l.y, radius, e.ny), box.lo[1], box.hi[1]);
+    f.z = Within(RangeAround(l.z, radius, e.nz), box.lo[2], box.hi[2]);
+    if (f.x.empty() || f.y.empty() || f.z.empty()) continue;
+    factors.push_back(std::move(f));
+    reaching.push_back(&l);
+  }
+  auto tabulate = [&](double c, const IndexRange& range, std::vector<float>& g) {
     for (int64_t i = range.lo; i <= range.hi; ++i) {
       const double d = static_cast<double>(i) - c;
-      g.push_back(PortableExp(-d * d * inv_two_s2));
+      g.push_back(static_cast<float>(PortableExp(-d * d * inv_two_s2)));
     }
   };
-  ParallelFor(0, static_cast<int64_t>(lumps.size()), [&](int64_t n) {
-    const Lump& l = lumps[static_cast<size_t>(n)];
+  ParallelFor(0, static_cast<int64_t>(factors.size()), [&](int64_t n) {
+    const Lump& l = *reaching[static_cast<size_t>(n)];
     Factors& f = factors[static_cast<size_t>(n)];
-    tabulate(l.x, e.nx, f.x, f.gx);
-    tabulate(l.y, e.ny, f.y, f.gy);
-    tabulate(l.z, e.nz, f.z, f.gz);
+    tabulate(l.x, f.x, f.gx);
+    tabulate(l.y, f.y, f.gy);
+    tabulate(l.z, f.z, f.gz);
   });
-  // One task per slice adds the lumps in their drawn order: the same sums on any thread count.
-  ParallelFor(0, e.nz, [&](int64_t k) {
-    double* slice = field.Slice(k);
-    std::fill(slice, slice + e.nx * e.ny, params_.dc);
+  // One task per slice adds the lumps in their drawn order: the same sums on any thread count,
+  // and each voxel the same sum whatever the box.
+  // In single precision, a slice at a time (SIMD rows; each voxel the same operations in the
+  // same order, so any vector width gives the same bits), then to the double field.
+  const int64_t w = box.hi[0] - box.lo[0], h = box.hi[1] - box.lo[1];
+  const auto amplitude = static_cast<float>(params_.amplitude);
+  ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
+    std::vector<float> sum(static_cast<size_t>(w * h), 0.0f);
     for (const Factors& f : factors) {
-      if (k < f.z.lo || k > f.z.hi || f.x.empty() || f.y.empty()) continue;
-      const double az = params_.amplitude * f.gz[static_cast<size_t>(k - f.z.lo)];
+      if (k < f.z.lo || k > f.z.hi) continue;
+      const float az = amplitude * f.gz[static_cast<size_t>(k - f.z.lo)];
       for (int64_t j = f.y.lo; j <= f.y.hi; ++j) {
-        const double azy = az * f.gy[static_cast<size_t>(j - f.y.lo)];
-        double* row = slice + j * e.nx;
-        for (int64_t i = f.x.lo; i <= f.x.hi; ++i)
-          row[i] += azy * f.gx[static_cast<size_t>(i - f.x.lo)];
+        const float azy = az * f.gy[static_cast<size_t>(j - f.y.lo)];
+        AddScaledRow(sum.data() + (j - box.lo[1]) * w + (f.x.lo - box.lo[0]), f.gx.data(), azy,
+                     f.x.hi - f.x.lo + 1);
       }
     }
+    double* slice = region.Slice(k - box.lo[2]);
+    for (int64_t n = 0; n < w * h; ++n)
+      slice[n] = params_.dc + static_cast<double>(sum[static_cast<size_t>(n)]);
     if (progress) progress->Add(1);
   });
 }
@@ -159,6 +238,13 @@ ClusteredLumpyBackground::ClusteredLumpyBackground(const ClusteredLumpyParams& p
                                                    uint64_t seed)
     : params_(params), seed_(seed) {
   STEREOBS_CHECK(params.cutoff_radius > 0.0);
+  for (int a = 0; a < 3; ++a) {
+    inverse_length_[a] = 1.0 / params.blob_length[a];
+    inverse_length_f_[a] = static_cast<float>(inverse_length_[a]);
+  }
+  alpha_f_ = static_cast<float>(params.alpha);
+  beta_f_ = static_cast<float>(params.beta);
+  beta_half_ = params.beta == 0.5;
 }
 
 std::vector<ClusteredLumpyBackground::Blob> ClusteredLumpyBackground::DrawBlobs(
@@ -166,7 +252,8 @@ std::vector<ClusteredLumpyBackground::Blob> ClusteredLumpyBackground::DrawBlobs(
   CounterRng rng(
       RandomStream{seed_, Stream::kClusters, static_cast<uint32_t>(key.hypothesis), key.index});
   std::vector<Blob> blobs;
-  const uint64_t clusters = rng.Poisson(params_.cluster_count);
+  const uint64_t clusters =
+      rng.Poisson(params_.cluster_density * (static_cast<double>(e.Count()) / kDensityVoxels));
   for (uint64_t c = 0; c < clusters; ++c) {
     const double cx = rng.Uniform() * static_cast<double>(e.nx) - 0.5;
     const double cy = rng.Uniform() * static_cast<double>(e.ny) - 0.5;
@@ -191,44 +278,89 @@ std::vector<ClusteredLumpyBackground::Blob> ClusteredLumpyBackground::DrawBlobs(
   return blobs;
 }
 
+float ClusteredLumpyBackground::FastProfile(float dx, float dy, float dz) const {
+  const float rho2 = dx * dx + dy * dy + dz * dz;
+  if (rho2 == 0.0f) return 1.0f;
+  const float rho = std::sqrt(rho2);
+  const float x = dx * inverse_length_f_[0], y = dy * inverse_length_f_[1],
+              z = dz * inverse_length_f_[2];
+  const float t = x * x + y * y + z * z;
+  const float scaled =
+      beta_half_ ? std::sqrt(t / rho) : std::pow(rho, beta_f_ - 1.0f) * std::sqrt(t);
+  return std::exp(-alpha_f_ * scaled);
+}
+
 double ClusteredLumpyBackground::BlobProfile(double dx, double dy, double dz) const {
   const double rho2 = dx * dx + dy * dy + dz * dz;
   if (rho2 == 0.0) return 1.0;
   const double rho = std::sqrt(rho2);
   if (rho > params_.cutoff_radius) return 0.0;
-  const auto& L = params_.blob_length;
+  const auto& inv = inverse_length_;
   // L(r) = rho / sqrt(t) with t = sum (d_i / L_i)^2, so alpha rho^beta / L = alpha rho^(beta-1)
   // sqrt(t).
-  const double t =
-      (dx / L[0]) * (dx / L[0]) + (dy / L[1]) * (dy / L[1]) + (dz / L[2]) * (dz / L[2]);
-  return std::exp(-params_.alpha * std::pow(rho, params_.beta - 1.0) * std::sqrt(t));
+  const double x = dx * inv[0], y = dy * inv[1], z = dz * inv[2];
+  const double t = x * x + y * y + z * z;
+  // rho^(beta - 1) sqrt(t); for Bochud's beta = 1/2, sqrt(t / rho) without pow.
+  const double scaled =
+      params_.beta == 0.5 ? std::sqrt(t / rho) : std::pow(rho, params_.beta - 1.0) * std::sqrt(t);
+  return std::exp(-params_.alpha * scaled);
 }
 
 void ClusteredLumpyBackground::Generate(const ImageKey& key, Grid3<double>& field,
                                         ProgressReporter* progress) const {
-  const Extent3 e = field.extent();
-  const std::vector<Blob> blobs = DrawBlobs(key, e);
+  Accumulate(key, field.extent(), WholeBox(field.extent()), field, progress);
+}
+
+void ClusteredLumpyBackground::GenerateRegion(const ImageKey& key, const Extent3& whole,
+                                              const VoxelBox& box, Grid3<double>& region) const {
+  Accumulate(key, whole, box, region, nullptr);
+}
+
+void ClusteredLumpyBackground::Accumulate(const ImageKey& key, const Extent3& e,
+                                          const VoxelBox& box, Grid3<double>& region,
+                                          ProgressReporter* progress) const {
+  const std::vector<Blob> all = DrawBlobs(key, e);
   const double radius = params_.cutoff_radius;
-  ParallelFor(0, e.nz, [&](int64_t k) {
-    double* slice = field.Slice(k);
-    std::fill(slice, slice + e.nx * e.ny, params_.dc);
-    for (const Blob& b : blobs) {
+  // Only the blobs whose cut-off sphere reaches the box, in their drawn order.
+  std::vector<const Blob*> blobs;
+  for (const Blob& b : all) {
+    bool reaches = true;
+    for (int a = 0; a < 3; ++a)
+      reaches = reaches && b.centre[a] + radius >= static_cast<double>(box.lo[a]) &&
+                b.centre[a] - radius <= static_cast<double>(box.hi[a] - 1);
+    if (reaches) blobs.push_back(&b);
+  }
+  const int64_t w = box.hi[0] - box.lo[0], h = box.hi[1] - box.lo[1];
+  ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
+    double* slice = region.Slice(k - box.lo[2]);
+    std::fill(slice, slice + w * h, params_.dc);
+    for (const Blob* blob : blobs) {
+      const Blob& b = *blob;
       const double dz = static_cast<double>(k) - b.centre[2];
       if (std::fabs(dz) > radius) continue;
-      const double r_xy = std::sqrt(radius * radius - dz * dz);
-      const IndexRange ys = RangeAround(b.centre[1], r_xy, e.ny);
-      const IndexRange xs = RangeAround(b.centre[0], r_xy, e.nx);
+      const double r2_xy = radius * radius - dz * dz;
+      const IndexRange ys =
+          Within(RangeAround(b.centre[1], std::sqrt(r2_xy), e.ny), box.lo[1], box.hi[1]);
       const auto& R = b.rotation;
       for (int64_t j = ys.lo; j <= ys.hi; ++j) {
         const double dy = static_cast<double>(j) - b.centre[1];
-        double* row = slice + j * e.nx;
+        // The chord of the cut-off sphere along this row (the blob is zero beyond it).
+        const double r2_x = r2_xy - dy * dy;
+        if (r2_x < 0) continue;
+        const IndexRange xs =
+            Within(RangeAround(b.centre[0], std::sqrt(r2_x), e.nx), box.lo[0], box.hi[0]);
+        double* row = slice + (j - box.lo[1]) * w - box.lo[0];
+        // Offset in the blob's axes, R^T d, in single precision: the row's part once, then one
+        // step of the first column of R per voxel.
+        const auto fu = static_cast<float>(R[3] * dy + R[6] * dz),
+                   fv = static_cast<float>(R[4] * dy + R[7] * dz),
+                   fw = static_cast<float>(R[5] * dy + R[8] * dz);
+        const auto r0 = static_cast<float>(R[0]), r1 = static_cast<float>(R[1]),
+                   r2 = static_cast<float>(R[2]);
         for (int64_t i = xs.lo; i <= xs.hi; ++i) {
-          const double dx = static_cast<double>(i) - b.centre[0];
-          // Offset in the blob's axes: R^T d.
-          const double u = R[0] * dx + R[3] * dy + R[6] * dz;
-          const double v = R[1] * dx + R[4] * dy + R[7] * dz;
-          const double w = R[2] * dx + R[5] * dy + R[8] * dz;
-          row[i] += params_.amplitude * BlobProfile(u, v, w);
+          const auto dx = static_cast<float>(static_cast<double>(i) - b.centre[0]);
+          row[i] += params_.amplitude *
+                    static_cast<double>(FastProfile(fu + r0 * dx, fv + r1 * dx, fw + r2 * dx));
         }
       }
     }
@@ -241,6 +373,15 @@ void ClusteredLumpyBackground::Generate(const ImageKey& key, Grid3<double>& fiel
 
 FileBackground::FileBackground(Grid3<double> volume, std::string path)
     : volume_(std::move(volume)), path_(std::move(path)) {}
+
+void FileBackground::GenerateRegion(const ImageKey&, const Extent3& whole, const VoxelBox& box,
+                                    Grid3<double>& region) const {
+  STEREOBS_CHECK(whole == volume_.extent());
+  for (int64_t k = box.lo[2]; k < box.hi[2]; ++k)
+    for (int64_t j = box.lo[1]; j < box.hi[1]; ++j)
+      std::copy(&volume_(box.lo[0], j, k), &volume_(box.lo[0], j, k) + (box.hi[0] - box.lo[0]),
+                &region(0, j - box.lo[1], k - box.lo[2]));
+}
 
 void FileBackground::Generate(const ImageKey&, Grid3<double>& field,
                               ProgressReporter* progress) const {

@@ -6,6 +6,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "stereobs/core/random.h"
@@ -26,6 +27,8 @@ class WhiteNoise final : public Background {
 
   void Generate(const ImageKey& key, Grid3<double>& field,
                 ProgressReporter* progress = nullptr) const override;
+  void GenerateRegion(const ImageKey& key, const Extent3& whole, const VoxelBox& box,
+                      Grid3<double>& region) const override;
   std::string Name() const override { return "white"; }
 
   RandomEngine engine() const { return engine_; }
@@ -38,6 +41,9 @@ class WhiteNoise final : public Background {
     while (w >= thresholds_[v + 1]) ++v;
     return static_cast<uint8_t>(v);
   }
+  // The words whose values clip: below the first the value is below 0, from the second on
+  // above 255.
+  std::pair<uint64_t, uint64_t> ClipWords() const { return clip_words_; }
   // thresholds()[g] is the smallest word whose gray level is at least g (2^32 if none).
   const std::array<uint64_t, 257>& thresholds() const { return thresholds_; }
 
@@ -47,18 +53,24 @@ class WhiteNoise final : public Background {
   uint64_t seed_;
   RandomEngine engine_;
   std::array<uint64_t, 257> thresholds_{};
+  std::pair<uint64_t, uint64_t> clip_words_;
   std::vector<uint8_t> guide_;
 };
 
+// Lumps and clusters are counted per 256^3 voxels (a density), so that a smaller or larger
+// volume has the same statistics: a volume of N voxels has Kbar = density N / 256^3.
+inline constexpr double kDensityVoxels = 256.0 * 256.0 * 256.0;
+
 struct LumpyParams {
-  double dc = 118;           // DC
-  double mean_count = 1000;  // Kbar, the mean number of lumps
-  double amplitude = 20;     // a
-  double width = 8;          // s, in voxels
+  double dc = 118;        // DC
+  double density = 1000;  // mean number of lumps per 256^3 voxels
+  double amplitude = 20;  // a
+  double width = 8;       // s, in voxels
 };
 
-// b(r) = DC + sum_{n<K} a exp(-|r - c_n|^2 / (2 s^2)), K ~ Poisson(Kbar), c_n uniform in the
-// volume. Each lump is cut off beyond 5 s (where it is below 4e-6 a).
+// b(r) = DC + sum_{n<K} a exp(-|r - c_n|^2 / (2 s^2)), K ~ Poisson(Kbar), Kbar = density
+// N / 256^3, c_n uniform in the volume. Each lump is cut off beyond 5 s (where it is below
+// 4e-6 a).
 class LumpyBackground final : public Background {
  public:
   struct Lump {
@@ -69,10 +81,16 @@ class LumpyBackground final : public Background {
   LumpyBackground(const LumpyParams& params, uint64_t seed);
   void Generate(const ImageKey& key, Grid3<double>& field,
                 ProgressReporter* progress = nullptr) const override;
+  // Only the lumps that reach the box, only over the box.
+  void GenerateRegion(const ImageKey& key, const Extent3& whole, const VoxelBox& box,
+                      Grid3<double>& region) const override;
   std::string Name() const override { return "lumpy"; }
   std::vector<Lump> DrawLumps(const ImageKey& key, const Extent3& extent) const;
 
  private:
+  void Accumulate(const ImageKey& key, const Extent3& whole, const VoxelBox& box,
+                  Grid3<double>& region, ProgressReporter* progress) const;
+
   LumpyParams params_;
   uint64_t seed_;
 };
@@ -80,7 +98,7 @@ class LumpyBackground final : public Background {
 struct ClusteredLumpyParams {
   double dc = 100;
   double amplitude = 10;
-  double cluster_count = 200;     // Kbar, mean number of clusters
+  double cluster_density = 200;   // mean number of clusters per 256^3 voxels
   double blobs_per_cluster = 20;  // Nbar, mean number of blobs in a cluster
   double cluster_spread = 12;     // sigma of blob positions around their cluster centre
   std::array<double, 3> blob_length = {5, 2, 2};  // Lx, Ly, Lz of the blob's ellipsoid
@@ -89,7 +107,8 @@ struct ClusteredLumpyParams {
   double cutoff_radius = 12;  // blobs are zero beyond this distance from their centre
 };
 
-// b(r) = DC + a sum_k sum_n l(R_kn^T (r - c_k - r_kn)), K ~ Poisson(Kbar) clusters with centres
+// b(r) = DC + a sum_k sum_n l(R_kn^T (r - c_k - r_kn)), K ~ Poisson(Kbar) clusters (Kbar =
+// cluster_density N / 256^3) with centres
 // c_k uniform in the volume, N_k ~ Poisson(Nbar) blobs each at offset r_kn ~ N(0, sigma^2 I) with
 // a uniformly random orientation R_kn; the blob is l(r) = exp(-alpha |r|^beta / L(r)), L(r) the
 // radius of the ellipsoid with semi-axes (Lx, Ly, Lz) in the direction of r.
@@ -103,14 +122,26 @@ class ClusteredLumpyBackground final : public Background {
   ClusteredLumpyBackground(const ClusteredLumpyParams& params, uint64_t seed);
   void Generate(const ImageKey& key, Grid3<double>& field,
                 ProgressReporter* progress = nullptr) const override;
+  void GenerateRegion(const ImageKey& key, const Extent3& whole, const VoxelBox& box,
+                      Grid3<double>& region) const override;
   std::string Name() const override { return "clustered_lumpy"; }
   std::vector<Blob> DrawBlobs(const ImageKey& key, const Extent3& extent) const;
   // l at offset d from the blob centre, in the blob's own axes.
   double BlobProfile(double dx, double dy, double dz) const;
 
  private:
+  void Accumulate(const ImageKey& key, const Extent3& whole, const VoxelBox& box,
+                  Grid3<double>& region, ProgressReporter* progress) const;
+
   ClusteredLumpyParams params_;
   uint64_t seed_;
+  // BlobProfile in single precision, inside the cut-off sphere: what Generate adds.
+  float FastProfile(float dx, float dy, float dz) const;
+
+  std::array<double, 3> inverse_length_;  // 1 / L
+  std::array<float, 3> inverse_length_f_;
+  float alpha_f_, beta_f_;
+  bool beta_half_;
 };
 
 // The same given volume for every image (noise, if any, comes from the imaging system).
@@ -119,6 +150,8 @@ class FileBackground final : public Background {
   FileBackground(Grid3<double> volume, std::string path);
   void Generate(const ImageKey& key, Grid3<double>& field,
                 ProgressReporter* progress = nullptr) const override;
+  void GenerateRegion(const ImageKey& key, const Extent3& whole, const VoxelBox& box,
+                      Grid3<double>& region) const override;
   std::string Name() const override { return "file"; }
   const Extent3& extent() const { return volume_.extent(); }
 

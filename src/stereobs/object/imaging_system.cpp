@@ -47,16 +47,32 @@ void GaussianBlur(Grid3<double>& field, double sigma) {
 
 void ImagingSystem::Apply(uint64_t seed, const ImageKey& key, Grid3<double>& field) const {
   GaussianBlur(field, blur_sigma);
-  if (noise_stddev > 0) {
-    const RandomStream stream{seed, Stream::kImagingNoise, static_cast<uint32_t>(key.hypothesis),
-                              key.index};
-    const int64_t per_slice = field.extent().nx * field.extent().ny;
-    ParallelFor(0, field.extent().nz, [&](int64_t k) {
-      double* slice = field.Slice(k);
-      for (int64_t n = 0; n < per_slice; ++n)
-        slice[n] += noise_stddev * stream.NormalAt(static_cast<uint64_t>(k * per_slice + n));
-    });
-  }
+  AddNoise(seed, key, field);
+}
+
+void ImagingSystem::AddNoise(uint64_t seed, const ImageKey& key, Grid3<double>& region) const {
+  if (!(noise_stddev > 0)) return;
+  const RandomStream stream{seed, Stream::kImagingNoise, static_cast<uint32_t>(key.hypothesis),
+                            key.index};
+  const Extent3 e = region.extent(), whole = region.whole_extent();
+  const auto& o = region.origin();
+  ParallelFor(0, e.nz, [&](int64_t k) {
+    // Draw n is words 2n and 2n + 1 (RandomStream::NormalAt): a row's draws from its blocks,
+    // computed together.
+    std::vector<uint32_t> words;
+    for (int64_t j = 0; j < e.ny; ++j) {
+      double* row = &region(0, j, k);
+      const auto first =
+          static_cast<uint64_t>(o[0] + whole.nx * (o[1] + j + whole.ny * (o[2] + k)));
+      const uint64_t block0 = first / 2,
+                     blocks = (first + static_cast<uint64_t>(e.nx) + 1) / 2 - block0;
+      words.resize(4 * blocks);
+      stream.Words(block0, static_cast<size_t>(blocks), words.data());
+      const uint32_t* w = words.data() + 2 * (first - 2 * block0);
+      for (int64_t i = 0; i < e.nx; ++i)
+        row[i] += noise_stddev * NormalQuantile(UniformFromWords(w[2 * i], w[2 * i + 1]));
+    }
+  });
 }
 
 }  // namespace stereobs::object

@@ -17,6 +17,10 @@ struct ImagingSystem {
   // Blurs, then adds noise drawn from the image's kImagingNoise stream (voxel n takes normal
   // draw n), in place.
   void Apply(uint64_t seed, const ImageKey& key, Grid3<double>& field) const;
+  // The noise alone on a region (Grid3::PlaceIn) of the volume: voxel n of the whole volume
+  // takes normal draw n, as Apply gives it. For a system without blur, which needs the
+  // neighbours of every voxel.
+  void AddNoise(uint64_t seed, const ImageKey& key, Grid3<double>& region) const;
 };
 
 // Separable convolution with a normalized Gaussian kernel (cut off at 4 sigma), voxels beyond

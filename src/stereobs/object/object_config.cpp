@@ -29,9 +29,14 @@ void AddObjectKeys(Schema& s) {
 
   const LumpyParams lumpy;
   s.Float("background.lumpy.dc", lumpy.dc, "Constant level DC of the lumpy background");
-  s.Float("background.lumpy.mean_count", lumpy.mean_count, "Mean number of lumps Kbar (Poisson)")
+  s.Float("background.lumpy.density", lumpy.density,
+          "Mean number of lumps per 256^3 voxels; a volume of N voxels has Kbar = density N / "
+          "256^3 (Poisson)")
       .AtLeast(0)
       .AtMost(1e7);
+  s.Renamed("background.lumpy.mean_count",
+            "use background.lumpy.density, the mean number of lumps per 256^3 voxels (the same "
+            "number for a 256^3 volume), so that the statistics do not change with volume.size");
   s.Float("background.lumpy.amplitude", lumpy.amplitude, "Lump amplitude a");
   s.Float("background.lumpy.width", lumpy.width, "Lump width s in voxels (Gaussian sigma)")
       .Above(0)
@@ -40,10 +45,14 @@ void AddObjectKeys(Schema& s) {
   const ClusteredLumpyParams clustered;
   s.Float("background.clustered_lumpy.dc", clustered.dc, "Constant level DC");
   s.Float("background.clustered_lumpy.amplitude", clustered.amplitude, "Blob amplitude a");
-  s.Float("background.clustered_lumpy.cluster_count", clustered.cluster_count,
-          "Mean number of clusters Kbar (Poisson)")
+  s.Float("background.clustered_lumpy.cluster_density", clustered.cluster_density,
+          "Mean number of clusters per 256^3 voxels; a volume of N voxels has Kbar = density N / "
+          "256^3 (Poisson)")
       .AtLeast(0)
       .AtMost(1e6);
+  s.Renamed("background.clustered_lumpy.cluster_count",
+            "use background.clustered_lumpy.cluster_density, the mean number of clusters per "
+            "256^3 voxels (the same number for a 256^3 volume)");
   s.Float("background.clustered_lumpy.blobs_per_cluster", clustered.blobs_per_cluster,
           "Mean number of blobs per cluster Nbar (Poisson)")
       .AtLeast(0)
@@ -144,7 +153,7 @@ ObjectModel CreateObjectModel(const Config& c, const Randomness& randomness) {
   } else if (type == "lumpy") {
     LumpyParams p;
     p.dc = c.GetFloat("background.lumpy.dc");
-    p.mean_count = c.GetFloat("background.lumpy.mean_count");
+    p.density = c.GetFloat("background.lumpy.density");
     p.amplitude = c.GetFloat("background.lumpy.amplitude");
     p.width = c.GetFloat("background.lumpy.width");
     background = std::make_shared<LumpyBackground>(p, seed);
@@ -153,7 +162,7 @@ ObjectModel CreateObjectModel(const Config& c, const Randomness& randomness) {
     const std::string k = "background.clustered_lumpy.";
     p.dc = c.GetFloat(k + "dc");
     p.amplitude = c.GetFloat(k + "amplitude");
-    p.cluster_count = c.GetFloat(k + "cluster_count");
+    p.cluster_density = c.GetFloat(k + "cluster_density");
     p.blobs_per_cluster = c.GetFloat(k + "blobs_per_cluster");
     p.cluster_spread = c.GetFloat(k + "cluster_spread");
     const auto& L = c.GetFloatList(k + "blob_length");

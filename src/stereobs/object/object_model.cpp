@@ -1,6 +1,7 @@
 #include "stereobs/object/object_model.h"
 
 #include <algorithm>
+#include <atomic>
 
 #include "stereobs/core/check.h"
 #include "stereobs/core/parallel.h"
@@ -33,10 +34,14 @@ uint64_t ObjectModel::PeakBytes() const {
 }
 
 Volume ObjectModel::Generate(const ImageKey& key, ProgressReporter* progress) const {
-  if (UsesGrayFastPath())
-    return GenerateWhiteGray(key, VoxelBox{{0, 0, 0}, {extent_.nx, extent_.ny, extent_.nz}},
-                             progress);
-  return GenerateReference(key, progress);
+  return Generate(key, progress, nullptr);
+}
+
+Volume ObjectModel::Generate(const ImageKey& key, ProgressReporter* progress,
+                             Clipping* clipping) const {
+  const VoxelBox whole{{0, 0, 0}, {extent_.nx, extent_.ny, extent_.nz}};
+  if (UsesGrayFastPath()) return GenerateWhiteGray(key, whole, progress, clipping);
+  return GenerateBox(key, whole, progress, clipping);
 }
 
 namespace {
@@ -54,21 +59,31 @@ Grid3<T> Crop(const Grid3<T>& g, const VoxelBox& b) {
 }  // namespace
 
 Volume ObjectModel::GenerateRegion(const ImageKey& key, const VoxelBox& box) const {
+  return GenerateRegion(key, box, nullptr);
+}
+
+Volume ObjectModel::GenerateRegion(const ImageKey& key, const VoxelBox& box,
+                                   Clipping* clipping) const {
   STEREOBS_CHECK(!box.empty());
   for (int a = 0; a < 3; ++a)
     STEREOBS_CHECK(box.lo[a] >= 0 && box.hi[a] <= (a == 0   ? extent_.nx
                                                    : a == 1 ? extent_.ny
                                                             : extent_.nz));
-  Volume region =
-      UsesGrayFastPath()
-          ? Volume(GenerateWhiteGray(key, box, nullptr))
-          : std::visit([&](const auto& g) -> Volume { return Crop(g, box); }, Generate(key));
+  Volume region;
+  if (UsesGrayFastPath())
+    region = GenerateWhiteGray(key, box, nullptr, clipping);
+  else if (imaging_.blur_sigma > 0)  // the blur reads every voxel's neighbours
+    region = std::visit([&](const auto& g) -> Volume { return Crop(g, box); },
+                        Generate(key, nullptr, clipping));
+  else
+    region = GenerateBox(key, box, nullptr, clipping);
   std::visit([&](auto& g) { g.PlaceIn(box.lo, extent_); }, region);
   return region;
 }
 
 Grid3<uint8_t> ObjectModel::GenerateWhiteGray(const ImageKey& key, const VoxelBox& box,
-                                              ProgressReporter* progress) const {
+                                              ProgressReporter* progress,
+                                              Clipping* clipping) const {
   const auto& white = static_cast<const WhiteNoise&>(*background_);
   const RandomStream stream = white.StreamFor(key);
   const bool with_signal = signal_ && key.hypothesis == Hypothesis::kPresent;
@@ -111,36 +126,82 @@ Grid3<uint8_t> ObjectModel::GenerateWhiteGray(const ImageKey& key, const VoxelBo
     }
     if (progress) progress->Add(1);
   });
+  if (clipping) {
+    // The background's values below 0 or above 255, from the same words (the signal changes
+    // a few voxels and is left out).
+    std::atomic<int64_t> clipped{0};
+    const auto [low, high] = white.ClipWords();
+    ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
+      int64_t n = 0;
+      for (int64_t j = box.lo[1]; j < box.hi[1]; ++j) {
+        const auto first = static_cast<uint64_t>(box.lo[0] + extent_.nx * (j + extent_.ny * k));
+        for (uint64_t p = first; p < first + static_cast<uint64_t>(w); ++p) {
+          const uint64_t word = stream.WordAt(p);
+          n += word < low || word >= high;
+        }
+      }
+      clipped += n;
+    });
+    clipping->clipped += clipped;
+    clipping->voxels += w * h * (box.hi[2] - box.lo[2]);
+  }
   return out;
 }
 
 Volume ObjectModel::GenerateReference(const ImageKey& key, ProgressReporter* progress) const {
-  Grid3<double> field(extent_);
-  background_->Generate(key, field, progress);
+  return GenerateBox(key, {{0, 0, 0}, {extent_.nx, extent_.ny, extent_.nz}}, progress, nullptr);
+}
+
+Volume ObjectModel::GenerateBox(const ImageKey& key, const VoxelBox& box,
+                                ProgressReporter* progress, Clipping* clipping) const {
+  const Extent3 e{box.hi[0] - box.lo[0], box.hi[1] - box.lo[1], box.hi[2] - box.lo[2]};
+  const bool whole = e == extent_;
+  Grid3<double> field(e);
+  if (whole)
+    background_->Generate(key, field, progress);
+  else
+    background_->GenerateRegion(key, extent_, box, field);
+  field.PlaceIn(box.lo, extent_);
   if (signal_ && key.hypothesis == Hypothesis::kPresent) {
-    const VoxelBox box = signal_->Support(extent_);
-    ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
-      for (int64_t j = box.lo[1]; j < box.hi[1]; ++j)
-        for (int64_t i = box.lo[0]; i < box.hi[0]; ++i) field(i, j, k) += signal_->ValueAt(i, j, k);
+    const VoxelBox s = signal_->Support(extent_);
+    const std::array<int64_t, 3> lo{std::max(s.lo[0], box.lo[0]), std::max(s.lo[1], box.lo[1]),
+                                    std::max(s.lo[2], box.lo[2])},
+        hi{std::min(s.hi[0], box.hi[0]), std::min(s.hi[1], box.hi[1]),
+           std::min(s.hi[2], box.hi[2])};
+    ParallelFor(lo[2], std::max(lo[2], hi[2]), [&](int64_t k) {
+      for (int64_t j = lo[1]; j < hi[1]; ++j)
+        for (int64_t i = lo[0]; i < hi[0]; ++i)
+          field(i - box.lo[0], j - box.lo[1], k - box.lo[2]) += signal_->ValueAt(i, j, k);
     });
   }
-  imaging_.Apply(seed_, key, field);
-  const int64_t per_slice = extent_.nx * extent_.ny;
+  if (whole)
+    imaging_.Apply(seed_, key, field);
+  else
+    imaging_.AddNoise(seed_, key, field);  // GenerateRegion keeps blurred volumes whole
+  const int64_t per_slice = e.nx * e.ny;
   if (voxel_type_ == VoxelType::kUint8) {
-    Grid3<uint8_t> out(extent_);
-    ParallelFor(0, extent_.nz, [&](int64_t k) {
+    Grid3<uint8_t> out(e);
+    std::atomic<int64_t> clipped{0};
+    ParallelFor(0, e.nz, [&](int64_t k) {
       const double* in = field.Slice(k);
       uint8_t* o = out.Slice(k);
-      for (int64_t n = 0; n < per_slice; ++n) o[n] = QuantizeGray(in[n]);
+      int64_t n = 0;
+      for (int64_t v = 0; v < per_slice; ++v) {
+        o[v] = QuantizeGray(in[v]);
+        n += in[v] < 0.0 || in[v] > 255.0;
+      }
+      clipped += n;
     });
+    if (clipping) clipping->clipped += clipped, clipping->voxels += e.Count();
     return out;
   }
-  Grid3<float> out(extent_);
-  ParallelFor(0, extent_.nz, [&](int64_t k) {
+  Grid3<float> out(e);
+  ParallelFor(0, e.nz, [&](int64_t k) {
     const double* in = field.Slice(k);
     float* o = out.Slice(k);
     for (int64_t n = 0; n < per_slice; ++n) o[n] = static_cast<float>(in[n]);
   });
+  if (clipping) clipping->voxels += e.Count();
   return out;
 }
 

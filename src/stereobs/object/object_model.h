@@ -25,8 +25,9 @@ class ObjectModel {
   // With `progress`, reports one unit per slice (extent().nz in all).
   Volume Generate(const ImageKey& key, ProgressReporter* progress = nullptr) const;
   // The voxels of `box` alone (a volume of the box's extent, placed at box.lo of the whole
-  // volume: Grid3::PlaceIn), the same values as those voxels of Generate(key). The default
-  // white-noise case computes only them; other cases generate the whole volume and crop it.
+  // volume: Grid3::PlaceIn), the same values as those voxels of Generate(key). Only those
+  // voxels are computed (of a lumpy background, only the lumps that reach them), except with
+  // an imaging blur, which needs the whole volume.
   Volume GenerateRegion(const ImageKey& key, const VoxelBox& box) const;
   // The straightforward computation, always in double precision through the whole chain; the
   // fast path of Generate must equal it bit for bit.
@@ -37,6 +38,18 @@ class ObjectModel {
   const Background& background() const { return *background_; }
   const Signal* signal() const { return signal_.get(); }  // null when there is none
   const ImagingSystem& imaging() const { return imaging_; }
+  // Voxels whose value fell outside [0, 255] before the 8-bit quantization clipped them, of
+  // how many (8-bit volumes; float volumes clip nothing).
+  struct Clipping {
+    int64_t clipped = 0, voxels = 0;
+    double fraction() const {
+      return voxels > 0 ? static_cast<double>(clipped) / static_cast<double>(voxels) : 0.0;
+    }
+  };
+  // Generate and GenerateRegion, counting the clipped voxels into *clipping.
+  Volume Generate(const ImageKey& key, ProgressReporter* progress, Clipping* clipping) const;
+  Volume GenerateRegion(const ImageKey& key, const VoxelBox& box, Clipping* clipping) const;
+
   // Bytes of memory Generate needs at its peak.
   uint64_t PeakBytes() const;
 
@@ -44,7 +57,11 @@ class ObjectModel {
   bool UsesGrayFastPath() const;
   // The 8-bit white-noise voxels of `box`, by the exact table (the default case).
   Grid3<uint8_t> GenerateWhiteGray(const ImageKey& key, const VoxelBox& box,
-                                   ProgressReporter* progress) const;
+                                   ProgressReporter* progress, Clipping* clipping) const;
+  // The voxels of `box` through the reference chain (background, signal, imaging, then the
+  // voxel type), in double precision.
+  Volume GenerateBox(const ImageKey& key, const VoxelBox& box, ProgressReporter* progress,
+                     Clipping* clipping) const;
 
   Extent3 extent_;
   VoxelType voxel_type_;

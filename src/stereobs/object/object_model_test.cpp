@@ -28,7 +28,7 @@ TEST(ObjectModel, volumes_are_bit_identical_on_one_and_two_threads) {
            {"volume.size=64", "volume.voxel_type=float32", "signal.type=gaussian"},
            {"volume.size=48", "background.type=lumpy", "background.lumpy.width=3"},
            {"volume.size=40", "background.type=clustered_lumpy",
-            "background.clustered_lumpy.cluster_count=5",
+            "background.clustered_lumpy.cluster_density=1300",  // 5 clusters in 40^3
             "background.clustered_lumpy.cutoff_radius=6"},
            {"volume.size=32", "imaging.blur_sigma=1.5", "imaging.noise_stddev=4"}}) {
     const ObjectModel model = MakeModel(sets);
@@ -159,12 +159,13 @@ InteriorMean InteriorMeanOver(const ObjectModel& model, uint32_t volumes, int64_
 
 TEST(ObjectModel, lumpy_mean_equals_its_analytic_value) {
   // E b = DC + Kbar a (2 pi s^2)^(3/2) / V away from the faces (lumps beyond a face are missing
-  // there). 60 volumes of 48^3 with s = 2 (mean lump count 300): the interior mean of each volume
-  // varies with its lump count, so the bound is 5 standard errors of the mean over volumes.
-  const double dc = 10, kbar = 300, a = 50, s = 2, n = 48;
+  // there), Kbar = density V / 256^3. 60 volumes of 64^3 with s = 2 (density 19200: a mean lump
+  // count of 300): the interior mean of each volume varies with its lump count, so the bound is
+  // 5 standard errors of the mean over volumes.
+  const double dc = 10, kbar = 19200.0 / 64, a = 50, s = 2, n = 64;
   const ObjectModel model =
-      MakeModel({"volume.size=48", "volume.voxel_type=float32", "background.type=lumpy",
-                 "background.lumpy.dc=10", "background.lumpy.mean_count=300",
+      MakeModel({"volume.size=64", "volume.voxel_type=float32", "background.type=lumpy",
+                 "background.lumpy.dc=10", "background.lumpy.density=19200",
                  "background.lumpy.amplitude=50", "background.lumpy.width=2", "signal.type=none"});
   const double analytic = dc + kbar * a * std::pow(2 * M_PI * s * s, 1.5) / (n * n * n);
   const InteriorMean got = InteriorMeanOver(model, 60, 10);  // margin 5 s
@@ -173,10 +174,11 @@ TEST(ObjectModel, lumpy_mean_equals_its_analytic_value) {
 }
 
 TEST(ObjectModel, lumpy_defaults_have_the_documented_mean_and_spread) {
-  // docs/volumes.md and examples/lumpy.toml quote these for the default 256^3 volume.
+  // docs/volumes.md and examples/lumpy.toml quote these, for any volume size: the density is
+  // per 256^3 voxels.
   const Config c = MakeConfig({});
-  const double v = std::pow(static_cast<double>(c.GetInt("volume.size")), 3);
-  const double kbar = c.GetFloat("background.lumpy.mean_count"),
+  const double v = 256.0 * 256.0 * 256.0;
+  const double kbar = c.GetFloat("background.lumpy.density"),
                a = c.GetFloat("background.lumpy.amplitude"),
                s = c.GetFloat("background.lumpy.width");
   EXPECT_NEAR(c.GetFloat("background.lumpy.dc") + kbar * a * std::pow(2 * M_PI * s * s, 1.5) / v,
@@ -187,10 +189,11 @@ TEST(ObjectModel, lumpy_defaults_have_the_documented_mean_and_spread) {
 TEST(ObjectModel, lumpy_variance_equals_its_analytic_value) {
   // Var b = Kbar a^2 (pi s^2)^(3/2) / V at interior points (Campbell's theorem), estimated at
   // one interior voxel over 400 volumes; relative standard error about sqrt(2/400) = 7 %.
+  // Density 153600 per 256^3: 300 lumps in 32^3.
   const double kbar = 300, a = 50, s = 2, n = 32;
   const ObjectModel model =
       MakeModel({"volume.size=32", "volume.voxel_type=float32", "background.type=lumpy",
-                 "background.lumpy.dc=0", "background.lumpy.mean_count=300",
+                 "background.lumpy.dc=0", "background.lumpy.density=153600",
                  "background.lumpy.amplitude=50", "background.lumpy.width=2", "signal.type=none"});
   const double analytic = kbar * a * a * std::pow(M_PI * s * s, 1.5) / (n * n * n);
   std::vector<double> x;
@@ -210,7 +213,7 @@ TEST(ObjectModel, clustered_lumpy_mean_equals_its_analytic_value) {
   ClusteredLumpyParams p;
   p.dc = 5;
   p.amplitude = 10;
-  p.cluster_count = 20;
+  p.cluster_density = 20 * 64;  // 20 clusters in the 64^3 volume
   p.blobs_per_cluster = 8;
   p.cluster_spread = 2;
   p.blob_length = {3, 1.5, 1.5};
@@ -224,13 +227,12 @@ TEST(ObjectModel, clustered_lumpy_mean_equals_its_analytic_value) {
     for (double y = -5 + h / 2; y < 5; y += h)
       for (double x = -5 + h / 2; x < 5; x += h) integral += background.BlobProfile(x, y, z);
   integral *= h * h * h;
-  const double n = 48;
-  const double analytic =
-      p.dc + p.amplitude * p.cluster_count * p.blobs_per_cluster * integral / (n * n * n);
+  const double n = 64, kbar = p.cluster_density * (n * n * n) / (256.0 * 256.0 * 256.0);
+  const double analytic = p.dc + p.amplitude * kbar * p.blobs_per_cluster * integral / (n * n * n);
   const ObjectModel model =
-      MakeModel({"volume.size=48", "volume.voxel_type=float32", "background.type=clustered_lumpy",
+      MakeModel({"volume.size=64", "volume.voxel_type=float32", "background.type=clustered_lumpy",
                  "background.clustered_lumpy.dc=5", "background.clustered_lumpy.amplitude=10",
-                 "background.clustered_lumpy.cluster_count=20",
+                 "background.clustered_lumpy.cluster_density=1280",
                  "background.clustered_lumpy.blobs_per_cluster=8",
                  "background.clustered_lumpy.cluster_spread=2",
                  "background.clustered_lumpy.blob_length=[3, 1.5, 1.5]",
@@ -333,6 +335,108 @@ TEST(ObjectConfig, file_background_needs_an_existing_file) {
   EXPECT_NE(m.find("background.file.path"), std::string::npos) << m;
   m = ErrorOf([] { MakeModel({"background.type=file", "background.file.path=/no/such.nii"}); });
   EXPECT_NE(m.find("no such file"), std::string::npos) << m;
+}
+
+}  // namespace
+}  // namespace stereobs::object
+
+namespace stereobs::object {
+namespace {
+
+using testing::As;
+using testing::MakeConfig;
+using testing::MakeModel;
+
+// The voxels of `box` of a whole volume.
+template <typename T>
+Grid3<T> CropOf(const Grid3<T>& g, const VoxelBox& b) {
+  Grid3<T> out(Extent3{b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]});
+  for (int64_t k = b.lo[2]; k < b.hi[2]; ++k)
+    for (int64_t j = b.lo[1]; j < b.hi[1]; ++j)
+      for (int64_t i = b.lo[0]; i < b.hi[0]; ++i)
+        out(i - b.lo[0], j - b.lo[1], k - b.lo[2]) = g(i, j, k);
+  out.PlaceIn(b.lo, g.extent());
+  return out;
+}
+
+TEST(ObjectModel, a_region_alone_equals_that_region_of_the_whole_volume_for_every_background) {
+  const VoxelBox box{{7, 20, 0}, {29, 33, 48}};  // a ray footprint's shape: the whole depth
+  for (const auto& sets : std::vector<std::vector<std::string>>{
+           {"background.type=lumpy", "background.lumpy.width=3"},
+           {"background.type=lumpy", "volume.voxel_type=float32", "imaging.noise_stddev=5"},
+           {"background.type=clustered_lumpy", "background.clustered_lumpy.cutoff_radius=6"},
+           {"volume.voxel_type=float32", "signal.type=gaussian"},
+           {"imaging.noise_stddev=3"},
+           {"imaging.blur_sigma=1.0"}}) {
+    std::vector<std::string> all = {"volume.size=48"};
+    all.insert(all.end(), sets.begin(), sets.end());
+    const ObjectModel model = MakeModel(all);
+    for (const ImageKey key : {ImageKey{Hypothesis::kPresent, 4}, ImageKey{Hypothesis::kAbsent, 9}})
+      std::visit(
+          [&](const auto& whole) {
+            using T = typename std::decay_t<decltype(whole)>::value_type;
+            const Volume region = model.GenerateRegion(key, box);
+            EXPECT_EQ(std::get<Grid3<T>>(region), CropOf(whole, box)) << all.back();
+          },
+          model.Generate(key));
+  }
+}
+
+TEST(ObjectModel, lumps_are_a_density_so_a_smaller_volume_keeps_the_statistics) {
+  // The mean over many volumes' interiors is DC + density a (2 pi s^2)^(3/2) / 256^3 for any
+  // volume size: 64^3 and 96^3 both give the documented 127.6 within their errors.
+  for (const int n : {64, 96}) {
+    const ObjectModel model =
+        MakeModel({"volume.size=" + std::to_string(n), "volume.voxel_type=float32",
+                   "background.type=lumpy", "signal.type=none"});
+    double sum = 0, sum2 = 0;
+    const int volumes = 40;
+    for (uint32_t v = 0; v < volumes; ++v) {
+      const auto g = As<float>(model.Generate({Hypothesis::kAbsent, v}));
+      double m = 0;
+      int64_t count = 0;
+      for (int64_t k = 24; k < n - 24; ++k)  // beyond 3 lump widths of the faces
+        for (int64_t j = 24; j < n - 24; ++j)
+          for (int64_t i = 24; i < n - 24; ++i) m += g(i, j, k), ++count;
+      m /= static_cast<double>(count);
+      sum += m, sum2 += m * m;
+    }
+    const double mean = sum / volumes;
+    const double se = std::sqrt((sum2 / volumes - mean * mean) / (volumes - 1));
+    EXPECT_NEAR(mean, 127.6, 5 * se + 0.05) << n;
+  }
+}
+
+TEST(ObjectModel, clipped_voxels_are_counted) {
+  // Lumps so strong that many voxels exceed 255.
+  const ObjectModel model =
+      MakeModel({"volume.size=32", "background.type=lumpy", "background.lumpy.amplitude=400",
+                 "background.lumpy.density=100000", "signal.type=none"});
+  ObjectModel::Clipping c;
+  const auto g = As<uint8_t>(model.Generate({Hypothesis::kAbsent, 0}, nullptr, &c));
+  int64_t at_top = 0;
+  for (int64_t n = 0; n < g.size(); ++n) at_top += g[n] == 255;
+  EXPECT_EQ(c.voxels, 32 * 32 * 32);
+  EXPECT_GT(c.clipped, 0);
+  EXPECT_LE(c.clipped, at_top);  // every clipped voxel is 255 here (none fall below 0)
+  // White noise by its table counts the same voxels as the reference chain.
+  const ObjectModel white = MakeModel({"volume.size=32", "background.white.stddev=90"});
+  const ObjectModel reference =
+      MakeModel({"volume.size=32", "background.white.stddev=90", "imaging.noise_stddev=1e-300"});
+  ObjectModel::Clipping fast, slow;
+  white.Generate({Hypothesis::kAbsent, 1}, nullptr, &fast);
+  reference.Generate({Hypothesis::kAbsent, 1}, nullptr, &slow);
+  EXPECT_GT(fast.clipped, 100);
+  EXPECT_EQ(fast.clipped, slow.clipped);
+  EXPECT_EQ(fast.voxels, slow.voxels);
+}
+
+TEST(ObjectConfig, the_old_lump_count_keys_say_what_replaced_them) {
+  const std::string m = testing::ErrorOf([] { MakeConfig({"background.lumpy.mean_count=10"}); });
+  EXPECT_NE(m.find("use background.lumpy.density"), std::string::npos) << m;
+  const std::string c =
+      testing::ErrorOf([] { MakeConfig({"background.clustered_lumpy.cluster_count=10"}); });
+  EXPECT_NE(c.find("cluster_density"), std::string::npos) << c;
 }
 
 }  // namespace

@@ -132,11 +132,12 @@ StudyPipeline::StudyPipeline(const Config& c)
   if (full_frames_) region_only_ = false;
 }
 
-observer::ObserverInputs StudyPipeline::Inputs(const object::ImageKey& key) const {
+observer::ObserverInputs StudyPipeline::Inputs(const object::ImageKey& key,
+                                               object::ObjectModel::Clipping* clipping) const {
   // Only the voxels the rays and the volume observer read, unless asked for whole volumes:
   // the same pixels either way (tested).
-  const object::Volume volume =
-      region_only_ ? model_.GenerateRegion(key, region_) : model_.Generate(key);
+  const object::Volume volume = region_only_ ? model_.GenerateRegion(key, region_, clipping)
+                                             : model_.Generate(key, nullptr, clipping);
   const render::StereoPair rendered = render_.caster.RenderStereo(
       render::Pad(volume, render_.caster.settings().simd), render_.rig, window_);
   const render::StereoPair shown = display_.Apply(rendered, key);
@@ -173,12 +174,15 @@ StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<boo
     observer::TrainingMoments moments;
     stats::ClassMoments left_absent, stereo_absent, volume_absent;
     Eigen::VectorXd stereo_present_sum;
+    object::ObjectModel::Clipping clipping;  // of the signal-absent volumes
   };
   auto make_partial = [&] {
-    return Partial{observer::TrainingMoments(observers_), stats::ClassMoments(roi_pixels),
+    return Partial{observer::TrainingMoments(observers_),
+                   stats::ClassMoments(roi_pixels),
                    stats::ClassMoments(2 * roi_pixels),
                    stats::ClassMoments(cube_.size * cube_.size * cube_.size),
-                   Eigen::VectorXd::Zero(2 * roi_pixels)};
+                   Eigen::VectorXd::Zero(2 * roi_pixels),
+                   {}};
   };
   auto stopped = [&] { return stop && stop->load(); };
   std::atomic<int64_t> images{0};
@@ -199,7 +203,9 @@ StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<boo
       const int64_t begin = (first + b) * kGroup, end = std::min(train, begin + kGroup);
       for (int64_t i = begin; i < end && !stopped(); ++i) {
         for (object::Hypothesis h : kClasses) {
-          const observer::ObserverInputs in = Inputs({h, static_cast<uint32_t>(i)});
+          const bool absent = h == object::Hypothesis::kAbsent;
+          const observer::ObserverInputs in =
+              Inputs({h, static_cast<uint32_t>(i)}, absent ? &p.clipping : nullptr);
           p.moments.Add(h, in);
           if (h == object::Hypothesis::kAbsent) {
             p.left_absent.Add(in.left);
@@ -220,6 +226,8 @@ StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<boo
       total.stereo_absent.Merge(p.stereo_absent);
       total.stereo_present_sum += p.stereo_present_sum;
       total.volume_absent.Merge(p.volume_absent);
+      total.clipping.clipped += p.clipping.clipped;
+      total.clipping.voxels += p.clipping.voxels;
     }
   }
   const observer::TrainedObservers trained(observers_, total.moments);
@@ -253,6 +261,8 @@ StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<boo
       total.stereo_present_sum /
           static_cast<double>(total.moments.Of(0, object::Hypothesis::kPresent).count()) -
       total.stereo_absent.mean();
+  d.clipped_voxels = total.clipping.clipped;
+  d.counted_voxels = total.clipping.voxels;
   if (observers_.NeedsVolume()) {
     d.volume_mean = total.volume_absent.mean().mean();
     d.volume_variance = total.volume_absent.Covariance().diagonal().mean();

@@ -43,7 +43,14 @@ struct Diagnostics {
   // The mean signal through the whole chain: the mean of both ROIs (left, then right, each row
   // by row) over the signal-present training images minus that over the signal-absent ones.
   Eigen::VectorXd mean_signal;
+  // Voxels of the signal-absent training images' volumes (the regions the observers read, or
+  // whole volumes) whose values fell outside [0, 255] and were clipped to 8-bit gray levels.
+  int64_t clipped_voxels = 0, counted_voxels = 0;
 };
+
+// More than this fraction of a background's voxels clipped is worth a warning: the gray levels
+// no longer follow the background's statistics (docs/volumes.md).
+inline constexpr double kClipWarningFraction = 0.001;
 
 struct StudyResult {
   std::vector<ObserverResult> observers;
@@ -76,7 +83,8 @@ class StudyPipeline {
   StudyResult Run(ProgressReporter* progress = nullptr,
                   const std::atomic<bool>* stop = nullptr) const;
   // The inputs of one image, for tests.
-  observer::ObserverInputs Inputs(const object::ImageKey& key) const;
+  observer::ObserverInputs Inputs(const object::ImageKey& key,
+                                  object::ObjectModel::Clipping* clipping = nullptr) const;
   // The whole displayed frame of one image.
   ExamplePair Example(const object::ImageKey& key) const;
 

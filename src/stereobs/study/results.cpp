@@ -59,6 +59,26 @@ nlohmann::json Parameters(const SweepPoint& point) {
 
 }  // namespace
 
+double ClippedFraction(const Diagnostics& d) {
+  return d.counted_voxels > 0
+             ? static_cast<double>(d.clipped_voxels) / static_cast<double>(d.counted_voxels)
+             : 0.0;
+}
+
+std::string ClipWarning(const SweepPoint& point, const StudyResult& result) {
+  const double f = ClippedFraction(result.diagnostics);
+  if (!(f > kClipWarningFraction)) return "";
+  char text[512];
+  const std::string label = PointLabel(point);
+  std::snprintf(text, sizeof text,
+                "%s%.3g %% of the background's voxels fall outside [0, 255] and are clipped to "
+                "gray levels 0 or 255 (more than %.1f %%): the volumes no longer have the "
+                "background's statistics; lower the background's amplitude or contrast, or use "
+                "volume.voxel_type = \"float32\"",
+                label.empty() ? "" : (label + ": ").c_str(), 100 * f, 100 * kClipWarningFraction);
+  return text;
+}
+
 std::string CsvNumber(double v) {
   char b[32];
   std::snprintf(b, sizeof b, "%.17g", v);
@@ -241,7 +261,10 @@ size_t StudyResults::AddPoint(size_t index, const SweepPoint& point, const Study
                        {"pixel_units", units},
                        {"covariance_left", name + "/covariance_left.npy"},
                        {"covariance_stereo", name + "/covariance_stereo.npy"},
-                       {"mean_signal", mean_signal}}},
+                       {"mean_signal", mean_signal},
+                       {"clipped_voxels", d.clipped_voxels},
+                       {"counted_voxels", d.counted_voxels},
+                       {"clipped_fraction", ClippedFraction(d)}}},
                      {"example",
                       {{"left", name + "/example_left.png"},
                        {"right", name + "/example_right.png"},
@@ -250,6 +273,7 @@ size_t StudyResults::AddPoint(size_t index, const SweepPoint& point, const Study
                        {"anaglyph", name + "/example_anaglyph.png"},
                        {"png_scale", example.png_scale},
                        {"units", units}}}});
+  if (const std::string w = ClipWarning(point, result); !w.empty()) warnings_.push_back(w);
   finished_.push_back(index);
   images_ += result.images;
   const size_t first = comparisons_.AddPoint(index, point, result);
@@ -281,6 +305,7 @@ void StudyResults::Save(bool complete, const std::string& stopped) {
   doc["peak_memory_bytes"] = PeakMemoryBytes();
   doc["sweep"] = sweeps;
   doc["points"] = points_;
+  doc["warnings"] = warnings_;
   doc["comparisons"] = comparisons_.ToJson();
   doc["config"] = io::ConfigToJson(config_);
   doc["config_toml"] = config_.ToToml();

@@ -35,6 +35,11 @@ std::string FormatPointTable(const SweepPoint& point, const StudyResult& result)
 // or infinite (statistics that degenerated), so that no result is written as null.
 void CheckFinite(const StudyResult& result);
 
+// The fraction of the counted background voxels that were clipped, and the warning a point
+// gets when it is above kClipWarningFraction (empty otherwise).
+double ClippedFraction(const Diagnostics& diagnostics);
+std::string ClipWarning(const SweepPoint& point, const StudyResult& result);
+
 // An observer's entry of results.json, without its files (statistics, template).
 nlohmann::json ObserverJson(const ObserverResult& result);
 
@@ -66,6 +71,7 @@ class StudyResults {
   nlohmann::json points_ = nlohmann::json::array();
   std::vector<size_t> finished_;
   nlohmann::json failed_ = nlohmann::json::array();
+  std::vector<std::string> warnings_;
   std::vector<std::string> csv_rows_;
   StudyComparisons comparisons_;
   int64_t images_ = 0;

@@ -50,6 +50,7 @@ bool RunStudyPoints(const Config& config, StudyResults& results, ProgressReporte
         std::chrono::duration<double>(std::chrono::steady_clock::now() - point_start).count();
     const size_t first = results.AddPoint(k, points[k], result, example, seconds);
     outcome.table = FormatPointTable(points[k], result);
+    outcome.warning = ClipWarning(points[k], result);
     outcome.comparisons = results.comparisons().Format(first);
     if (on_point) on_point(outcome);
   }

@@ -31,6 +31,7 @@ struct PointOutcome {
   std::string error;        // when failed
   std::string table;        // the point's console table (FormatPointTable)
   std::string comparisons;  // its comparisons' lines
+  std::string warning;      // ClipWarning, when its backgrounds clip
 };
 
 // Runs the points in order into `results`; returns false when `stop` ended the run early.
