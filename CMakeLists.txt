@@ -38,6 +38,11 @@ find_path(RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
 find_path(NIFTI_INCLUDE_DIR nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
 find_library(NIFTI_IO_LIBRARY niftiio REQUIRED)
 find_library(NIFTI_ZNZ_LIBRARY znz REQUIRED)
+# GDCM (libgdcm-dev) for DICOM series; its CMake package drags in VTK's, so the library itself.
+find_path(GDCM_INCLUDE_DIR gdcmImageReader.h PATH_SUFFIXES gdcm-3.0 REQUIRED)
+find_library(GDCM_MSFF_LIBRARY gdcmMSFF REQUIRED)
+find_library(GDCM_DSED_LIBRARY gdcmDSED REQUIRED)
+find_library(GDCM_COMMON_LIBRARY gdcmCommon REQUIRED)
 
 # Warnings for our own targets only.
 add_library(stereobs_warnings INTERFACE)

@@ -68,6 +68,8 @@ void RunVolume(const VolumeOptions& o) {
                   {"variance", stats.variance},
                   {"min", stats.min},
                   {"max", stats.max}};
+  if (const std::string draw = model.background().DrawOf(key); !draw.empty())
+    doc["background_draw"] = draw;
   doc["clipped_voxels"] = clipping.clipped;
   doc["clipped_fraction"] = clipping.fraction();
   doc["warnings"] = nlohmann::json::array();

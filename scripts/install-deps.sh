@@ -8,10 +8,10 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
   libtbb-dev librandom123-dev libhwy-dev libeigen3-dev libboost-math-dev libtomlplusplus-dev nlohmann-json3-dev libcli11-dev
-  zlib1g-dev libpng-dev libniftiio-dev libnifti2-dev
+  zlib1g-dev libpng-dev libniftiio-dev libnifti2-dev libgdcm-dev
   libgtest-dev libbenchmark-dev
   python3 python3-numpy python3-matplotlib
-  python3-dev python3-pybind11 pybind11-dev python3-pytest
+  python3-dev python3-pybind11 pybind11-dev python3-pytest python3-nibabel python3-pydicom
   "$@"
 )
 

@@ -15,6 +15,7 @@ add_library(stereobs
   stereobs/display/luminance.cpp
   stereobs/io/atomic_file.cpp
   stereobs/io/config_json.cpp
+  stereobs/io/dicom.cpp
   stereobs/io/nifti.cpp
   stereobs/io/npy.cpp
   stereobs/io/output_directory.cpp
@@ -22,6 +23,7 @@ add_library(stereobs
   stereobs/io/stereo_images.cpp
   stereobs/io/volume_file.cpp
   stereobs/object/backgrounds.cpp
+  stereobs/object/collection.cpp
   stereobs/object/imaging_system.cpp
   stereobs/object/object_config.cpp
   stereobs/object/object_model.cpp
@@ -53,9 +55,10 @@ add_library(stereobs
   stereobs/study/study_config.cpp
 )
 target_include_directories(stereobs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_include_directories(stereobs SYSTEM PRIVATE ${RANDOM123_INCLUDE_DIR} ${NIFTI_INCLUDE_DIR})
+target_include_directories(stereobs SYSTEM PRIVATE ${RANDOM123_INCLUDE_DIR} ${NIFTI_INCLUDE_DIR}
+                                                   ${GDCM_INCLUDE_DIR})
 target_link_libraries(stereobs
   PUBLIC TBB::tbb nlohmann_json::nlohmann_json hwy::hwy Eigen3::Eigen Boost::headers
   PRIVATE stereobs_warnings tomlplusplus::tomlplusplus ${NIFTI_IO_LIBRARY} ${NIFTI_ZNZ_LIBRARY}
-          ZLIB::ZLIB PNG::PNG)
+          ZLIB::ZLIB PNG::PNG ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY})
 target_compile_definitions(stereobs PUBLIC STEREOBS_VERSION="${PROJECT_VERSION}")

@@ -255,3 +255,13 @@ add_test(NAME cli.run_warns_once_when_the_backgrounds_clip
                             assert len(r[\"warnings\"]) == 2, r[\"warnings\"]; \
                             assert r[\"points\"][0][\"diagnostics\"][\"clipped_fraction\"] > 0.001' \
                             ${TMP}/clip_run/results.json")
+
+# Collection backgrounds (NIfTI, NPY, DICOM series written by the tests) and NIfTI in nibabel.
+foreach(case reads_nifti_npy_and_dicom study_records_draws_and_masks
+             bad_series_are_errors_naming_the_file nifti_loads_in_nibabel_with_the_documented_affine
+             example_runs_on_a_made_collection)
+  add_test(NAME cli.collection.${case}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/collection.py ${STEREOBS_BIN}
+                   ${PROJECT_SOURCE_DIR} ${TMP} ${case})
+  set_tests_properties(cli.collection.${case} PROPERTIES TIMEOUT 600)
+endforeach()

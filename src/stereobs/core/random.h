@@ -27,7 +27,8 @@ enum class Stream : uint32_t {
   kImagingNoise = 4,
   kDisplayNoise = 5,
   kInternalNoise = 6,
-  kBootstrap = 7,  // resamples of test images for comparisons (stats/comparison.h)
+  kBootstrap = 7,   // resamples of test images for comparisons (stats/comparison.h)
+  kCollection = 8,  // which volume of a collection, where, and whether flipped
 };
 
 struct RandomStream {

@@ -2,6 +2,7 @@
 
 #include <nifti1_io.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -79,6 +80,18 @@ void WriteNifti(const std::string& path, const Grid3<T>& grid) {
 template void WriteNifti(const std::string&, const Grid3<uint8_t>&);
 template void WriteNifti(const std::string&, const Grid3<float>&);
 template void WriteNifti(const std::string&, const Grid3<double>&);
+
+std::array<double, 3> NiftiSpacing(const std::string& path) {
+  nifti_set_debug_level(0);
+  NiftiPtr nim(nifti_image_read(path.c_str(), 0));
+  if (!nim) throw Error(path + ": not a readable NIfTI-1 file (bad or truncated header)");
+  std::array<double, 3> spacing{1, 1, 1};
+  for (int a = 0; a < 3; ++a) {
+    const double d = std::fabs(static_cast<double>(nim->pixdim[a + 1]));
+    if (a < nim->dim[0] && std::isfinite(d) && d > 0) spacing[a] = d;
+  }
+  return spacing;
+}
 
 Grid3<double> ReadNifti(const std::string& path) {
   const uint64_t file_bytes = RequireRegularFile(path, "NIfTI file");

@@ -3,6 +3,8 @@
 // show it in the same frame as the renderer. nibabel's get_fdata()[i, j, k] is voxel (i, j, k).
 #pragma once
 
+#include <array>
+
 #include <string>
 
 #include "stereobs/core/grid.h"
@@ -14,5 +16,7 @@ void WriteNifti(const std::string& path, const Grid3<T>& grid);
 
 // Any scalar datatype, scaled by scl_slope/scl_inter when the header sets them.
 Grid3<double> ReadNifti(const std::string& path);
+// The voxel spacing the header gives (pixdim 1-3, in its units; 1 where it gives none).
+std::array<double, 3> NiftiSpacing(const std::string& path);
 
 }  // namespace stereobs::io

@@ -24,6 +24,12 @@ class Background {
   virtual void GenerateRegion(const ImageKey& key, const Extent3& whole, const VoxelBox& box,
                               Grid3<double>& region) const;
   virtual std::string Name() const = 0;
+  // What the image drew beyond its random stream's voxels, to record it ("file.nii.gz origin
+  // 12 3 40 flip_x 1 flip_y 0" for a collection); empty for backgrounds that draw nothing else.
+  virtual std::string DrawOf(const ImageKey& key) const {
+    (void)key;
+    return "";
+  }
 };
 
 }  // namespace stereobs::object

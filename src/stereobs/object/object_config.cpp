@@ -6,6 +6,7 @@
 #include "stereobs/core/memory.h"
 #include "stereobs/io/volume_file.h"
 #include "stereobs/object/backgrounds.h"
+#include "stereobs/object/collection.h"
 #include "stereobs/object/signals.h"
 
 namespace stereobs::object {
@@ -22,7 +23,7 @@ void AddObjectKeys(Schema& s) {
       .OneOf({"uint8", "float32"});
 
   s.String("background.type", "white", "The background b")
-      .OneOf({"white", "lumpy", "clustered_lumpy", "file"});
+      .OneOf({"white", "lumpy", "clustered_lumpy", "file", "collection"});
   s.Float("background.white.mean", 128.0, "Mean gray level of the white Gaussian noise");
   s.Float("background.white.stddev", 32.0, "Standard deviation of the white Gaussian noise")
       .AtLeast(0);
@@ -82,6 +83,30 @@ void AddObjectKeys(Schema& s) {
       .AtLeast(0);
   s.String("background.file.raw_type", "uint8", "Voxel type of a raw file (little-endian)")
       .OneOf({"uint8", "int16", "uint16", "float32", "float64"});
+
+  s.String("background.collection.path", "",
+           "Collection: a directory of volumes (.nii, .nii.gz, .npy, DICOM series directories) "
+           "or a glob pattern; each image draws a volume.size^3 sub-volume of one of them");
+  s.Float("background.collection.window_centre", 40.0,
+          "Collection: window centre, in the files' units (HU for CT); with window_width, maps "
+          "values to gray levels as a viewer does; not given: the values as they are")
+      .Optional();
+  s.Float("background.collection.window_width", 400.0,
+          "Collection: window width, in the files' units")
+      .Above(1)
+      .Optional();
+  s.Bool("background.collection.flip", false,
+         "Collection: flip each sub-volume left-right and up-down, each with probability 1/2");
+  s.String("background.collection.anisotropic", "refuse",
+           "Collection: volumes whose voxels are not cubes are refused, or resampled (trilinear) "
+           "to cubes of their finest spacing")
+      .OneOf({"refuse", "resample"});
+  s.String("background.collection.mask_suffix", "",
+           "Collection: volume a.nii.gz has the mask a<suffix>.nii.gz, and the signal's centre "
+           "is kept inside the mask; empty: no mask");
+  s.Float("background.collection.memory_budget_mib", 4096,
+          "Collection: the most memory its volumes may take once read, MiB")
+      .Above(0);
 
   s.String("signal.type", "sphere", "The signal s added under H1")
       .OneOf({"sphere", "gaussian", "cube", "none"});
@@ -171,6 +196,30 @@ ObjectModel CreateObjectModel(const Config& c, const Randomness& randomness) {
     p.beta = c.GetFloat(k + "beta");
     p.cutoff_radius = c.GetFloat(k + "cutoff_radius");
     background = std::make_shared<ClusteredLumpyBackground>(p, seed);
+  } else if (type == "collection") {
+    CollectionParams p;
+    const std::string k = "background.collection.";
+    p.path = c.GetString(k + "path");
+    if (p.path.empty())
+      c.Fail(k + "path", "background.type = \"collection\" needs a directory or a glob pattern");
+    const bool centre = !c.IsDefault(k + "window_centre"), width = !c.IsDefault(k + "window_width");
+    if (centre != width)
+      c.Fail(centre ? k + "window_centre" : k + "window_width",
+             "give both window_centre and window_width, or neither");
+    if (centre)
+      p.window =
+          std::array<double, 2>{c.GetFloat(k + "window_centre"), c.GetFloat(k + "window_width")};
+    p.flip = c.GetBool(k + "flip");
+    p.resample = c.GetString(k + "anisotropic") == "resample";
+    p.mask_suffix = c.GetString(k + "mask_suffix");
+    p.memory_budget_mib = c.GetFloat(k + "memory_budget_mib");
+    std::optional<std::array<double, 3>> signal_voxel;
+    if (const auto s = CreateSignal(c, extent)) signal_voxel = s->Centre();
+    try {
+      background = std::make_shared<CollectionBackground>(p, seed, extent, signal_voxel);
+    } catch (const Error& e) {
+      c.Fail(k + "path", e.what());
+    }
   } else {
     const std::string& path = c.GetString("background.file.path");
     if (path.empty())

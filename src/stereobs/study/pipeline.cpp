@@ -251,6 +251,15 @@ StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<boo
   result.images = images;
   if (stopped()) return result.complete = false, result;
   result.observers = trained.Results(std::move(statistics));
+  const object::Background& background = model_.background();
+  if (!background.DrawOf({object::Hypothesis::kAbsent, 0}).empty())
+    for (object::Hypothesis h : kClasses)
+      for (int64_t i = 0; i < images_per_class_; ++i) {
+        const object::ImageKey key{h, static_cast<uint32_t>(i)};
+        result.background_draws.push_back(std::string(object::HypothesisName(h)) + "," +
+                                          std::to_string(i) + ",\"" + background.DrawOf(key) +
+                                          "\"");
+      }
 
   Diagnostics& d = result.diagnostics;
   d.pixel_mean = total.left_absent.mean().mean();

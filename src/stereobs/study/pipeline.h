@@ -59,6 +59,9 @@ struct StudyResult {
   bool complete = true;                // false when stopped early
   std::array<observer::Roi, 2> roi{};  // [left, right]
   std::array<double, 2> signal_pixel_x{}, signal_pixel_y{};
+  // What each image drew beyond its random voxels (a collection's volume, sub-volume and
+  // flips): "class,index,draw" lines for every image of both classes; empty when nothing.
+  std::vector<std::string> background_draws;
 };
 
 // One full stereo pair as the observers' display shows it, for the report.

@@ -274,6 +274,12 @@ size_t StudyResults::AddPoint(size_t index, const SweepPoint& point, const Study
                        {"png_scale", example.png_scale},
                        {"units", units}}}});
   if (const std::string w = ClipWarning(point, result); !w.empty()) warnings_.push_back(w);
+  if (!result.background_draws.empty()) {
+    std::string csv = "class,index,draw\n";
+    for (const std::string& line : result.background_draws) csv += line + "\n";
+    io::WriteTextFile((pdir / "backgrounds.csv").string(), csv);
+    points_.back()["background_draws"] = name + "/backgrounds.csv";
+  }
   finished_.push_back(index);
   images_ += result.images;
   const size_t first = comparisons_.AddPoint(index, point, result);
