@@ -82,6 +82,8 @@ def case_reads_nifti_npy_and_dicom():
         name = os.path.basename(draw[0])
         ox, oy, oz = (int(v) for v in draw[2:5])
         fx, fy = int(draw[6]), int(draw[8])
+        if draw[9] != "spacing_mm" or [float(v) for v in draw[10:13]] != [1.0, 1.0, 1.0]:
+            sys.exit(f"the draw does not record the 1 mm spacing: {meta['background_draw']}")
         got = np.load(os.path.join(out, "volume.npy")).astype(np.float64)
         want = window(source_volume(data, name))[oz:oz + 32, oy:oy + 32, ox:ox + 32]
         if fx:

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 
@@ -226,9 +227,13 @@ CollectionBackground::Draw CollectionBackground::DrawFor(const ImageKey& key) co
 
 std::string CollectionBackground::DrawOf(const ImageKey& key) const {
   const Draw d = DrawFor(key);
-  return volumes_[d.volume].file + " origin " + std::to_string(d.origin[0]) + " " +
-         std::to_string(d.origin[1]) + " " + std::to_string(d.origin[2]) + " flip_x " +
-         std::to_string(d.flip_x) + " flip_y " + std::to_string(d.flip_y);
+  const CollectionVolume& v = volumes_[d.volume];
+  char spacing[96];
+  std::snprintf(spacing, sizeof spacing, " spacing_mm %.6g %.6g %.6g", v.spacing[0], v.spacing[1],
+                v.spacing[2]);
+  return v.file + " origin " + std::to_string(d.origin[0]) + " " + std::to_string(d.origin[1]) +
+         " " + std::to_string(d.origin[2]) + " flip_x " + std::to_string(d.flip_x) + " flip_y " +
+         std::to_string(d.flip_y) + spacing;
 }
 
 void CollectionBackground::Generate(const ImageKey& key, Grid3<double>& field,
