@@ -14,7 +14,6 @@
 #include "stereobs/io/npy.h"
 #include "stereobs/io/output_directory.h"
 #include "stereobs/object/object_config.h"
-#include "stereobs/study/pipeline.h"
 #include "stereobs/study/study_config.h"
 
 namespace stereobs::app {
@@ -73,14 +72,9 @@ void RunVolume(const VolumeOptions& o) {
   doc["clipped_voxels"] = clipping.clipped;
   doc["clipped_fraction"] = clipping.fraction();
   doc["warnings"] = nlohmann::json::array();
-  if (clipping.fraction() > study::kClipWarningFraction) {
-    char text[256];
-    std::snprintf(text, sizeof text,
-                  "%.3g %% of the voxels fall outside [0, 255] and are clipped to gray levels 0 "
-                  "or 255 (more than %.1f %%)",
-                  100 * clipping.fraction(), 100 * study::kClipWarningFraction);
-    doc["warnings"].push_back(text);
-    std::fprintf(stderr, "stereobs: warning: %s\n", text);
+  if (const std::string warning = clipping.Warning(); !warning.empty()) {
+    doc["warnings"].push_back(warning);
+    std::fprintf(stderr, "stereobs: warning: %s\n", warning.c_str());
   }
   doc["files"] = {{"nifti", "volume.nii.gz"}, {"npy", "volume.npy"}};
   doc["layout"] =

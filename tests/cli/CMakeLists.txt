@@ -239,7 +239,7 @@ add_test(NAME cli.lumpy_example_study_is_neither_chance_nor_certainty
 set_tests_properties(cli.lumpy_example_study_is_neither_chance_nor_certainty PROPERTIES TIMEOUT 600)
 
 # Clipping is counted and warned about once, on the console and in the files.
-cli_test(volume_warns_when_the_background_clips 0 "warning: .* of the voxels fall outside"
+cli_test(volume_warns_when_the_background_clips 0 "warning: .* of the background.s voxels fall outside"
          ${STEREOBS_BIN} volume --set volume.size=32 --set background.type=lumpy
          --set background.lumpy.amplitude=400 --set background.lumpy.density=100000
          --out ${TMP}/clipping --force)

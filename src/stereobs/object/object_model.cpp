@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstdio>
 
 #include "stereobs/core/check.h"
 #include "stereobs/core/parallel.h"
@@ -19,6 +20,18 @@ ObjectModel::ObjectModel(Extent3 extent, VoxelType voxel_type, uint64_t seed,
       signal_(std::move(signal)),
       imaging_(imaging) {
   STEREOBS_CHECK(background_ != nullptr);
+}
+
+std::string ObjectModel::Clipping::Warning() const {
+  if (!(fraction() > kWarningFraction)) return "";
+  char text[384];
+  std::snprintf(text, sizeof text,
+                "%.3g %% of the background's voxels fall outside [0, 255] and are clipped to gray "
+                "levels 0 or 255 (more than %.1f %%): the volumes no longer have the "
+                "background's statistics; lower the background's amplitude or contrast, or use "
+                "volume.voxel_type = \"float32\"",
+                100 * fraction(), 100 * kWarningFraction);
+  return text;
 }
 
 bool ObjectModel::UsesGrayFastPath() const {

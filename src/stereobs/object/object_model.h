@@ -8,6 +8,7 @@
 #pragma once
 
 #include <memory>
+#include <string>
 
 #include "stereobs/object/background.h"
 #include "stereobs/object/imaging_system.h"
@@ -45,6 +46,11 @@ class ObjectModel {
     double fraction() const {
       return voxels > 0 ? static_cast<double>(clipped) / static_cast<double>(voxels) : 0.0;
     }
+    // "1.2 % of the background's voxels fall outside [0, 255] ..." when more than
+    // kWarningFraction of them clipped: the gray levels no longer have the background's
+    // statistics. Empty otherwise.
+    std::string Warning() const;
+    static constexpr double kWarningFraction = 0.001;
   };
   // Generate and GenerateRegion, counting the clipped voxels into *clipping.
   Volume Generate(const ImageKey& key, ProgressReporter* progress, Clipping* clipping) const;

@@ -48,10 +48,6 @@ struct Diagnostics {
   int64_t clipped_voxels = 0, counted_voxels = 0;
 };
 
-// More than this fraction of a background's voxels clipped is worth a warning: the gray levels
-// no longer follow the background's statistics (docs/volumes.md).
-inline constexpr double kClipWarningFraction = 0.001;
-
 struct StudyResult {
   std::vector<ObserverResult> observers;
   Diagnostics diagnostics;

@@ -60,23 +60,15 @@ nlohmann::json Parameters(const SweepPoint& point) {
 }  // namespace
 
 double ClippedFraction(const Diagnostics& d) {
-  return d.counted_voxels > 0
-             ? static_cast<double>(d.clipped_voxels) / static_cast<double>(d.counted_voxels)
-             : 0.0;
+  return object::ObjectModel::Clipping{d.clipped_voxels, d.counted_voxels}.fraction();
 }
 
 std::string ClipWarning(const SweepPoint& point, const StudyResult& result) {
-  const double f = ClippedFraction(result.diagnostics);
-  if (!(f > kClipWarningFraction)) return "";
-  char text[512];
+  const object::ObjectModel::Clipping clipping{result.diagnostics.clipped_voxels,
+                                               result.diagnostics.counted_voxels};
+  const std::string warning = clipping.Warning();
   const std::string label = PointLabel(point);
-  std::snprintf(text, sizeof text,
-                "%s%.3g %% of the background's voxels fall outside [0, 255] and are clipped to "
-                "gray levels 0 or 255 (more than %.1f %%): the volumes no longer have the "
-                "background's statistics; lower the background's amplitude or contrast, or use "
-                "volume.voxel_type = \"float32\"",
-                label.empty() ? "" : (label + ": ").c_str(), 100 * f, 100 * kClipWarningFraction);
-  return text;
+  return warning.empty() || label.empty() ? warning : label + ": " + warning;
 }
 
 std::string CsvNumber(double v) {

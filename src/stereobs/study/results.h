@@ -36,7 +36,7 @@ std::string FormatPointTable(const SweepPoint& point, const StudyResult& result)
 void CheckFinite(const StudyResult& result);
 
 // The fraction of the counted background voxels that were clipped, and the warning a point
-// gets when it is above kClipWarningFraction (empty otherwise).
+// gets when it is above ObjectModel::Clipping::kWarningFraction (empty otherwise).
 double ClippedFraction(const Diagnostics& diagnostics);
 std::string ClipWarning(const SweepPoint& point, const StudyResult& result);
 
