@@ -15,11 +15,7 @@ void Background::GenerateRegion(const ImageKey& key, const Extent3& whole, const
                                 Grid3<double>& region) const {
   Grid3<double> field(whole);
   Generate(key, field);
-  ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
-    for (int64_t j = box.lo[1]; j < box.hi[1]; ++j)
-      std::copy(&field(box.lo[0], j, k), &field(box.lo[0], j, k) + (box.hi[0] - box.lo[0]),
-                &region(0, j - box.lo[1], k - box.lo[2]));
-  });
+  region = Crop(field, box);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -207,10 +203,10 @@ void LumpyBackground::Accumulate(const ImageKey& key, const Extent3& e, const Vo
     tabulate(l.y, f.y, f.gy);
     tabulate(l.z, f.z, f.gz);
   });
-  // One task per slice adds the lumps in their drawn order: the same sums on any thread count,
-  // and each voxel the same sum whatever the box.
-  // In single precision, a slice at a time (SIMD rows; each voxel the same operations in the
-  // same order, so any vector width gives the same bits), then to the double field.
+  // One task per slice adds the lumps in their drawn order, in single precision, in SIMD rows
+  // (each voxel the same operations in the same order, so any vector width gives the same
+  // bits), then DC in double: the same sums on any thread count, and each voxel the same sum
+  // whatever the box.
   const int64_t w = box.hi[0] - box.lo[0], h = box.hi[1] - box.lo[1];
   const auto amplitude = static_cast<float>(params_.amplitude);
   ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
@@ -377,10 +373,7 @@ FileBackground::FileBackground(Grid3<double> volume, std::string path)
 void FileBackground::GenerateRegion(const ImageKey&, const Extent3& whole, const VoxelBox& box,
                                     Grid3<double>& region) const {
   STEREOBS_CHECK(whole == volume_.extent());
-  for (int64_t k = box.lo[2]; k < box.hi[2]; ++k)
-    for (int64_t j = box.lo[1]; j < box.hi[1]; ++j)
-      std::copy(&volume_(box.lo[0], j, k), &volume_(box.lo[0], j, k) + (box.hi[0] - box.lo[0]),
-                &region(0, j - box.lo[1], k - box.lo[2]));
+  region = Crop(volume_, box);
 }
 
 void FileBackground::Generate(const ImageKey&, Grid3<double>& field,

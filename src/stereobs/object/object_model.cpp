@@ -57,20 +57,6 @@ Volume ObjectModel::Generate(const ImageKey& key, ProgressReporter* progress,
   return GenerateBox(key, whole, progress, clipping);
 }
 
-namespace {
-
-template <typename T>
-Grid3<T> Crop(const Grid3<T>& g, const VoxelBox& b) {
-  Grid3<T> out(Extent3{b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]});
-  for (int64_t k = b.lo[2]; k < b.hi[2]; ++k)
-    for (int64_t j = b.lo[1]; j < b.hi[1]; ++j)
-      std::copy(&g(b.lo[0], j, k), &g(b.lo[0], j, k) + (b.hi[0] - b.lo[0]),
-                &out(0, j - b.lo[1], k - b.lo[2]));
-  return out;
-}
-
-}  // namespace
-
 Volume ObjectModel::GenerateRegion(const ImageKey& key, const VoxelBox& box) const {
   return GenerateRegion(key, box, nullptr);
 }
@@ -107,10 +93,15 @@ Grid3<uint8_t> ObjectModel::GenerateWhiteGray(const ImageKey& key, const VoxelBo
   const int64_t s0 = std::max(box.lo[0], support.lo[0]), s1 = std::min(box.hi[0], support.hi[0]);
   // Rows of full width lie one after another in the stream: one run per slice then.
   const int64_t rows_per_run = w == extent_.nx ? h : 1, run = w * rows_per_run;
+  // The background's values below 0 or above 255 are counted from the same words, when asked
+  // (the signal changes a few voxels and is left out).
+  const auto [clip_low, clip_high] = white.ClipWords();
+  std::atomic<int64_t> clipped{0};
   ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
     // Philox blocks a few at a time, so that the words stay in L1 until they are looked up.
     constexpr uint64_t kChunkBlocks = 256;
     uint32_t words[4 * kChunkBlocks];
+    int64_t slice_clipped = 0;
     for (int64_t j0 = box.lo[1]; j0 < box.hi[1]; j0 += rows_per_run) {
       // Voxel (i, j, k) takes word i + nx (j + ny k) of the stream, whatever the box.
       const uint64_t first = static_cast<uint64_t>(box.lo[0] + extent_.nx * (j0 + extent_.ny * k));
@@ -122,6 +113,9 @@ Grid3<uint8_t> ObjectModel::GenerateWhiteGray(const ImageKey& key, const VoxelBo
         stream.Words(b0, static_cast<size_t>(b1 - b0), words);
         const uint64_t stop = std::min(end, 4 * b1);
         for (uint64_t p = pos; p < stop; ++p) *o++ = white.GrayFromWord(words[p - 4 * b0]);
+        if (clipping)
+          for (uint64_t p = pos; p < stop; ++p)
+            slice_clipped += words[p - 4 * b0] < clip_low || words[p - 4 * b0] >= clip_high;
         pos = stop;
       }
       if (!with_signal || s1 <= s0) continue;
@@ -137,24 +131,10 @@ Grid3<uint8_t> ObjectModel::GenerateWhiteGray(const ImageKey& key, const VoxelBo
         }
       }
     }
+    clipped += slice_clipped;
     if (progress) progress->Add(1);
   });
   if (clipping) {
-    // The background's values below 0 or above 255, from the same words (the signal changes
-    // a few voxels and is left out).
-    std::atomic<int64_t> clipped{0};
-    const auto [low, high] = white.ClipWords();
-    ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
-      int64_t n = 0;
-      for (int64_t j = box.lo[1]; j < box.hi[1]; ++j) {
-        const auto first = static_cast<uint64_t>(box.lo[0] + extent_.nx * (j + extent_.ny * k));
-        for (uint64_t p = first; p < first + static_cast<uint64_t>(w); ++p) {
-          const uint64_t word = stream.WordAt(p);
-          n += word < low || word >= high;
-        }
-      }
-      clipped += n;
-    });
     clipping->clipped += clipped;
     clipping->voxels += w * h * (box.hi[2] - box.lo[2]);
   }

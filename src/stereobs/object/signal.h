@@ -1,6 +1,7 @@
 // A signal s, known exactly, added to the background under H1 (eq 5).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <string>
@@ -17,6 +18,17 @@ struct VoxelBox {
   }
   bool empty() const { return hi[0] <= lo[0] || hi[1] <= lo[1] || hi[2] <= lo[2]; }
 };
+
+// The voxels of box `b` of `g`, as a grid of the box's extent.
+template <typename T>
+Grid3<T> Crop(const Grid3<T>& g, const VoxelBox& b) {
+  Grid3<T> out(Extent3{b.hi[0] - b.lo[0], b.hi[1] - b.lo[1], b.hi[2] - b.lo[2]});
+  for (int64_t k = b.lo[2]; k < b.hi[2]; ++k)
+    for (int64_t j = b.lo[1]; j < b.hi[1]; ++j)
+      std::copy(&g(b.lo[0], j, k), &g(b.lo[0], j, k) + (b.hi[0] - b.lo[0]),
+                &out(0, j - b.lo[1], k - b.lo[2]));
+  return out;
+}
 
 class Signal {
  public:
