@@ -14,6 +14,9 @@ option(STEREOBS_BUILD_TESTS "Build the tests" ${STEREOBS_TOP_LEVEL})
 option(STEREOBS_BUILD_BENCHMARKS "Build the Google Benchmark executables" OFF)
 option(STEREOBS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(STEREOBS_VTK_BENCH "Build bench/vtk_compare against VTK (./dev vtk-bench)" OFF)
+set(STEREOBS_MPI AUTO CACHE STRING
+    "MPI runs: AUTO builds them when MPI (Open MPI) is found, ON requires it, OFF skips")
+set_property(CACHE STEREOBS_MPI PROPERTY STRINGS AUTO ON OFF)
 set(STEREOBS_PYTHON AUTO CACHE STRING
     "The Python module: AUTO builds it when Debian's pybind11 is found, ON requires it, OFF skips")
 set_property(CACHE STEREOBS_PYTHON PROPERTY STRINGS AUTO ON OFF)
@@ -61,6 +64,20 @@ if(STEREOBS_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
                       -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+endif()
+
+# MPI (Debian's Open MPI, libopenmpi-dev) for `mpirun stereobs run`: only the command line links
+# it; the library knows processes through study::Communicator alone.
+if(NOT STEREOBS_MPI STREQUAL "OFF")
+  find_package(MPI COMPONENTS CXX)
+  if(MPI_CXX_FOUND)
+    find_program(STEREOBS_MPIRUN NAMES mpirun mpiexec)
+    set(STEREOBS_HAVE_MPI ON)
+  elseif(STEREOBS_MPI STREQUAL "ON")
+    message(FATAL_ERROR "STEREOBS_MPI=ON needs Open MPI (libopenmpi-dev)")
+  else()
+    message(STATUS "stereobs: MPI runs are skipped (no MPI found)")
+  endif()
 endif()
 
 add_subdirectory(src)

@@ -50,5 +50,6 @@ void AddVolumeCommand(CLI::App& app);
 void AddRenderCommand(CLI::App& app);
 void AddRunCommand(CLI::App& app);
 void AddReportCommand(CLI::App& app);
+void AddMergeCommand(CLI::App& app);
 
 }  // namespace stereobs::app

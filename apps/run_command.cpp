@@ -1,20 +1,27 @@
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <memory>
+#include <optional>
 
 #include "commands.h"
+#include "mpi_session.h"
 #include "stereobs/core/error.h"
 #include "stereobs/core/interrupt.h"
 #include "stereobs/core/memory.h"
 #include "stereobs/core/parallel.h"
 #include "stereobs/core/process.h"
 #include "stereobs/io/output_directory.h"
+#include "stereobs/study/checkpoint.h"
 #include "stereobs/study/comparisons.h"
 #include "stereobs/study/pipeline.h"
 #include "stereobs/study/results.h"
 #include "stereobs/study/run.h"
+#include "stereobs/study/shards.h"
+#include "stereobs/study/study_config.h"
 
 namespace stereobs::app {
 namespace {
@@ -69,74 +76,217 @@ struct RunOptions {
   CommonOptions common;
   std::string out = "out/study";
   bool force = false;
+  std::string resume;                  // a stopped study's directory
+  std::string shard, pass = "points";  // K/N and its pass
+  std::vector<std::string> training;   // the training shards, for --pass test
+  double checkpoint_every = 300;
 };
 
-void RunStudy(const RunOptions& o) {
-  StopOnSignals stop;  // first: a signal during the checks below stops the run too
-  const Config config = o.common.Load();
-  ThreadLimit threads(o.common.threads);
-  const std::vector<SweepPoint> points = config.SweepPoints();
-  // Every point is checked before any runs, so a bad sweep value fails at once.
-  const int64_t images = study::CheckStudy(config, threads.threads());
+// The configuration of the stopped study in `dir`, from its results.json.
+Config ResumedConfig(const std::string& dir) {
+  const fs::path path = fs::path(dir) / "results.json";
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec))
+    throw Error("'" + dir + "' holds no study to resume (no results.json)");
+  nlohmann::json doc;
+  try {
+    std::ifstream in(path);
+    doc = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw Error("'" + path.string() + "' is not valid JSON: " + e.what());
+  }
+  if (!doc.is_object() || !doc.contains("config_toml") || !doc["config_toml"].is_string())
+    throw Error("'" + path.string() + "' is not a stereobs study");
+  const std::string version = doc.value("software", nlohmann::json::object()).value("version", "");
+  if (version != STEREOBS_VERSION)
+    throw Error("the study in '" + dir + "' was run by stereobs " + version +
+                "; this is stereobs " STEREOBS_VERSION ", which cannot resume it");
+  if (doc.value("complete", false))
+    throw Error("the study in '" + dir + "' is already complete; nothing to resume");
+  Config config(study::StudySchema());
+  config.MergeString(doc["config_toml"].get<std::string>(), path.string());
+  return config;
+}
 
-  io::OutputDirectory out = io::OutputDirectory::Open(o.out, o.force);
+void CheckDiskSpace(const io::OutputDirectory& out, size_t points) {
   // The outputs are small (statistics, covariance images, example pairs): ask for 64 MiB per
   // point and refuse a disk with less.
   std::error_code ec;
   const auto space = fs::space(out.path(), ec);
   const uintmax_t needed = uintmax_t{64} << 20;
-  if (!ec && space.available < needed * points.size())
-    throw Error("'" + o.out + "' has " + FormatBytes(space.available) +
-                " free; the study needs about " + FormatBytes(needed * points.size()));
+  if (!ec && space.available < needed * points)
+    throw Error("'" + out.final_path().string() + "' has " + FormatBytes(space.available) +
+                " free; the study needs about " + FormatBytes(needed * points));
+}
 
-  study::StudyResults results(out.path(), config, threads.threads());
-  results.Save(false);
-  ProgressReporter progress(images, "study");
-  const auto start = std::chrono::steady_clock::now();
-  bool warned = false;  // once per run: every point's warning is in results.json
-  study::RunStudyPoints(
-      config, results, &progress, &stop.flag(), [&](const study::PointOutcome& point) {
-        progress.Interrupt();
-        if (!point.warning.empty() && !warned) {
-          std::fprintf(stderr, "stereobs: warning: %s\n", point.warning.c_str());
-          warned = true;
-        }
-        if (point.failed) {
-          const std::string label = study::PointLabel(*point.point);
-          std::printf("\npoint %zu%s failed: %s\n", point.index,
-                      label.empty() ? "" : (" (" + label + ")").c_str(), point.error.c_str());
-        } else {
-          std::fputs(point.table.c_str(), stdout);
-          std::fputs(point.comparisons.c_str(), stdout);
-        }
-        std::fflush(stdout);
-      });
+// What each finished point prints.
+std::function<void(const study::PointOutcome&)> PrintPoints(ProgressReporter& progress) {
+  auto warned = std::make_shared<bool>(false);  // once per run: all are in results.json
+  return [&progress, warned](const study::PointOutcome& point) {
+    progress.Interrupt();
+    if (!point.warning.empty() && !*warned) {
+      std::fprintf(stderr, "stereobs: warning: %s\n", point.warning.c_str());
+      *warned = true;
+    }
+    if (point.failed) {
+      const std::string label = study::PointLabel(*point.point);
+      std::printf("\npoint %zu%s failed: %s\n", point.index,
+                  label.empty() ? "" : (" (" + label + ")").c_str(), point.error.c_str());
+    } else {
+      std::fputs(point.table.c_str(), stdout);
+      std::fputs(point.comparisons.c_str(), stdout);
+    }
+    std::fflush(stdout);
+  };
+}
+
+void RunShardCommand(const RunOptions& o, StopOnSignals& stop) {
+  if (MpiSession* mpi = CurrentMpiSession(); mpi && mpi->comm().size() > 1)
+    throw Error("--shard is for array jobs of single processes; under mpirun, leave it out");
+  const study::ShardSpec spec = study::ParseShard(o.shard, o.pass);
+  const Config config = o.common.Load();
+  ThreadLimit threads(o.common.threads);
+  study::CheckStudy(config, threads.threads());
+  io::OutputDirectory out = io::OutputDirectory::Open(o.out, o.force);
+  ProgressReporter progress(study::ShardImages(config, spec),
+                            "shard " + o.shard + " (" + o.pass + ")");
+  const bool complete =
+      study::RunShard(config, spec, out.path(), o.training, &progress, &stop.flag());
   progress.Done();
-
-  if (const int signal = stop.signal()) {
-    results.Save(false, SignalName(signal));
-    std::fprintf(
-        stderr,
-        "stereobs: stopped by %s: %zu of %zu points finished and kept in %s (marked "
-        "incomplete)%s\n",
-        SignalName(signal).c_str(), results.finished(), points.size(),
-        (out.path() / "results.json").c_str(),
-        out.staged()
-            ? ("; the previous study in " + out.final_path().string() + " is unchanged").c_str()
-            : "");
+  if (!complete) {
+    const int signal = stop.signal() ? stop.signal() : SIGTERM;
+    std::fprintf(stderr, "stereobs: shard %s stopped by %s; run it again\n", o.shard.c_str(),
+                 SignalName(signal).c_str());
     throw ExitStatus{128 + signal};
   }
+  out.Commit();
+  std::printf("shard %s (pass %s) finished in %s\n", o.shard.c_str(), o.pass.c_str(),
+              out.final_path().c_str());
+}
+
+void RunStudy(const RunOptions& o) {
+  StopOnSignals stop;  // first: a signal during the checks below stops the run too
+  if (!o.shard.empty()) return RunShardCommand(o, stop);
+  if (!o.training.empty()) throw Error("--training is for --shard K/N --pass test");
+  if (!o.resume.empty() && (o.common.config_path || !o.common.sets.empty()))
+    throw Error(
+        "--resume continues the study in DIR with the configuration it began with "
+        "(DIR/results.json); leave out --config and --set");
+  MpiSession* mpi = CurrentMpiSession();
+  study::LocalCommunicator local;
+  study::Communicator& comm = mpi ? mpi->comm() : local;
+  const bool root = comm.rank() == 0;
+  ThreadLimit threads(o.common.threads);
+
+  // Each step that can fail is agreed by every rank, so that an error on one ends all.
+  std::optional<Config> config;
+  int64_t images = 0;
+  study::RunTogether(comm, nullptr, [&] {
+    config = o.resume.empty() ? o.common.Load() : ResumedConfig(o.resume);
+    // Every point is checked before any runs, so a bad sweep value fails at once.
+    images = study::CheckStudy(*config, threads.threads());
+  });
+  const size_t points = config->SweepPoints().size();
+  std::optional<io::OutputDirectory> out;
+  std::unique_ptr<study::StudyResults> results;
+  std::unique_ptr<study::CheckpointStore> checkpoints;
+  study::RunTogether(comm, nullptr, [&] {
+    if (!root) return;
+    out.emplace(o.resume.empty() ? io::OutputDirectory::Open(o.out, o.force)
+                                 : io::OutputDirectory::Reopen(o.resume));
+    CheckDiskSpace(*out, points);
+    results = std::make_unique<study::StudyResults>(out->path(), *config, threads.threads());
+    results->set_ranks(comm.size());
+    checkpoints = std::make_unique<study::CheckpointStore>(out->path(), *config);
+    results->Save(false);
+  });
+
+  std::unique_ptr<ProgressReporter> progress;
+  if (root) progress = std::make_unique<ProgressReporter>(images, "study");
+  const auto start = std::chrono::steady_clock::now();
+  const bool complete = study::RunStudyPoints(
+      *config, results.get(), progress.get(), &stop.flag(),
+      root ? PrintPoints(*progress) : std::function<void(const study::PointOutcome&)>{},
+      {&comm, checkpoints.get(), o.checkpoint_every});
+
+  // Rank 0 ends the study; every rank then leaves with its status.
+  int status = 0;
+  study::RunTogether(comm, nullptr, [&] {
+    if (!root) return;
+    progress->Done();
+    const fs::path dir = out->path();
+    if (!complete) {
+      const int signal = stop.signal() ? stop.signal() : SIGTERM;
+      results->Save(false, SignalName(signal));
+      std::fprintf(
+          stderr,
+          "stereobs: stopped by %s: %zu of %zu points finished and kept in %s (marked "
+          "incomplete)%s; go on with: stereobs run --resume %s\n",
+          SignalName(signal).c_str(), results->finished(), points, (dir / "results.json").c_str(),
+          out->staged()
+              ? ("; the previous study in " + out->final_path().string() + " is unchanged").c_str()
+              : "",
+          dir.c_str());
+      status = 128 + signal;
+      return;
+    }
+    results->Save(true);
+    checkpoints->RemoveAll();
+    out->Commit();
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::printf("\n%lld images in %.1f s (%.1f images/s, peak memory %s%s); results in %s\n",
+                static_cast<long long>(results->images()), seconds,
+                static_cast<double>(results->images()) / seconds,
+                FormatBytes(PeakMemoryBytes()).c_str(),
+                comm.size() > 1 ? (", " + std::to_string(comm.size()) + " ranks").c_str() : "",
+                (out->final_path() / "results.json").c_str());
+    if (results->failed() > 0) {
+      std::fprintf(stderr, "stereobs: %zu of %zu points failed; their errors are in %s\n",
+                   results->failed(), points, (out->final_path() / "results.json").c_str());
+      status = kExitPointsFailed;
+    }
+  });
+  // What each rank sent, for the cluster benchmark and the curious.
+  {
+    ByteWriter w;
+    w.Put<uint64_t>(comm.bytes_sent());
+    const std::vector<std::string> sent = comm.Gather(w.Take());
+    if (root && comm.size() > 1) {
+      std::string line = "bytes sent per rank:";
+      for (const std::string& b : sent) {
+        ByteReader r(b, "a rank's count");
+        line += " " + std::to_string(r.Get<uint64_t>());
+      }
+      std::printf("%s (%zu points)\n", line.c_str(), points);
+    }
+  }
+  ByteWriter w;
+  w.Put<int32_t>(status);
+  const std::string agreed = comm.Broadcast(w.Take());
+  status = ByteReader(agreed, "the exit status").Get<int32_t>();
+  if (status != 0) throw ExitStatus{status};
+  if (root) BuildReport(out->final_path().string(), /*required=*/false);
+}
+
+void MergeCommand(const std::vector<std::string>& dirs, const std::string& out_dir, bool force,
+                  int thread_count) {
+  ThreadLimit threads(thread_count);
+  const Config config = study::ReadShardConfig(dirs);
+  io::OutputDirectory out = io::OutputDirectory::Open(out_dir, force);
+  const size_t points = config.SweepPoints().size();
+  CheckDiskSpace(out, points);
+  study::StudyResults results(out.path(), config, threads.threads());
+  results.Save(false);
+  ProgressReporter progress(0, "merge");
+  study::MergeShards(dirs, config, results, PrintPoints(progress));
   results.Save(true);
   out.Commit();
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::printf("\n%lld images in %.1f s (%.1f images/s, peak memory %s); results in %s\n",
-              static_cast<long long>(results.images()), seconds,
-              static_cast<double>(results.images()) / seconds,
-              FormatBytes(PeakMemoryBytes()).c_str(), (out.final_path() / "results.json").c_str());
+  std::printf("\n%zu shards merged into %s\n", dirs.size(),
+              (out.final_path() / "results.json").c_str());
   if (results.failed() > 0) {
     std::fprintf(stderr, "stereobs: %zu of %zu points failed; their errors are in %s\n",
-                 results.failed(), points.size(), (out.final_path() / "results.json").c_str());
+                 results.failed(), points, (out.final_path() / "results.json").c_str());
     throw ExitStatus{kExitPointsFailed};
   }
   BuildReport(out.final_path().string(), /*required=*/false);
@@ -154,7 +304,45 @@ void AddRunCommand(CLI::App& app) {
   command->add_option("--out", o->out, "Output directory (default out/study)");
   command->add_flag("--force", o->force,
                     "Replace a study already in --out (kept until the new one is finished)");
+  command
+      ->add_option("--resume", o->resume,
+                   "Go on with the stopped study in DIR, skipping its finished work")
+      ->excludes("--out");
+  command
+      ->add_option("--checkpoint-every", o->checkpoint_every,
+                   "Save the point in progress at least this often, in seconds (default 300)")
+      ->check(CLI::PositiveNumber);
+  command
+      ->add_option("--shard", o->shard,
+                   "Run shard K of N (K/N) of the study for an array job; see --pass")
+      ->excludes("--resume");
+  command
+      ->add_option("--pass", o->pass,
+                   "With --shard: points (whole sweep points, default), or train then test "
+                   "(each point's images in two passes)")
+      ->check(CLI::IsMember({"points", "train", "test"}));
+  command
+      ->add_option("--training", o->training, "With --pass test: every training shard's directory")
+      ->take_all();
   command->final_callback([o] { RunStudy(*o); });
+}
+
+void AddMergeCommand(CLI::App& app) {
+  struct Options {
+    std::string out;
+    std::vector<std::string> shards;
+    bool force = false;
+    int threads = 0;
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* command = app.add_subcommand(
+      "merge", "Merge the shards of a study (stereobs run --shard) into one results directory");
+  command->add_option("out", o->out, "The results directory to write")->required();
+  command->add_option("shards", o->shards, "Every shard's directory")->required();
+  command->add_flag("--force", o->force, "Replace a study already in OUT");
+  command->add_option("--threads", o->threads, "Worker threads (default: all cores)")
+      ->check(CLI::NonNegativeNumber);
+  command->final_callback([o] { MergeCommand(o->shards, o->out, o->force, o->threads); });
 }
 
 void AddReportCommand(CLI::App& app) {

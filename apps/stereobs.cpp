@@ -1,12 +1,16 @@
 // stereobs: a computational stereo observer for stereoscopic displays of 3D medical images.
 #include <cstdio>
 #include <iostream>
+#include <memory>
+#include <string>
 
 #include "commands.h"
+#include "mpi_session.h"
 #include "stereobs/core/check.h"
 #include "stereobs/core/error.h"
 #include "stereobs/core/memory.h"
 #include "stereobs/core/progress.h"
+#include "stereobs/study/communicator.h"
 #include "stereobs/study/study_config.h"
 
 namespace stereobs::app {
@@ -45,7 +49,7 @@ object::ImageKey ImageOptions::Key() const {
 namespace {
 
 constexpr const char* kUsage =
-    "usage: stereobs {config|volume|render|run|report} [options]; "
+    "usage: stereobs {config|volume|render|run|merge|report} [options]; "
     "'stereobs --help' or 'stereobs COMMAND --help' for more";
 
 }  // namespace
@@ -53,6 +57,22 @@ constexpr const char* kUsage =
 int main(int argc, char** argv) {
   using stereobs::app::kExitUsage;
   stereobs::KeepFreedMemoryForReuse();
+  std::unique_ptr<stereobs::app::MpiSession> mpi;
+  try {
+    mpi = stereobs::app::MpiSession::StartIfLaunched(&argc, &argv);
+  } catch (const stereobs::Error& e) {
+    std::fprintf(stderr, "stereobs: error: %s\n", e.what());
+    return 1;
+  }
+  const int rank = mpi ? mpi->comm().rank() : 0;
+  const bool several = mpi && mpi->comm().size() > 1;
+  const std::string who = several ? "stereobs: rank " + std::to_string(rank) : "stereobs";
+  // An error this rank alone saw: the others may wait on it in an exchange, so the whole job
+  // ends at once.
+  auto alone = [&](int status) {
+    if (several) mpi->Abort(status);
+    return status;
+  };
   CLI::App app{
       "stereobs: does a stereoscopic display help or hurt lesion detection? A "
       "computational observer study of 3D medical images."};
@@ -63,7 +83,8 @@ int main(int argc, char** argv) {
   stereobs::app::AddRenderCommand(app);
   stereobs::app::AddRunCommand(app);
   stereobs::app::AddReportCommand(app);
-  stereobs::ProgressReporter::SetEnabled(true);
+  stereobs::app::AddMergeCommand(app);
+  stereobs::ProgressReporter::SetEnabled(rank == 0);
   if (argc >= 2 && argv[1][0] != '-') {
     bool known = false;
     for (const CLI::App* sub : app.get_subcommands({})) known = known || sub->get_name() == argv[1];
@@ -85,18 +106,22 @@ int main(int argc, char** argv) {
     return kExitUsage;
   } catch (const stereobs::app::ExitStatus& e) {
     return e.status;
+  } catch (const stereobs::study::CollectiveError& e) {
+    // Every rank has it: rank 0 says it.
+    if (rank == 0) std::fprintf(stderr, "stereobs: error: %s\n", e.what());
+    return 1;
   } catch (const stereobs::Error& e) {
-    std::fprintf(stderr, "stereobs: error: %s\n", e.what());
-    return 1;
+    std::fprintf(stderr, "%s: error: %s\n", who.c_str(), e.what());
+    return alone(1);
   } catch (const stereobs::InternalError& e) {
-    std::fprintf(stderr, "stereobs: internal error (please report): %s\n", e.what());
-    return 3;
+    std::fprintf(stderr, "%s: internal error (please report): %s\n", who.c_str(), e.what());
+    return alone(3);
   } catch (const std::bad_alloc&) {
-    std::fprintf(stderr, "stereobs: error: out of memory\n");
-    return 1;
+    std::fprintf(stderr, "%s: error: out of memory\n", who.c_str());
+    return alone(1);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "stereobs: error: %s\n", e.what());
-    return 1;
+    std::fprintf(stderr, "%s: error: %s\n", who.c_str(), e.what());
+    return alone(1);
   }
   return 0;
 }

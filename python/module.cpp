@@ -205,7 +205,7 @@ std::string Run(const Config& config, const std::string& out, bool force, int th
   bool complete = false;
   std::thread worker([&] {
     try {
-      complete = study::RunStudyPoints(config, results, &reporter, &stop);
+      complete = study::RunStudyPoints(config, &results, &reporter, &stop);
     } catch (...) {
       failure = std::current_exception();
     }

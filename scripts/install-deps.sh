@@ -12,6 +12,7 @@ packages=(
   libgtest-dev libbenchmark-dev
   python3 python3-numpy python3-matplotlib
   python3-dev python3-pybind11 pybind11-dev python3-pytest python3-nibabel python3-pydicom
+  libopenmpi-dev openmpi-bin
   "$@"
 )
 

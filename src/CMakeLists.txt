@@ -51,7 +51,10 @@ add_library(stereobs
   stereobs/study/comparisons.cpp
   stereobs/study/pipeline.cpp
   stereobs/study/results.cpp
+  stereobs/study/checkpoint.cpp
+  stereobs/study/communicator.cpp
   stereobs/study/run.cpp
+  stereobs/study/shards.cpp
   stereobs/study/study_config.cpp
 )
 target_include_directories(stereobs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

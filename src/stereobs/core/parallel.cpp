@@ -11,6 +11,11 @@ namespace stereobs {
 
 int HardwareThreads() { return tbb::info::default_concurrency(); }
 
+int AllowedThreads() {
+  return static_cast<int>(
+      tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+}
+
 struct ThreadLimit::Impl {
   explicit Impl(int threads)
       : control(tbb::global_control::max_allowed_parallelism, static_cast<size_t>(threads)) {}

@@ -14,6 +14,9 @@ namespace stereobs {
 // The number of hardware threads.
 int HardwareThreads();
 
+// The threads work may use now (under a ThreadLimit, its cap).
+int AllowedThreads();
+
 // Caps the threads TBB uses while alive; 0 means all hardware threads.
 class ThreadLimit {
  public:

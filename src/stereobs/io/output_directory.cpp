@@ -150,6 +150,17 @@ OutputDirectory OutputDirectory::Open(const std::string& dir, bool force) {
   return out;
 }
 
+OutputDirectory OutputDirectory::Reopen(const std::string& dir) {
+  OutputDirectory out;
+  out.final_ = fs::absolute(dir).lexically_normal();
+  if (out.final_.filename().empty()) out.final_ = out.final_.parent_path();
+  std::error_code ec;
+  if (!fs::is_directory(out.final_, ec)) throw Error(Quoted(out.final_) + " is not a directory");
+  out.final_lock_ = LockDirectory(out.final_);
+  out.path_ = out.final_;
+  return out;
+}
+
 OutputDirectory::OutputDirectory(OutputDirectory&& o) noexcept
     : final_(std::move(o.final_)),
       path_(std::move(o.path_)),

@@ -21,6 +21,8 @@ namespace stereobs::io {
 class OutputDirectory {
  public:
   static OutputDirectory Open(const std::string& dir, bool force);
+  // An existing output directory, locked, to go on writing in place (a resumed study).
+  static OutputDirectory Reopen(const std::string& dir);
   OutputDirectory(OutputDirectory&& other) noexcept;
   OutputDirectory& operator=(OutputDirectory&&) = delete;
   ~OutputDirectory();  // releases the locks; an uncommitted staging directory is kept

@@ -24,6 +24,18 @@ void TrainingMoments::Merge(const TrainingMoments& other) {
     for (size_t h = 0; h < 2; ++h) moments_[o][h].Merge(other.moments_[o][h]);
 }
 
+void TrainingMoments::Write(ByteWriter& w) const {
+  w.Put<uint64_t>(moments_.size());
+  for (const auto& pair : moments_)
+    for (const stats::ClassMoments& m : pair) m.Write(w);
+}
+
+void TrainingMoments::Read(ByteReader& r) {
+  if (r.Get<uint64_t>() != moments_.size()) r.Fail("moments of another list of observers");
+  for (size_t o = 0; o < moments_.size(); ++o)
+    for (auto& m : moments_[o]) m = stats::ClassMoments::Read(r, set_->Dimension(o));
+}
+
 TrainingMoments AccumulateTraining(
     const ObserverSet& set, int64_t train,
     const std::function<ObserverInputs(const object::ImageKey&)>& inputs) {

@@ -41,6 +41,11 @@ class TrainingMoments {
     return moments_[observer][static_cast<size_t>(h)];
   }
 
+  // Every observer's moments as bytes; Read replaces them, an Error when the bytes do not
+  // fit this set's observers.
+  void Write(ByteWriter& w) const;
+  void Read(ByteReader& r);
+
  private:
   const ObserverSet* set_;
   std::vector<std::array<stats::ClassMoments, 2>> moments_;

@@ -36,6 +36,24 @@ Eigen::MatrixXd ClassMoments::Covariance() const {
   return scatter_ / static_cast<double>(count_ - 1);
 }
 
+void ClassMoments::Write(ByteWriter& w) const {
+  w.Put<int64_t>(count_);
+  w.PutVector(mean_);
+  w.PutMatrix(scatter_);
+}
+
+ClassMoments ClassMoments::Read(ByteReader& r, Eigen::Index dimension) {
+  ClassMoments m;
+  m.count_ = r.Get<int64_t>();
+  m.mean_ = r.GetVector();
+  m.scatter_ = r.GetMatrix();
+  if (m.count_ < 0 || m.mean_.size() != dimension || m.scatter_.rows() != dimension ||
+      m.scatter_.cols() != dimension)
+    r.Fail("moments of dimension " + std::to_string(m.mean_.size()) + " where " +
+           std::to_string(dimension) + " were expected");
+  return m;
+}
+
 Eigen::MatrixXd PooledCovariance(const ClassMoments& a, const ClassMoments& b) {
   STEREOBS_CHECK_EQ(a.dimension(), b.dimension());
   STEREOBS_CHECK_GT(a.count() + b.count(), 2);

@@ -12,6 +12,8 @@
 #include <Eigen/Dense>
 #include <cstdint>
 
+#include "stereobs/core/bytes.h"
+
 namespace stereobs::stats {
 
 class ClassMoments {
@@ -27,6 +29,11 @@ class ClassMoments {
   const Eigen::MatrixXd& scatter() const { return scatter_; }
   // Scatter / (count - 1).
   Eigen::MatrixXd Covariance() const;
+
+  // Exactly these moments as bytes, and back: Read is an Error when the dimension read is not
+  // `dimension` or the count is negative.
+  void Write(ByteWriter& w) const;
+  static ClassMoments Read(ByteReader& r, Eigen::Index dimension);
 
  private:
   int64_t count_ = 0;

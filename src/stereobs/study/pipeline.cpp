@@ -162,94 +162,126 @@ ExamplePair StudyPipeline::Example(const object::ImageKey& key) const {
   return e;
 }
 
-StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<bool>* stop) const {
-  StudyResult result;
-  result.roi = roi_;
-  result.signal_pixel_x = signal_px_;
-  result.signal_pixel_y = signal_py_;
-  const size_t n_obs = observers_.size();
+void TrainingPartial::Merge(const TrainingPartial& p) {
+  moments.Merge(p.moments);
+  left_absent.Merge(p.left_absent);
+  stereo_absent.Merge(p.stereo_absent);
+  stereo_present_sum += p.stereo_present_sum;
+  volume_absent.Merge(p.volume_absent);
+  clipping.clipped += p.clipping.clipped;
+  clipping.voxels += p.clipping.voxels;
+  groups += p.groups;
+}
+
+void TrainingPartial::Write(ByteWriter& w) const {
+  w.Put<int64_t>(groups);
+  moments.Write(w);
+  left_absent.Write(w);
+  stereo_absent.Write(w);
+  volume_absent.Write(w);
+  w.PutVector(stereo_present_sum);
+  w.Put<int64_t>(clipping.clipped);
+  w.Put<int64_t>(clipping.voxels);
+}
+
+void TrainingPartial::Read(ByteReader& r) {
+  groups = r.Get<int64_t>();
+  moments.Read(r);
+  left_absent = stats::ClassMoments::Read(r, left_absent.dimension());
+  stereo_absent = stats::ClassMoments::Read(r, stereo_absent.dimension());
+  volume_absent = stats::ClassMoments::Read(r, volume_absent.dimension());
+  const Eigen::Index sum_size = stereo_present_sum.size();
+  stereo_present_sum = r.GetVector();
+  if (stereo_present_sum.size() != sum_size) r.Fail("a mean signal of another size");
+  clipping.clipped = r.Get<int64_t>();
+  clipping.voxels = r.Get<int64_t>();
+  if (groups < 0) r.Fail("a negative number of groups");
+}
+
+int64_t StudyPipeline::TrainingGroups() const {
+  return (split_.train + observer::kTrainingGroup - 1) / observer::kTrainingGroup;
+}
+
+TrainingPartial StudyPipeline::NewPartial() const {
   const Eigen::Index roi_pixels = roi_[0].size * roi_[0].size;
-  // The moments one group of training images contributes; groups are merged in index order.
-  struct Partial {
-    observer::TrainingMoments moments;
-    stats::ClassMoments left_absent, stereo_absent, volume_absent;
-    Eigen::VectorXd stereo_present_sum;
-    object::ObjectModel::Clipping clipping;  // of the signal-absent volumes
-  };
-  auto make_partial = [&] {
-    return Partial{observer::TrainingMoments(observers_),
-                   stats::ClassMoments(roi_pixels),
-                   stats::ClassMoments(2 * roi_pixels),
-                   stats::ClassMoments(cube_.size * cube_.size * cube_.size),
-                   Eigen::VectorXd::Zero(2 * roi_pixels),
-                   {}};
-  };
+  return TrainingPartial{observer::TrainingMoments(observers_),
+                         stats::ClassMoments(roi_pixels),
+                         stats::ClassMoments(2 * roi_pixels),
+                         stats::ClassMoments(cube_.size * cube_.size * cube_.size),
+                         Eigen::VectorXd::Zero(2 * roi_pixels),
+                         {},
+                         0};
+}
+
+std::vector<TrainingPartial> StudyPipeline::TrainGroups(int64_t begin, int64_t end,
+                                                        ProgressReporter* progress,
+                                                        const std::atomic<bool>* stop) const {
   auto stopped = [&] { return stop && stop->load(); };
-  std::atomic<int64_t> images{0};
-
-  // Images go in the observers' training groups, kBatch groups at a time in parallel; each
-  // group accumulates its own moments and the batch is merged group by group in index order.
-  // The grouping does not depend on the thread count, so neither do the results.
-  constexpr int64_t kGroup = observer::kTrainingGroup, kBatch = 8;
-  const int64_t train = split_.train;
-  Partial total = make_partial();
-  const int64_t groups = (train + kGroup - 1) / kGroup;
-  for (int64_t first = 0; first < groups; first += kBatch) {
-    std::vector<Partial> batch;
-    for (int64_t g = first; g < std::min(groups, first + kBatch); ++g)
-      batch.push_back(make_partial());
-    ParallelFor(0, static_cast<int64_t>(batch.size()), [&](int64_t b) {
-      Partial& p = batch[static_cast<size_t>(b)];
-      const int64_t begin = (first + b) * kGroup, end = std::min(train, begin + kGroup);
-      for (int64_t i = begin; i < end && !stopped(); ++i) {
-        for (object::Hypothesis h : kClasses) {
-          const bool absent = h == object::Hypothesis::kAbsent;
-          const observer::ObserverInputs in =
-              Inputs({h, static_cast<uint32_t>(i)}, absent ? &p.clipping : nullptr);
-          p.moments.Add(h, in);
-          if (h == object::Hypothesis::kAbsent) {
-            p.left_absent.Add(in.left);
-            p.stereo_absent.Add(Concat(in.left, in.right));
-            if (observers_.NeedsVolume()) p.volume_absent.Add(in.volume);
-          } else {
-            p.stereo_present_sum += Concat(in.left, in.right);
-          }
-          ++images;
-          if (progress) progress->Add(1);
+  constexpr int64_t kGroup = observer::kTrainingGroup;
+  std::vector<TrainingPartial> batch;
+  for (int64_t g = begin; g < end; ++g) batch.push_back(NewPartial());
+  ParallelFor(0, end - begin, [&](int64_t b) {
+    TrainingPartial& p = batch[static_cast<size_t>(b)];
+    const int64_t first = (begin + b) * kGroup, last = std::min(split_.train, first + kGroup);
+    for (int64_t i = first; i < last && !stopped(); ++i) {
+      for (object::Hypothesis h : kClasses) {
+        const bool absent = h == object::Hypothesis::kAbsent;
+        const observer::ObserverInputs in =
+            Inputs({h, static_cast<uint32_t>(i)}, absent ? &p.clipping : nullptr);
+        p.moments.Add(h, in);
+        if (absent) {
+          p.left_absent.Add(in.left);
+          p.stereo_absent.Add(Concat(in.left, in.right));
+          if (observers_.NeedsVolume()) p.volume_absent.Add(in.volume);
+        } else {
+          p.stereo_present_sum += Concat(in.left, in.right);
         }
+        if (progress) progress->Add(1);
       }
-    });
-    if (stopped()) return result.images = images, result.complete = false, result;
-    for (const Partial& p : batch) {
-      total.moments.Merge(p.moments);
-      total.left_absent.Merge(p.left_absent);
-      total.stereo_absent.Merge(p.stereo_absent);
-      total.stereo_present_sum += p.stereo_present_sum;
-      total.volume_absent.Merge(p.volume_absent);
-      total.clipping.clipped += p.clipping.clipped;
-      total.clipping.voxels += p.clipping.voxels;
     }
-  }
-  const observer::TrainedObservers trained(observers_, total.moments);
+    p.groups = 1;
+  });
+  if (stopped()) batch.clear();
+  return batch;
+}
 
-  // Test images in parallel, each writing its own slot.
-  const int64_t n_test = split_.test;
-  observer::Statistics statistics(n_obs, {std::vector<double>(static_cast<size_t>(n_test)),
-                                          std::vector<double>(static_cast<size_t>(n_test))});
-  ParallelFor(0, n_test, [&](int64_t t) {
+observer::TrainedObservers StudyPipeline::Train(const TrainingPartial& training) const {
+  STEREOBS_CHECK_EQ(training.groups, TrainingGroups());
+  return observer::TrainedObservers(observers_, training.moments);
+}
+
+observer::Statistics StudyPipeline::NewStatistics() const {
+  const size_t n_test = static_cast<size_t>(split_.test);
+  return observer::Statistics(observers_.size(),
+                              {std::vector<double>(n_test), std::vector<double>(n_test)});
+}
+
+bool StudyPipeline::Test(const observer::TrainedObservers& trained, int64_t begin, int64_t end,
+                         observer::Statistics& statistics, ProgressReporter* progress,
+                         const std::atomic<bool>* stop) const {
+  auto stopped = [&] { return stop && stop->load(); };
+  ParallelFor(begin, end, [&](int64_t t) {
     if (stopped()) return;
     for (object::Hypothesis h : kClasses) {
       const object::ImageKey key{h, static_cast<uint32_t>(split_.first_test + t)};
       const observer::ObserverInputs in = Inputs(key);
-      for (size_t o = 0; o < n_obs; ++o)
+      for (size_t o = 0; o < observers_.size(); ++o)
         statistics[o][static_cast<size_t>(h)][static_cast<size_t>(t)] =
             trained.Statistic(o, in, key);
-      ++images;
       if (progress) progress->Add(1);
     }
   });
-  result.images = images;
-  if (stopped()) return result.complete = false, result;
+  return !stopped();
+}
+
+StudyResult StudyPipeline::Finish(const TrainingPartial& total,
+                                  const observer::TrainedObservers& trained,
+                                  observer::Statistics statistics) const {
+  StudyResult result;
+  result.roi = roi_;
+  result.signal_pixel_x = signal_px_;
+  result.signal_pixel_y = signal_py_;
+  result.images = ImagesPerRun();
   result.observers = trained.Results(std::move(statistics));
   const object::Background& background = model_.background();
   if (!background.DrawOf({object::Hypothesis::kAbsent, 0}).empty())
@@ -277,6 +309,29 @@ StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<boo
     d.volume_variance = total.volume_absent.Covariance().diagonal().mean();
   }
   return result;
+}
+
+StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<bool>* stop) const {
+  // Groups of training images, kBatch at a time in parallel, folded in index order; then the
+  // test images in parallel, each writing its own slot. Neither depends on the thread count.
+  constexpr int64_t kBatch = 8;
+  auto incomplete = [] {
+    StudyResult r;
+    r.complete = false;
+    return r;
+  };
+  TrainingPartial total = NewPartial();
+  const int64_t groups = TrainingGroups();
+  for (int64_t first = 0; first < groups; first += kBatch) {
+    const std::vector<TrainingPartial> batch =
+        TrainGroups(first, std::min(groups, first + kBatch), progress, stop);
+    if (stop && stop->load()) return incomplete();
+    for (const TrainingPartial& p : batch) total.Merge(p);
+  }
+  const observer::TrainedObservers trained = Train(total);
+  observer::Statistics statistics = NewStatistics();
+  if (!Test(trained, 0, split_.test, statistics, progress, stop)) return incomplete();
+  return Finish(total, trained, std::move(statistics));
 }
 
 }  // namespace stereobs::study

@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "stereobs/core/bytes.h"
 #include "stereobs/core/config.h"
 #include "stereobs/core/progress.h"
 #include "stereobs/display/display_model.h"
@@ -60,6 +61,24 @@ struct StudyResult {
   std::vector<std::string> background_draws;
 };
 
+// The training images' moments over consecutive training groups (observer::kTrainingGroup
+// images of each class each), or their fold from group 0: what the observers are trained on,
+// and the diagnostics. Folding groups one after another in index order gives the same bits
+// wherever each group was computed.
+struct TrainingPartial {
+  observer::TrainingMoments moments;
+  stats::ClassMoments left_absent, stereo_absent, volume_absent;
+  Eigen::VectorXd stereo_present_sum;
+  object::ObjectModel::Clipping clipping;  // of the signal-absent volumes
+  int64_t groups = 0;                      // how many groups these moments hold
+
+  // `other`'s groups after these.
+  void Merge(const TrainingPartial& other);
+  // Exactly these moments as bytes, and back (an Error when they do not fit the pipeline).
+  void Write(ByteWriter& w) const;
+  void Read(ByteReader& r);
+};
+
 // One full stereo pair as the observers' display shows it, for the report.
 struct ExamplePair {
   render::StereoPair shown;
@@ -81,6 +100,28 @@ class StudyPipeline {
   // With `stop`, returns early (complete = false) once it is set.
   StudyResult Run(ProgressReporter* progress = nullptr,
                   const std::atomic<bool>* stop = nullptr) const;
+
+  // Run in pieces, for runs split over processes, shards and resumed runs (study/run.h):
+  // training groups, then the templates from their fold, then test images, then the result.
+  // Any piece may run anywhere; the result is the same bits.
+  int64_t TrainingGroups() const;
+  TrainingPartial NewPartial() const;
+  // Groups [begin, end), each its own partial, in parallel. Once `stop` is set it returns
+  // nothing (a group half done is no group).
+  std::vector<TrainingPartial> TrainGroups(int64_t begin, int64_t end, ProgressReporter* progress,
+                                           const std::atomic<bool>* stop) const;
+  // The templates, from the fold of every training group.
+  observer::TrainedObservers Train(const TrainingPartial& training) const;
+  // Test images [begin, end) of both classes into statistics[o][h][begin .. end), in parallel;
+  // false when `stop` ended it early (the slots are then partly written).
+  bool Test(const observer::TrainedObservers& trained, int64_t begin, int64_t end,
+            observer::Statistics& statistics, ProgressReporter* progress,
+            const std::atomic<bool>* stop) const;
+  // Statistics [observer][class][test image], zero, for every test image.
+  observer::Statistics NewStatistics() const;
+  // The point's result from the fold of every training group and every test statistic.
+  StudyResult Finish(const TrainingPartial& training, const observer::TrainedObservers& trained,
+                     observer::Statistics statistics) const;
   // The inputs of one image, for tests.
   observer::ObserverInputs Inputs(const object::ImageKey& key,
                                   object::ObjectModel::Clipping* clipping = nullptr) const;

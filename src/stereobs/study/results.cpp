@@ -300,6 +300,7 @@ void StudyResults::Save(bool complete, const std::string& stopped) {
   doc["images"] = images_;
   doc["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   doc["threads"] = threads_;
+  doc["ranks"] = ranks_;
   doc["peak_memory_bytes"] = PeakMemoryBytes();
   doc["sweep"] = sweeps;
   doc["points"] = points_;

@@ -56,6 +56,9 @@ class StudyResults {
   // Rewrites results.json and summary.csv. `stopped` says why a run ended early.
   void Save(bool complete, const std::string& stopped = "");
 
+  // The processes of an MPI run (1 otherwise), recorded beside the threads.
+  void set_ranks(int ranks) { ranks_ = ranks; }
+
   size_t finished() const { return finished_.size(); }
   size_t failed() const { return failed_.size(); }
   int64_t images() const { return images_; }
@@ -66,6 +69,7 @@ class StudyResults {
   std::filesystem::path dir_;
   const Config& config_;
   int threads_;
+  int ranks_ = 1;
   size_t total_points_;
   std::chrono::steady_clock::time_point start_;
   nlohmann::json points_ = nlohmann::json::array();

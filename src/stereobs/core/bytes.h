@@ -1,0 +1,108 @@
+// A flat binary form for what processes exchange and what a run checkpoints: numbers in this
+// machine's byte order, each array preceded by its length. The reader checks every length
+// against what is left, so a truncated or foreign buffer is an Error, never a wild read.
+//
+//   ByteWriter w;
+//   w.Put<int64_t>(n);
+//   w.PutArray(v.data(), v.size());
+//   ByteReader r(w.bytes(), "the checkpoint of point 3");
+//   const int64_t n = r.Get<int64_t>();
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <cstring>
+#include <string>
+#include <string_view>
+#include <type_traits>
+#include <vector>
+
+#include "stereobs/core/error.h"
+
+namespace stereobs {
+
+class ByteWriter {
+ public:
+  template <typename T>
+  void Put(T value) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    bytes_.append(reinterpret_cast<const char*>(&value), sizeof(T));
+  }
+  template <typename T>
+  void PutArray(const T* values, size_t n) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    Put<uint64_t>(n);
+    bytes_.append(reinterpret_cast<const char*>(values), n * sizeof(T));
+  }
+  void PutString(std::string_view s) { PutArray(s.data(), s.size()); }
+  void PutVector(const Eigen::VectorXd& v) { PutArray(v.data(), static_cast<size_t>(v.size())); }
+  void PutMatrix(const Eigen::MatrixXd& m) {
+    Put<int64_t>(m.rows());
+    PutArray(m.data(), static_cast<size_t>(m.size()));
+  }
+
+  const std::string& bytes() const { return bytes_; }
+  std::string Take() { return std::move(bytes_); }
+
+ private:
+  std::string bytes_;
+};
+
+class ByteReader {
+ public:
+  // `what` names the buffer in errors.
+  ByteReader(std::string_view bytes, std::string what) : rest_(bytes), what_(std::move(what)) {}
+
+  template <typename T>
+  T Get() {
+    static_assert(std::is_trivially_copyable_v<T>);
+    Need(sizeof(T));
+    T value;
+    std::memcpy(&value, rest_.data(), sizeof(T));
+    rest_.remove_prefix(sizeof(T));
+    return value;
+  }
+  template <typename T>
+  std::vector<T> GetArray() {
+    const uint64_t n = Get<uint64_t>();
+    if (n > rest_.size() / sizeof(T)) Fail("an array longer than the bytes left");
+    std::vector<T> values(n);
+    std::memcpy(values.data(), rest_.data(), n * sizeof(T));
+    rest_.remove_prefix(n * sizeof(T));
+    return values;
+  }
+  std::string GetString() {
+    const std::vector<char> c = GetArray<char>();
+    return std::string(c.begin(), c.end());
+  }
+  Eigen::VectorXd GetVector() {
+    const std::vector<double> v = GetArray<double>();
+    return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+  }
+  Eigen::MatrixXd GetMatrix() {
+    const int64_t rows = Get<int64_t>();
+    const std::vector<double> v = GetArray<double>();
+    if (rows < 0 || (rows == 0 ? !v.empty() : v.size() % static_cast<uint64_t>(rows) != 0))
+      Fail("a matrix whose size is not a multiple of its rows");
+    const int64_t cols = rows == 0 ? 0 : static_cast<int64_t>(v.size()) / rows;
+    return Eigen::Map<const Eigen::MatrixXd>(v.data(), rows, cols);
+  }
+
+  bool done() const { return rest_.empty(); }
+  // An Error unless every byte was read.
+  void ExpectEnd() const {
+    if (!rest_.empty()) Fail(std::to_string(rest_.size()) + " bytes more than expected");
+  }
+  [[noreturn]] void Fail(const std::string& why) const {
+    throw Error(what_ + " is damaged or from another version of stereobs: " + why);
+  }
+
+ private:
+  void Need(size_t n) const {
+    if (rest_.size() < n) Fail("it ends early");
+  }
+  std::string_view rest_;
+  std::string what_;
+};
+
+}  // namespace stereobs

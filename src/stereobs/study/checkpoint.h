@@ -1,0 +1,49 @@
+// A study's checkpoints: for each sweep point begun, its state (study/run.h PointState) in
+// DIR/.checkpoint/point-NNN.state, written atomically between rounds, when a run is stopped and
+// when the point finishes. `stereobs run --resume DIR` reads them back: a finished point's
+// result is rebuilt from its state (the same bytes as when it ran), a point begun goes on from
+// its last round. Each file names the stereobs version and holds the study's configuration;
+// one that does not match is an Error, never a silent mix of two studies. The directory is
+// removed when the study completes.
+//
+//   CheckpointStore store(dir, config);
+//   store.Save(k, state, seconds);
+//   if (auto saved = store.Load(k, pipeline)) ...
+#pragma once
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+#include "stereobs/core/config.h"
+#include "stereobs/study/run.h"
+
+namespace stereobs::study {
+
+class CheckpointStore {
+ public:
+  CheckpointStore(std::filesystem::path study_dir, const Config& config);
+
+  struct Saved {
+    PointState state;
+    double seconds = 0;  // spent on the point so far
+  };
+  void Save(size_t point, const PointState& state, double seconds);
+  // Point `point`'s state, if saved; an Error when the file is damaged or of another study.
+  std::optional<Saved> Load(size_t point, const StudyPipeline& pipeline) const;
+  // Removes every checkpoint (the study is complete).
+  void RemoveAll();
+
+  const std::filesystem::path& dir() const { return dir_; }
+  static constexpr const char* kDirectory = ".checkpoint";
+
+ private:
+  std::filesystem::path PathOf(size_t point) const;
+  std::filesystem::path dir_;
+  std::string identity_;  // the version and the configuration
+};
+
+// The bytes of a whole file, or an Error naming it.
+std::string ReadBinaryFile(const std::filesystem::path& path, const std::string& what);
+
+}  // namespace stereobs::study
