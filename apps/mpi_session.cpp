@@ -34,19 +34,18 @@ class MpiCommunicator final : public study::Communicator {
   int rank() const override { return rank_; }
   int size() const override { return size_; }
 
-  std::vector<std::string> Gather(std::string bytes) override {
+  void GatherInto(const std::string& bytes, std::vector<std::string>& all) override {
     constexpr int kTag = 17;
     if (rank_ != 0) {
       Send(bytes, 0, kTag);
-      return {};
+      return;
     }
-    std::vector<std::string> all(static_cast<size_t>(size_));
-    all[0] = std::move(bytes);
-    for (int r = 1; r < size_; ++r) all[static_cast<size_t>(r)] = Receive(r, kTag);
-    return all;
+    all.resize(static_cast<size_t>(size_));
+    all[0] = bytes;
+    for (int r = 1; r < size_; ++r) Receive(r, kTag, all[static_cast<size_t>(r)]);
   }
 
-  std::string Broadcast(std::string bytes) override {
+  void BroadcastInPlace(std::string& bytes) override {
     uint64_t n = bytes.size();
     Check(MPI_Bcast(&n, 1, MPI_UINT64_T, 0, MPI_COMM_WORLD), "Bcast");
     bytes.resize(n);
@@ -55,7 +54,6 @@ class MpiCommunicator final : public study::Communicator {
       Check(MPI_Bcast(bytes.data() + at, piece, MPI_BYTE, 0, MPI_COMM_WORLD), "Bcast");
     }
     if (rank_ == 0) bytes_sent_ += n * static_cast<uint64_t>(size_ - 1);
-    return bytes;
   }
 
  private:
@@ -68,17 +66,16 @@ class MpiCommunicator final : public study::Communicator {
     }
     bytes_sent_ += n + sizeof n;
   }
-  std::string Receive(int from, int tag) {
+  void Receive(int from, int tag, std::string& bytes) {
     uint64_t n = 0;
     Check(MPI_Recv(&n, 1, MPI_UINT64_T, from, tag, MPI_COMM_WORLD, MPI_STATUS_IGNORE), "Recv");
-    std::string bytes(n, '\0');
+    bytes.resize(n);
     for (size_t at = 0; at < n; at += kPiece) {
       const int piece = static_cast<int>(std::min(kPiece, n - at));
       Check(MPI_Recv(bytes.data() + at, piece, MPI_BYTE, from, tag, MPI_COMM_WORLD,
                      MPI_STATUS_IGNORE),
             "Recv");
     }
-    return bytes;
   }
 
   int rank_ = 0, size_ = 1;

@@ -266,6 +266,7 @@ void RunStudy(const RunOptions& o) {
   const std::string agreed = comm.Broadcast(w.Take());
   status = ByteReader(agreed, "the exit status").Get<int32_t>();
   if (status != 0) throw ExitStatus{status};
+  std::fflush(stdout);
   if (root) BuildReport(out->final_path().string(), /*required=*/false);
 }
 
@@ -278,8 +279,13 @@ void MergeCommand(const std::vector<std::string>& dirs, const std::string& out_d
   CheckDiskSpace(out, points);
   study::StudyResults results(out.path(), config, threads.threads());
   results.Save(false);
-  ProgressReporter progress(0, "merge");
-  study::MergeShards(dirs, config, results, PrintPoints(progress));
+  ProgressReporter progress(static_cast<int64_t>(points), "merge");
+  const auto print = PrintPoints(progress);
+  study::MergeShards(dirs, config, results, [&](const study::PointOutcome& point) {
+    progress.Add(1);
+    print(point);
+  });
+  progress.Done();
   results.Save(true);
   out.Commit();
   std::printf("\n%zu shards merged into %s\n", dirs.size(),
@@ -289,6 +295,7 @@ void MergeCommand(const std::vector<std::string>& dirs, const std::string& out_d
                  results.failed(), points, (out.final_path() / "results.json").c_str());
     throw ExitStatus{kExitPointsFailed};
   }
+  std::fflush(stdout);
   BuildReport(out.final_path().string(), /*required=*/false);
 }
 

@@ -265,3 +265,20 @@ foreach(case reads_nifti_npy_and_dicom study_records_draws_and_masks
                    ${PROJECT_SOURCE_DIR} ${TMP} ${case})
   set_tests_properties(cli.collection.${case} PROPERTIES TIMEOUT 600)
 endforeach()
+
+# Beyond one process (docs/cluster.md): array-job shards merged back and stopped studies
+# resumed equal one uninterrupted run; with MPI, so do 1, 2 and 3 ranks, and a failing or
+# killed rank ends the whole job.
+set(CLUSTER_CASES shards_by_points_merge_to_one_run shards_by_images_merge_to_one_run
+                  bad_shard_sets_are_refused resume_after_stops_at_several_moments)
+if(STEREOBS_HAVE_MPI)
+  list(APPEND CLUSTER_CASES mpi_is_identical_on_any_ranks_and_threads
+       mpi_rank_error_ends_the_job_with_its_message
+       mpi_killed_rank_ends_the_job_and_the_study_resumes mpi_stop_and_resume_on_other_ranks)
+endif()
+foreach(case ${CLUSTER_CASES})
+  add_test(NAME cli.cluster.${case}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cluster.py ${STEREOBS_BIN}
+                   ${TMP}/cluster-${case} ${case} ${STEREOBS_MPIRUN})
+  set_tests_properties(cli.cluster.${case} PROPERTIES TIMEOUT 600)
+endforeach()

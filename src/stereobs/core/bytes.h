@@ -23,6 +23,11 @@ namespace stereobs {
 
 class ByteWriter {
  public:
+  ByteWriter() = default;
+  // Writes into `reuse`'s storage (emptied first): a buffer kept from round to round is not
+  // allocated, and its pages not faulted in, again.
+  explicit ByteWriter(std::string reuse) : bytes_(std::move(reuse)) { bytes_.clear(); }
+
   template <typename T>
   void Put(T value) {
     static_assert(std::is_trivially_copyable_v<T>);
@@ -87,6 +92,14 @@ class ByteReader {
     const int64_t cols = rows == 0 ? 0 : static_cast<int64_t>(v.size()) / rows;
     return Eigen::Map<const Eigen::MatrixXd>(v.data(), rows, cols);
   }
+  // Into storage of the size expected: false (nothing read) when the bytes hold another size.
+  bool GetVectorInto(Eigen::VectorXd& v) {
+    return GetInto(v.data(), static_cast<uint64_t>(v.size()));
+  }
+  bool GetMatrixInto(Eigen::MatrixXd& m) {
+    if (Get<int64_t>() != m.rows()) return false;
+    return GetInto(m.data(), static_cast<uint64_t>(m.size()));
+  }
 
   bool done() const { return rest_.empty(); }
   // An Error unless every byte was read.
@@ -98,6 +111,14 @@ class ByteReader {
   }
 
  private:
+  bool GetInto(double* values, uint64_t expected) {
+    const uint64_t n = Get<uint64_t>();
+    if (n != expected) return false;
+    if (n > rest_.size() / sizeof(double)) Fail("an array longer than the bytes left");
+    std::memcpy(values, rest_.data(), n * sizeof(double));
+    rest_.remove_prefix(n * sizeof(double));
+    return true;
+  }
   void Need(size_t n) const {
     if (rest_.size() < n) Fail("it ends early");
   }

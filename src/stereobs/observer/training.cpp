@@ -33,7 +33,7 @@ void TrainingMoments::Write(ByteWriter& w) const {
 void TrainingMoments::Read(ByteReader& r) {
   if (r.Get<uint64_t>() != moments_.size()) r.Fail("moments of another list of observers");
   for (size_t o = 0; o < moments_.size(); ++o)
-    for (auto& m : moments_[o]) m = stats::ClassMoments::Read(r, set_->Dimension(o));
+    for (auto& m : moments_[o]) m.Read(r);
 }
 
 TrainingMoments AccumulateTraining(

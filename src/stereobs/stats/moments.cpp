@@ -42,16 +42,11 @@ void ClassMoments::Write(ByteWriter& w) const {
   w.PutMatrix(scatter_);
 }
 
-ClassMoments ClassMoments::Read(ByteReader& r, Eigen::Index dimension) {
-  ClassMoments m;
-  m.count_ = r.Get<int64_t>();
-  m.mean_ = r.GetVector();
-  m.scatter_ = r.GetMatrix();
-  if (m.count_ < 0 || m.mean_.size() != dimension || m.scatter_.rows() != dimension ||
-      m.scatter_.cols() != dimension)
-    r.Fail("moments of dimension " + std::to_string(m.mean_.size()) + " where " +
-           std::to_string(dimension) + " were expected");
-  return m;
+void ClassMoments::Read(ByteReader& r) {
+  count_ = r.Get<int64_t>();
+  if (!r.GetVectorInto(mean_) || !r.GetMatrixInto(scatter_))
+    r.Fail("moments of another dimension than " + std::to_string(mean_.size()));
+  if (count_ < 0) r.Fail("a negative count");
 }
 
 Eigen::MatrixXd PooledCovariance(const ClassMoments& a, const ClassMoments& b) {

@@ -30,10 +30,10 @@ class ClassMoments {
   // Scatter / (count - 1).
   Eigen::MatrixXd Covariance() const;
 
-  // Exactly these moments as bytes, and back: Read is an Error when the dimension read is not
-  // `dimension` or the count is negative.
+  // Exactly these moments as bytes, and back into these moments' storage: Read is an Error
+  // when the dimension read is not this one or the count is negative.
   void Write(ByteWriter& w) const;
-  static ClassMoments Read(ByteReader& r, Eigen::Index dimension);
+  void Read(ByteReader& r);
 
  private:
   int64_t count_ = 0;

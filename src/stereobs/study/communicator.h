@@ -21,10 +21,22 @@ class Communicator {
   virtual ~Communicator() = default;
   virtual int rank() const = 0;
   virtual int size() const = 0;
-  // At rank 0, every rank's `bytes` in rank order (its own first); elsewhere, nothing.
-  virtual std::vector<std::string> Gather(std::string bytes) = 0;
-  // Rank 0's `bytes`, at every rank.
-  virtual std::string Broadcast(std::string bytes) = 0;
+  // At rank 0, every rank's `bytes` into all[rank] in rank order (its own first); elsewhere,
+  // `all` is left alone. Strings already in `all` keep their storage for the next call.
+  virtual void GatherInto(const std::string& bytes, std::vector<std::string>& all) = 0;
+  // Rank 0's `bytes`, into `bytes` at every rank.
+  virtual void BroadcastInPlace(std::string& bytes) = 0;
+
+  // The same, for small messages.
+  std::vector<std::string> Gather(const std::string& bytes) {
+    std::vector<std::string> all;
+    GatherInto(bytes, all);
+    return all;
+  }
+  std::string Broadcast(std::string bytes) {
+    BroadcastInPlace(bytes);
+    return bytes;
+  }
   // The bytes this rank has sent so far.
   uint64_t bytes_sent() const { return bytes_sent_; }
 
@@ -36,8 +48,11 @@ class LocalCommunicator final : public Communicator {
  public:
   int rank() const override { return 0; }
   int size() const override { return 1; }
-  std::vector<std::string> Gather(std::string bytes) override { return {std::move(bytes)}; }
-  std::string Broadcast(std::string bytes) override { return bytes; }
+  void GatherInto(const std::string& bytes, std::vector<std::string>& all) override {
+    all.resize(1);
+    all[0] = bytes;
+  }
+  void BroadcastInPlace(std::string&) override {}
 };
 
 // A rank's state at a meeting point, in increasing order of severity.

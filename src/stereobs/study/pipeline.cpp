@@ -187,12 +187,10 @@ void TrainingPartial::Write(ByteWriter& w) const {
 void TrainingPartial::Read(ByteReader& r) {
   groups = r.Get<int64_t>();
   moments.Read(r);
-  left_absent = stats::ClassMoments::Read(r, left_absent.dimension());
-  stereo_absent = stats::ClassMoments::Read(r, stereo_absent.dimension());
-  volume_absent = stats::ClassMoments::Read(r, volume_absent.dimension());
-  const Eigen::Index sum_size = stereo_present_sum.size();
-  stereo_present_sum = r.GetVector();
-  if (stereo_present_sum.size() != sum_size) r.Fail("a mean signal of another size");
+  left_absent.Read(r);
+  stereo_absent.Read(r);
+  volume_absent.Read(r);
+  if (!r.GetVectorInto(stereo_present_sum)) r.Fail("a mean signal of another size");
   clipping.clipped = r.Get<int64_t>();
   clipping.voxels = r.Get<int64_t>();
   if (groups < 0) r.Fail("a negative number of groups");
@@ -216,13 +214,23 @@ TrainingPartial StudyPipeline::NewPartial() const {
 std::vector<TrainingPartial> StudyPipeline::TrainGroups(int64_t begin, int64_t end,
                                                         ProgressReporter* progress,
                                                         const std::atomic<bool>* stop) const {
+  std::vector<int64_t> groups;
+  for (int64_t g = begin; g < end; ++g) groups.push_back(g);
+  return TrainGroups(groups, progress, stop);
+}
+
+std::vector<TrainingPartial> StudyPipeline::TrainGroups(const std::vector<int64_t>& groups,
+                                                        ProgressReporter* progress,
+                                                        const std::atomic<bool>* stop) const {
   auto stopped = [&] { return stop && stop->load(); };
   constexpr int64_t kGroup = observer::kTrainingGroup;
   std::vector<TrainingPartial> batch;
-  for (int64_t g = begin; g < end; ++g) batch.push_back(NewPartial());
-  ParallelFor(0, end - begin, [&](int64_t b) {
+  for (size_t g = 0; g < groups.size(); ++g) batch.push_back(NewPartial());
+  ParallelFor(0, static_cast<int64_t>(groups.size()), [&](int64_t b) {
     TrainingPartial& p = batch[static_cast<size_t>(b)];
-    const int64_t first = (begin + b) * kGroup, last = std::min(split_.train, first + kGroup);
+    const int64_t group = groups[static_cast<size_t>(b)];
+    STEREOBS_CHECK(group >= 0 && group < TrainingGroups());
+    const int64_t first = group * kGroup, last = std::min(split_.train, first + kGroup);
     for (int64_t i = first; i < last && !stopped(); ++i) {
       for (object::Hypothesis h : kClasses) {
         const bool absent = h == object::Hypothesis::kAbsent;

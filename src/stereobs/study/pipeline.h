@@ -110,6 +110,10 @@ class StudyPipeline {
   // nothing (a group half done is no group).
   std::vector<TrainingPartial> TrainGroups(int64_t begin, int64_t end, ProgressReporter* progress,
                                            const std::atomic<bool>* stop) const;
+  // The same for any list of groups, in its order.
+  std::vector<TrainingPartial> TrainGroups(const std::vector<int64_t>& groups,
+                                           ProgressReporter* progress,
+                                           const std::atomic<bool>* stop) const;
   // The templates, from the fold of every training group.
   observer::TrainedObservers Train(const TrainingPartial& training) const;
   // Test images [begin, end) of both classes into statistics[o][h][begin .. end), in parallel;

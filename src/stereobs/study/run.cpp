@@ -85,6 +85,7 @@ bool AdvancePoint(const StudyPipeline& pipeline, Communicator& comm, PointState&
     ByteReader r(b, "the point's state");
     groups_done = r.Get<int64_t>();
     tested = r.Get<int64_t>();
+    r.ExpectEnd();
   }
   Clock::time_point saved = Clock::now();
   auto maybe_checkpoint = [&](bool now) {
@@ -94,50 +95,56 @@ bool AdvancePoint(const StudyPipeline& pipeline, Communicator& comm, PointState&
     control.checkpoint(state);
     saved = Clock::now();
   };
-  auto add_others = [&](int64_t round_images, int64_t own) {
-    if (rank == 0 && control.progress) control.progress->Add(round_images - own);
-  };
 
-  // Training: each round, rank r trains groups [base + r B, base + (r + 1) B); rank 0 folds
-  // every rank's groups in index order.
+  // Training: each round takes the next L groups, dealt round-robin: rank r trains groups
+  // base + r, base + r + ranks, ... Slot k of the round is then groups base + k ranks ..
+  // base + (k + 1) ranks - 1, one per rank in rank order: gathered slot by slot, they reach
+  // rank 0 in index order, to be folded one group at a time (one group's moments per message,
+  // in buffers kept from slot to slot).
   const int64_t groups = pipeline.TrainingGroups(), per_rank = GroupsPerRound();
   const int64_t train = pipeline.split().train;
-  auto group_images = [&](int64_t g0, int64_t g1) {
-    return 2 * (std::min(train, g1 * observer::kTrainingGroup) -
-                std::min(train, g0 * observer::kTrainingGroup));
+  auto group_images = [&](int64_t g) {
+    return 2 * (std::min(train, (g + 1) * observer::kTrainingGroup) - g * observer::kTrainingGroup);
   };
+  std::string outgoing;
+  std::vector<std::string> incoming;
+  TrainingPartial scratch = pipeline.NewPartial();
   while (groups_done < groups) {
     const int64_t base = groups_done;
     const int64_t round_end = std::min(groups, base + per_rank * ranks);
-    const int64_t g0 = std::min(round_end, base + per_rank * rank);
-    const int64_t g1 = std::min(round_end, g0 + per_rank);
+    std::vector<int64_t> own;
+    for (int64_t g = base + rank; g < round_end; g += ranks) own.push_back(g);
     std::vector<TrainingPartial> mine;
     if (RunTogether(comm, control.stop, [&] {
-          mine = pipeline.TrainGroups(g0, g1, rank == 0 ? control.progress : nullptr, control.stop);
+          mine = pipeline.TrainGroups(own, rank == 0 ? control.progress : nullptr, control.stop);
         })) {
       maybe_checkpoint(true);
       return false;
     }
-    ByteWriter w;
-    for (const TrainingPartial& p : mine) p.Write(w);
-    const std::vector<std::string> all = comm.Gather(w.Take());
-    if (rank == 0) {
-      for (int r = 0; r < ranks; ++r) {
-        const int64_t r0 = std::min(round_end, base + per_rank * r);
-        const int64_t r1 = std::min(round_end, r0 + per_rank);
-        ByteReader in(all[static_cast<size_t>(r)],
+    int64_t others = 0;
+    for (int64_t slot = base; slot < round_end; slot += ranks) {
+      const size_t k = static_cast<size_t>((slot - base) / ranks);
+      if (rank == 0) state.training.Merge(mine[k]);
+      if (ranks == 1) continue;
+      ByteWriter w(std::move(outgoing));
+      if (rank != 0 && k < mine.size()) mine[k].Write(w);
+      outgoing = w.Take();
+      comm.GatherInto(outgoing, incoming);
+      if (rank != 0) continue;
+      for (int r = 1; r < ranks && slot + r < round_end; ++r) {
+        ByteReader in(incoming[static_cast<size_t>(r)],
                       "the training moments from rank " + std::to_string(r));
-        for (int64_t g = r0; g < r1; ++g) {
-          TrainingPartial p = pipeline.NewPartial();
-          p.Read(in);
-          if (p.groups != 1) in.Fail("not one group's moments");
-          state.training.Merge(p);
-        }
+        scratch.Read(in);
         in.ExpectEnd();
+        if (scratch.groups != 1) in.Fail("not one group's moments");
+        state.training.Merge(scratch);
+        others += group_images(slot + r);
       }
-      STEREOBS_CHECK_EQ(state.training.groups, round_end);
     }
-    add_others(group_images(base, round_end), group_images(g0, g1));
+    if (rank == 0) {
+      STEREOBS_CHECK_EQ(state.training.groups, round_end);
+      if (control.progress) control.progress->Add(others);
+    }
     groups_done = round_end;
     maybe_checkpoint(false);
   }
@@ -145,54 +152,64 @@ bool AdvancePoint(const StudyPipeline& pipeline, Communicator& comm, PointState&
   // The templates, from rank 0's fold, at every rank.
   std::unique_ptr<observer::TrainedObservers> trained;
   {
-    ByteWriter w;
-    if (rank == 0) state.training.moments.Write(w);
-    const std::string moments = comm.Broadcast(rank == 0 ? w.Take() : std::string());
+    std::string moments;
+    if (rank == 0 && ranks > 1) {
+      ByteWriter w;
+      state.training.moments.Write(w);
+      moments = w.Take();
+    }
+    if (ranks > 1) comm.BroadcastInPlace(moments);
     RunTogether(comm, nullptr, [&] {
-      TrainingPartial fold = pipeline.NewPartial();
       if (rank == 0) {
-        fold.moments = state.training.moments;
-      } else {
-        ByteReader r(moments, "the training moments from rank 0");
-        fold.moments.Read(r);
-        r.ExpectEnd();
+        trained = std::make_unique<observer::TrainedObservers>(pipeline.Train(state.training));
+        return;
       }
+      TrainingPartial fold = pipeline.NewPartial();
+      ByteReader r(moments, "the training moments from rank 0");
+      fold.moments.Read(r);
+      r.ExpectEnd();
       fold.groups = groups;
       trained = std::make_unique<observer::TrainedObservers>(pipeline.Train(fold));
     });
   }
 
-  // Testing: each round, rank r scores test images [base + r C, base + (r + 1) C).
+  // Testing: each round takes the next L test images and gives rank r the r-th of L / ranks
+  // consecutive ones; rank 0's go straight into its state.
   const int64_t n_test = pipeline.split().test;
-  observer::Statistics mine = pipeline.NewStatistics();
+  observer::Statistics mine = rank == 0 ? observer::Statistics{} : pipeline.NewStatistics();
+  observer::Statistics& slots = rank == 0 ? state.statistics : mine;
+  auto share = [&](int64_t base, int64_t length, int r) {
+    return std::pair<int64_t, int64_t>{base + length * r / ranks, base + length * (r + 1) / ranks};
+  };
   while (tested < n_test) {
     const int64_t base = tested;
-    const int64_t round_end = std::min(n_test, base + kTestChunk * ranks);
-    const int64_t t0 = std::min(round_end, base + kTestChunk * rank);
-    const int64_t t1 = std::min(round_end, t0 + kTestChunk);
+    const int64_t length = std::min(n_test - base, kTestChunk * ranks);
+    const auto [t0, t1] = share(base, length, rank);
     if (RunTogether(comm, control.stop, [&] {
-          pipeline.Test(*trained, t0, t1, mine, rank == 0 ? control.progress : nullptr,
+          pipeline.Test(*trained, t0, t1, slots, rank == 0 ? control.progress : nullptr,
                         control.stop);
         })) {
       maybe_checkpoint(true);
       return false;
     }
-    ByteWriter w;
-    WriteStatistics(w, mine, t0, t1);
-    const std::vector<std::string> all = comm.Gather(w.Take());
+    if (ranks > 1) {
+      ByteWriter w(std::move(outgoing));
+      if (rank != 0) WriteStatistics(w, mine, t0, t1);
+      outgoing = w.Take();
+      comm.GatherInto(outgoing, incoming);
+    }
     if (rank == 0) {
-      for (int r = 0; r < ranks; ++r) {
-        const int64_t r0 = std::min(round_end, base + kTestChunk * r);
-        const int64_t r1 = std::min(round_end, r0 + kTestChunk);
-        ByteReader in(all[static_cast<size_t>(r)],
+      for (int r = 1; r < ranks; ++r) {
+        const auto [r0, r1] = share(base, length, r);
+        ByteReader in(incoming[static_cast<size_t>(r)],
                       "the test statistics from rank " + std::to_string(r));
         ReadStatistics(in, state.statistics, r0, r1);
         in.ExpectEnd();
       }
-      state.tested = round_end;
+      state.tested = base + length;
+      if (control.progress) control.progress->Add(2 * (length - (t1 - t0)));
     }
-    add_others(2 * (round_end - base), 2 * (t1 - t0));
-    tested = round_end;
+    tested = base + length;
     maybe_checkpoint(false);
   }
   return true;

@@ -1,0 +1,222 @@
+#include "stereobs/study/run.h"
+
+#include <gtest/gtest.h>
+
+#include <condition_variable>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+#include "stereobs/core/bytes.h"
+#include "stereobs/core/test_support.h"
+#include "stereobs/study/checkpoint.h"
+#include "stereobs/study/study_config.h"
+
+namespace stereobs::study {
+namespace {
+
+using stereobs::testing::ErrorOf;
+
+// Ranks as threads of this process: each Gather and Broadcast is a meeting of all of them.
+class ThreadRanks {
+ public:
+  explicit ThreadRanks(int n) : n_(n), inbox_(static_cast<size_t>(n)) {}
+
+  class Comm final : public Communicator {
+   public:
+    Comm(ThreadRanks* all, int rank) : all_(all), rank_(rank) {}
+    int rank() const override { return rank_; }
+    int size() const override { return all_->n_; }
+    void GatherInto(const std::string& bytes, std::vector<std::string>& all) override {
+      bytes_sent_ += rank_ == 0 ? 0 : bytes.size();
+      all_->inbox_[static_cast<size_t>(rank_)] = bytes;
+      all_->Meet();
+      if (rank_ == 0) all = all_->inbox_;
+      all_->Meet();
+    }
+    void BroadcastInPlace(std::string& bytes) override {
+      if (rank_ == 0) all_->shared_ = bytes;
+      all_->Meet();
+      if (rank_ != 0) bytes = all_->shared_;
+      all_->Meet();
+    }
+
+   private:
+    ThreadRanks* all_;
+    int rank_;
+  };
+
+ private:
+  void Meet() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    const int64_t round = round_;
+    if (++waiting_ == n_) {
+      waiting_ = 0;
+      ++round_;
+      cv_.notify_all();
+    } else {
+      cv_.wait(lock, [&] { return round_ != round; });
+    }
+  }
+  int n_;
+  std::vector<std::string> inbox_;
+  std::string shared_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  int waiting_ = 0;
+  int64_t round_ = 0;
+};
+
+std::vector<std::string> Small(std::vector<std::string> extra = {}) {
+  std::vector<std::string> s = {"volume.size=32",
+                                "signal.depth=6",
+                                "signal.size=3",
+                                "camera.width=48",
+                                "camera.height=48",
+                                "camera.fov_y=30",
+                                "camera.focal_distance=96",
+                                "camera.eye_separation=12",
+                                "observer.roi_size=5",
+                                "observer.volume_roi_size=3",
+                                "study.images_per_class=1200"};
+  s.insert(s.end(), extra.begin(), extra.end());
+  return s;
+}
+
+std::string Bytes(const PointState& s) {
+  ByteWriter w;
+  s.Write(w);
+  return w.Take();
+}
+
+TEST(Bytes, round_trip_and_refuse_what_was_not_written) {
+  ByteWriter w;
+  w.Put<int64_t>(-7);
+  w.PutString("abc");
+  Eigen::MatrixXd m(2, 3);
+  m << 1, 2, 3, 4, 5, 6;
+  w.PutMatrix(m);
+  ByteReader r(w.bytes(), "the test buffer");
+  EXPECT_EQ(r.Get<int64_t>(), -7);
+  EXPECT_EQ(r.GetString(), "abc");
+  EXPECT_EQ(r.GetMatrix(), m);
+  r.ExpectEnd();
+  const std::string cut = w.bytes().substr(0, w.bytes().size() - 4);
+  ByteReader short_read(cut, "the cut buffer");
+  short_read.Get<int64_t>();
+  short_read.GetString();
+  EXPECT_NE(ErrorOf([&] { short_read.GetMatrix(); }).find("the cut buffer is damaged"),
+            std::string::npos);
+}
+
+// Rank 0's state after AdvancePoint on n thread-ranks is the same bytes as one process's, and
+// gives the same result as StudyPipeline::Run.
+TEST(AdvancePoint, is_the_same_bytes_on_one_two_and_three_ranks) {
+  const StudyPipeline pipeline(LoadConfig(std::nullopt, Small()));
+  std::string expected;
+  for (int n : {1, 2, 3}) {
+    ThreadRanks ranks(n);
+    std::vector<std::optional<PointState>> states(static_cast<size_t>(n));
+    std::vector<std::thread> threads;
+    for (int r = 0; r < n; ++r)
+      threads.emplace_back([&, r] {
+        ThreadRanks::Comm comm(&ranks, r);
+        states[static_cast<size_t>(r)] = PointState::Fresh(pipeline);
+        EXPECT_TRUE(AdvancePoint(pipeline, comm, *states[static_cast<size_t>(r)], {}));
+        if (r > 0) {
+          EXPECT_GT(comm.bytes_sent(), 0u);
+        }
+      });
+    for (std::thread& t : threads) t.join();
+    ASSERT_TRUE(states[0]->done(pipeline));
+    if (expected.empty()) expected = Bytes(*states[0]);
+    EXPECT_EQ(Bytes(*states[0]), expected) << n << " ranks";
+    if (n == 3) {
+      const StudyResult run = pipeline.Run();
+      const observer::TrainedObservers trained = pipeline.Train(states[0]->training);
+      const StudyResult got =
+          pipeline.Finish(states[0]->training, trained, std::move(states[0]->statistics));
+      for (size_t o = 0; o < run.observers.size(); ++o) {
+        EXPECT_EQ(got.observers[o].statistics, run.observers[o].statistics);
+        EXPECT_EQ(got.observers[o].snr.snr, run.observers[o].snr.snr);
+      }
+      EXPECT_EQ(got.diagnostics.stereo_covariance, run.diagnostics.stereo_covariance);
+    }
+  }
+}
+
+// A stop between rounds leaves a state a later AdvancePoint finishes, to the same bytes.
+TEST(AdvancePoint, goes_on_from_a_stopped_state_to_the_same_bytes) {
+  const StudyPipeline pipeline(LoadConfig(std::nullopt, Small()));
+  LocalCommunicator local;
+  PointState whole = PointState::Fresh(pipeline);
+  ASSERT_TRUE(AdvancePoint(pipeline, local, whole, {}));
+  for (int stop_after : {1, 3, 5}) {
+    std::atomic<bool> stop{false};
+    int checkpoints = 0;
+    PointState state = PointState::Fresh(pipeline);
+    PointControl control;
+    control.stop = &stop;
+    control.checkpoint_seconds = 0;  // after every round
+    std::string saved;
+    control.checkpoint = [&](const PointState& s) {
+      saved = Bytes(s);
+      if (++checkpoints == stop_after) stop = true;
+    };
+    EXPECT_FALSE(AdvancePoint(pipeline, local, state, control));
+    // What was checkpointed reads back and goes on.
+    ByteReader r(saved, "the saved state");
+    PointState again = PointState::Read(r, pipeline);
+    EXPECT_LT(again.tested + again.training.groups, whole.tested + pipeline.TrainingGroups());
+    ASSERT_TRUE(AdvancePoint(pipeline, local, again, {}));
+    EXPECT_EQ(Bytes(again), Bytes(whole)) << "stopped after " << stop_after << " rounds";
+  }
+}
+
+// An Error on one rank is a CollectiveError on every rank, naming that rank.
+TEST(RunTogether, an_error_on_one_rank_fails_every_rank) {
+  ThreadRanks ranks(3);
+  std::vector<std::string> seen(3);
+  std::vector<std::thread> threads;
+  for (int r = 0; r < 3; ++r)
+    threads.emplace_back([&, r] {
+      ThreadRanks::Comm comm(&ranks, r);
+      try {
+        RunTogether(comm, nullptr, [&] {
+          if (r == 2) throw Error("no such file");
+        });
+      } catch (const CollectiveError& e) {
+        seen[static_cast<size_t>(r)] = e.what();
+      }
+    });
+  for (std::thread& t : threads) t.join();
+  for (const std::string& s : seen) EXPECT_EQ(s, "rank 2: no such file");
+}
+
+TEST(CheckpointStore, refuses_another_configuration_and_damage) {
+  const std::filesystem::path dir = std::filesystem::path(STEREOBS_TEST_TMP) / "checkpoints";
+  std::filesystem::remove_all(dir);
+  const Config config = LoadConfig(std::nullopt, Small());
+  const StudyPipeline pipeline(config);
+  CheckpointStore store(dir, config);
+  EXPECT_FALSE(store.Load(0, pipeline));
+  PointState state = PointState::Fresh(pipeline);
+  store.Save(0, state, 1.5);
+  const auto back = store.Load(0, pipeline);
+  ASSERT_TRUE(back);
+  EXPECT_EQ(back->seconds, 1.5);
+  EXPECT_EQ(Bytes(back->state), Bytes(state));
+
+  const Config other = LoadConfig(std::nullopt, Small({"study.seed=9"}));
+  CheckpointStore elsewhere(dir, other);
+  EXPECT_NE(ErrorOf([&] { elsewhere.Load(0, pipeline); }).find("for another configuration"),
+            std::string::npos);
+  const std::filesystem::path file = store.dir() / "point-000.state";
+  std::filesystem::resize_file(file, std::filesystem::file_size(file) - 3);
+  EXPECT_NE(ErrorOf([&] { store.Load(0, pipeline); }).find("is damaged"), std::string::npos);
+  store.RemoveAll();
+  EXPECT_FALSE(std::filesystem::exists(store.dir()));
+}
+
+}  // namespace
+}  // namespace stereobs::study

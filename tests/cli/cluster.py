@@ -1,0 +1,323 @@
+#!/usr/bin/python3
+"""cluster.py STEREOBS TMP CASE [MPIRUN]: studies beyond one process (docs/cluster.md).
+
+MPI runs on 1, 2 and 3 ranks, array-job shards merged back, and stopped studies resumed must
+all give the results directory of one uninterrupted single-process run: results.json equal
+once the timings are set aside, every other file the same bytes. Failing ranks must end the
+whole job with their error, never hang, and bad shard sets must be refused by name.
+"""
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+STEREOBS, TMP, CASE = os.path.abspath(sys.argv[1]), sys.argv[2], sys.argv[3]
+MPIRUN = sys.argv[4] if len(sys.argv) > 4 else "mpirun"
+os.makedirs(TMP, exist_ok=True)
+
+# A small scene with many training groups (63) and test rounds (4 of 256 images), in two
+# sweep points: a second or two per point on 2 cores.
+KEYS = ["volume.size=32", "signal.depth=6", "signal.size=3", "camera.width=48",
+        "camera.height=48", "camera.fov_y=30", "camera.focal_distance=96",
+        "camera.eye_separation=12", "observer.roi_size=5", "observer.volume_roi_size=3",
+        "study.images_per_class=2000", "sweep.display.crosstalk=[0, 0.2]"]
+STUDY = [a for kv in KEYS for a in ("--set", kv)]
+# Longer (about 5 s on 2 cores), for stopping at several moments.
+LONG = STUDY[:-3] + ["study.images_per_class=12000", "--set",
+                     "sweep.display.crosstalk=[0, 0.1, 0.2]"]
+# Keys of results.json that say how long and on what a run ran, not what it found.
+TIMINGS = ("seconds", "threads", "ranks", "peak_memory_bytes")
+MPI = [MPIRUN, "--allow-run-as-root", "--oversubscribe"]
+# Containers may forbid the cross-memory attach of Open MPI's shared-memory transport.
+ENV = dict(os.environ, OMPI_MCA_btl_vader_single_copy_mechanism="none")
+
+
+def fresh(name):
+    path = os.path.join(TMP, name)
+    shutil.rmtree(path, ignore_errors=True)
+    return path
+
+
+def run(args, status=0, mpi=None, timeout=300):
+    cmd = (MPI + ["-np", str(mpi)] if mpi else []) + [STEREOBS] + args
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=ENV)
+    if status is not None:
+        assert p.returncode == status, (cmd, p.returncode, p.stdout[-2000:], p.stderr[-3000:])
+    return p
+
+
+def results(directory):
+    with open(os.path.join(directory, "results.json")) as f:
+        return json.load(f)
+
+
+def without_timings(r):
+    r = dict(r)
+    for k in TIMINGS:
+        r.pop(k, None)
+    r["points"] = [{k: v for k, v in p.items() if k != "seconds"} for p in r["points"]]
+    return r
+
+
+def files(directory):
+    out = {}
+    for root, dirs, names in os.walk(directory):
+        for n in names:
+            path = os.path.join(root, n)
+            rel = os.path.relpath(path, directory)
+            if n == ".stereobs-lock" or n == "report.html" or n == "results.json":
+                continue
+            with open(path, "rb") as f:
+                out[rel] = f.read()
+    return out
+
+
+def assert_same_study(expected, got):
+    a, b = results(expected), results(got)
+    assert a["complete"] and b["complete"], (a["complete"], b["complete"])
+    assert without_timings(a) == without_timings(b), "results.json of %s differs" % got
+    fa, fb = files(expected), files(got)
+    assert sorted(fa) == sorted(fb), sorted(set(fa) ^ set(fb))
+    differ = [k for k in fa if fa[k] != fb[k]]
+    assert not differ, "%s: files differ from one run's: %s" % (got, differ[:5])
+    assert not os.path.exists(os.path.join(got, ".checkpoint")), "checkpoints left in " + got
+
+
+def reference(args=STUDY, name="reference"):
+    """The single-process, uninterrupted run everything else must equal (made once)."""
+    out = os.path.join(TMP, name)
+    marker = os.path.join(TMP, name + ".args")
+    if os.path.exists(marker) and open(marker).read() == repr(args):
+        return out
+    fresh(name)
+    run(["run", "--out", out, "--threads", "2"] + args)
+    with open(marker, "w") as f:
+        f.write(repr(args))
+    return out
+
+
+def case_mpi_is_identical_on_any_ranks_and_threads():
+    ref = reference()
+    for ranks, threads in ((1, 2), (2, 1), (3, 1), (2, 2)):
+        out = fresh("mpi-%d-%d" % (ranks, threads))
+        p = run(["run", "--out", out, "--threads", str(threads)] + STUDY, mpi=ranks)
+        r = results(out)
+        assert r["ranks"] == ranks and r["threads"] == threads, (r["ranks"], r["threads"])
+        assert_same_study(ref, out)
+        if ranks > 1:
+            sent = [l for l in p.stdout.splitlines() if l.startswith("bytes sent per rank")]
+            counts = sent[0].split(":")[1].split("(")[0].split() if sent else []
+            assert len(counts) == ranks and all(int(c) > 0 for c in counts), sent
+        # Rank 0 alone writes and reports: one table per point, not one per rank.
+        assert p.stdout.count("\nhotelling:stereo ") == 2, p.stdout
+        print("%d ranks x %d threads: identical" % (ranks, threads))
+
+
+def case_mpi_rank_error_ends_the_job_with_its_message():
+    # Rank 1 runs where the background file is missing: its error ends every rank.
+    a, b = fresh("wdir-a"), fresh("wdir-b")
+    os.makedirs(a)
+    os.makedirs(b)
+    shutil.copy(os.path.join(reference(), "points", "000", "mean_signal.npy"), a)
+    vol = os.path.join(a, "vol.raw")
+    with open(vol, "wb") as f:
+        f.write(bytes(range(256)) * 128)  # 32^3 voxels
+    args = STUDY + ["--set", "background.type=file", "--set", "background.file.path=vol.raw",
+                    "--set", "background.file.raw_shape=[32, 32, 32]",
+                    "--set", "imaging.noise_stddev=20"]
+    cmd = MPI + ["-np", "1", "-wdir", a, STEREOBS, "run", "--out", "o"] + args + \
+        [":", "-np", "1", "-wdir", b, STEREOBS, "run", "--out", "o"] + args
+    t = time.time()
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=120, env=ENV)
+    assert p.returncode != 0, p.stdout
+    assert "rank 1:" in p.stderr and "no such file" in p.stderr, p.stderr
+    assert time.time() - t < 60
+    assert not os.path.exists(os.path.join(a, "o", "results.json")), "a failed job wrote results"
+
+
+def case_mpi_killed_rank_ends_the_job_and_the_study_resumes():
+    ref = reference(LONG, "reference-long")
+    out = fresh("mpi-killed")
+    cmd = MPI + ["-np", "2", STEREOBS, "run", "--out", out, "--threads", "1",
+                 "--checkpoint-every", "0.2"] + LONG
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=ENV)
+    deadline = time.time() + 60
+    while not os.path.exists(os.path.join(out, ".checkpoint")) and time.time() < deadline:
+        time.sleep(0.05)
+    time.sleep(0.5)
+    ranks = subprocess.run(["pgrep", "-P", str(proc.pid)], capture_output=True,
+                           text=True).stdout.split()
+    assert len(ranks) == 2, ranks
+    os.kill(int(ranks[-1]), signal.SIGKILL)
+    t = time.time()
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode != 0
+    assert time.time() - t < 60, "the job hung after a rank died"
+    r = results(out)
+    assert not r["complete"]
+    assert os.listdir(os.path.join(out, ".checkpoint")), "nothing checkpointed"
+    run(["run", "--resume", out, "--threads", "2"])
+    assert_same_study(ref, out)
+
+
+def case_mpi_stop_and_resume_on_other_ranks():
+    ref = reference(LONG, "reference-long")
+    out = fresh("mpi-stopped")
+    cmd = MPI + ["-np", "2", STEREOBS, "run", "--out", out, "--threads", "1"] + LONG
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=ENV)
+    wait_for_points(out, 1, proc)
+    time.sleep(0.3)  # into the second point
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode != 0, err
+    r = results(out)
+    assert not r["complete"] and r["stopped"] == "SIGTERM", r.get("stopped")
+    assert r["finished_points"] in ([0], [0, 1]), r["finished_points"]
+    run(["run", "--resume", out, "--threads", "1"], mpi=3)
+    assert_same_study(ref, out)
+
+
+def wait_for_points(directory, n, proc, limit=120):
+    """Waits until results.json lists n finished points (the run still going)."""
+    deadline = time.time() + limit
+    while time.time() < deadline:
+        assert proc.poll() is None, "the run ended early: %s" % (proc.communicate(),)
+        try:
+            if len(results(directory)["finished_points"]) >= n:
+                return
+        except (FileNotFoundError, json.JSONDecodeError, KeyError):
+            pass
+        time.sleep(0.02)
+    raise AssertionError("no %d finished points after %d s" % (n, limit))
+
+
+def shard_dirs(prefix, n):
+    return [fresh("%s-%d" % (prefix, k)) for k in range(1, n + 1)]
+
+
+def case_shards_by_points_merge_to_one_run():
+    ref = reference(LONG, "reference-long")
+    dirs = shard_dirs("points", 3)
+    for k, d in enumerate(dirs, 1):
+        run(["run", "--shard", "%d/3" % k, "--out", d] + LONG)
+    out = fresh("merged-points")
+    # Any order on the command line.
+    run(["merge", out] + dirs[::-1])
+    assert_same_study(ref, out)
+
+
+def case_shards_by_images_merge_to_one_run():
+    ref = reference()
+    train = shard_dirs("train", 3)
+    for k, d in enumerate(train, 1):
+        run(["run", "--shard", "%d/3" % k, "--pass", "train", "--out", d] + STUDY)
+    test = shard_dirs("test", 3)
+    for k, d in enumerate(test, 1):
+        run(["run", "--shard", "%d/3" % k, "--pass", "test", "--training"] + train +
+            ["--out", d] + STUDY)
+    out = fresh("merged-images")
+    run(["merge", out] + test)
+    assert_same_study(ref, out)
+
+
+def case_bad_shard_sets_are_refused():
+    dirs = shard_dirs("bad", 2)
+    for k, d in enumerate(dirs, 1):
+        run(["run", "--shard", "%d/2" % k, "--out", d] + STUDY)
+    out = fresh("bad-merge")
+
+    def refused(args, pattern):
+        p = run(args, status=1)
+        assert pattern in p.stderr, (pattern, p.stderr)
+        assert not os.path.exists(os.path.join(out, "results.json"))
+
+    refused(["merge", out, dirs[0]], "shard(s) 2 missing")
+    refused(["merge", out, dirs[0], dirs[0]], "given more than once")
+    other = fresh("bad-other")
+    run(["run", "--shard", "2/2", "--out", other] + STUDY + ["--set", "study.seed=7"])
+    refused(["merge", out, dirs[0], other], "ran another configuration")
+    three = fresh("bad-three")
+    run(["run", "--shard", "2/3", "--out", three] + STUDY)
+    refused(["merge", out, dirs[0], three], "does not belong with")
+    train = fresh("bad-train")
+    run(["run", "--shard", "1/1", "--pass", "train", "--out", train] + STUDY)
+    refused(["merge", out, train], "is not one of the shards to merge")
+    refused(["run", "--shard", "1/2", "--pass", "test", "--training", dirs[0], dirs[1],
+             "--out", fresh("bad-test")] + STUDY, "is not one of the training shards")
+    refused(["merge", out, fresh("bad-empty")], "is not a directory")
+    # Another version, and a shard that was stopped.
+    old = fresh("bad-old")
+    shutil.copytree(dirs[1], old)
+    manifest = os.path.join(old, "shard.json")
+    m = json.load(open(manifest))
+    m["software"]["version"] = "0.0.1"
+    json.dump(m, open(manifest, "w"))
+    refused(["merge", out, dirs[0], old], "was made by stereobs 0.0.1")
+    m["software"]["version"] = results(reference())["software"]["version"]
+    m["complete"] = False
+    json.dump(m, open(manifest, "w"))
+    refused(["merge", out, dirs[0], old], "is incomplete")
+    # A damaged point file is an error naming it, not a wrong result.
+    bad = fresh("bad-damaged")
+    shutil.copytree(dirs[1], bad)
+    state = os.path.join(bad, "point-001.state")
+    with open(state, "r+b") as f:
+        f.truncate(os.path.getsize(state) // 2)
+    p = run(["merge", out, dirs[0], bad], status=4)
+    assert "point-001.state' is damaged" in p.stdout, p.stdout
+    r = results(out)
+    assert r["complete"] and r["finished_points"] == [0] and len(r["failed_points"]) == 1
+
+
+def case_resume_after_stops_at_several_moments():
+    ref = reference(LONG, "reference-long")
+    for delay in (0.3, 1.2, 2.5, 4.0):
+        out = fresh("resumed")
+        proc = subprocess.Popen([STEREOBS, "run", "--out", out, "--threads", "2"] + LONG,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(delay)
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=120)
+        if proc.returncode == 0:
+            print("delay %.1f: finished before the signal" % delay)
+            continue
+        assert proc.returncode == 128 + signal.SIGTERM, (proc.returncode, err)
+        assert "stereobs run --resume" in err, err
+        done = results(out)["finished_points"]
+        saved = sorted(os.listdir(os.path.join(out, ".checkpoint")))
+        # Stopped twice: the second resume goes on from the first's state.
+        proc = subprocess.Popen([STEREOBS, "run", "--resume", out],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        time.sleep(0.8)
+        proc.send_signal(signal.SIGTERM)
+        proc.communicate(timeout=120)
+        if proc.returncode != 0:
+            run(["run", "--resume", out])
+        assert_same_study(ref, out)
+        print("delay %.1f: finished %s, checkpoints %s; resumed identically" % (delay, done, saved))
+    # SIGKILL leaves the last periodic checkpoint.
+    out = fresh("resumed-kill")
+    proc = subprocess.Popen([STEREOBS, "run", "--out", out, "--checkpoint-every", "0.3"] + LONG,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    time.sleep(3)
+    proc.kill()
+    proc.communicate()
+    run(["run", "--resume", out])
+    assert_same_study(ref, out)
+    # What cannot be resumed says why.
+    p = run(["run", "--resume", out], status=1)
+    assert "already complete" in p.stderr, p.stderr
+    p = run(["run", "--resume", out, "--set", "volume.size=16"], status=1)
+    assert "leave out --config and --set" in p.stderr, p.stderr
+    p = run(["run", "--resume", fresh("nothing")], status=1)
+    assert "no study to resume" in p.stderr or "not a directory" in p.stderr, p.stderr
+
+
+if __name__ == "__main__":
+    globals()["case_" + CASE]()
+    print("ok:", CASE)
