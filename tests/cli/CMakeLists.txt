@@ -282,3 +282,18 @@ foreach(case ${CLUSTER_CASES})
                    ${TMP}/cluster-${case} ${case} ${STEREOBS_MPIRUN})
   set_tests_properties(cli.cluster.${case} PROPERTIES TIMEOUT 600)
 endforeach()
+string(REPLACE ";" " " SMALL_STUDY_ARGS "${SMALL_STUDY}")
+# The array-job example on one machine (small images), and its check that can fail.
+add_test(NAME cli.cluster.example_shards_locally_merge_to_one_run
+         COMMAND ${CMAKE_COMMAND} -E env STEREOBS=${STEREOBS_BIN}
+                 bash ${PROJECT_SOURCE_DIR}/examples/cluster/shards_locally.sh ${TMP}/shards-example
+                 --set volume.size=48 --set study.images_per_class=1100)
+set_tests_properties(cli.cluster.example_shards_locally_merge_to_one_run PROPERTIES TIMEOUT 600
+                     PASS_REGULAR_EXPRESSION "merged-images: the same results as")
+add_test(NAME cli.cluster.same_results_tells_two_studies_apart
+         COMMAND bash -c "set -e; mkdir -p ${TMP}; \
+                          ${STEREOBS_BIN} run --out ${TMP}/sr-a --force ${SMALL_STUDY_ARGS} > /dev/null; \
+                          ${STEREOBS_BIN} run --out ${TMP}/sr-b --force ${SMALL_STUDY_ARGS} \
+                            --set study.seed=5 > /dev/null; \
+                          ! /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/same_results.py \
+                            ${TMP}/sr-a ${TMP}/sr-b")

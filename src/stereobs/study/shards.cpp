@@ -142,34 +142,82 @@ std::vector<Manifest> CheckShardSet(std::vector<Manifest> shards, const std::vec
   return shards;
 }
 
-std::string ReadPointFile(const Manifest& m, size_t k, const char* extension) {
+// A shard's file of point k (checked to exist, read when `read`).
+std::string ReadPointFile(const Manifest& m, size_t k, const char* extension, bool read = true) {
   const fs::path path = m.dir / PointFile(k, extension);
   std::error_code ec;
   if (!fs::is_regular_file(path, ec))
     throw Error(Describe(m) + " lacks '" + path.filename().string() + "' of point " +
                 std::to_string(k));
-  return ReadBinaryFile(path, "the shard file");
+  return read ? ReadBinaryFile(path, "the shard file") : std::string();
+}
+
+// A point's training groups from every training shard, folded in index order.
+// Reads a file piece by piece into a buffer kept between pieces: a training shard's file is
+// hundreds of MiB, one group's moments at a time.
+class PieceReader {
+ public:
+  PieceReader(const fs::path& path, std::string what)
+      : in_(path, std::ios::binary), what_(std::move(what)) {
+    if (!in_) throw Error("cannot read " + what_);
+  }
+  // The next length-prefixed piece, valid until the next call.
+  std::string_view Next() {
+    uint64_t n = 0;
+    Read(&n, sizeof n);
+    if (n > (uint64_t{1} << 36)) Fail("a piece longer than any stereobs writes");
+    buffer_.resize(n);
+    Read(buffer_.data(), n);
+    return buffer_;
+  }
+  void ExpectEnd() {
+    if (in_.peek() != std::char_traits<char>::eof()) Fail("more bytes than expected");
+  }
+  [[noreturn]] void Fail(const std::string& why) const {
+    throw Error(what_ + " is damaged or from another version of stereobs: " + why);
+  }
+  const std::string& what() const { return what_; }
+
+ private:
+  void Read(void* to, uint64_t n) {
+    in_.read(static_cast<char*>(to), static_cast<std::streamsize>(n));
+    if (static_cast<uint64_t>(in_.gcount()) != n) Fail("it ends early");
+  }
+  std::ifstream in_;
+  std::string what_;
+  std::string buffer_;
+};
+
+// Writes `w`'s bytes as one length-prefixed piece.
+void WritePiece(io::AtomicFile& file, const ByteWriter& w) {
+  const uint64_t n = w.bytes().size();
+  file.Write(&n, sizeof n);
+  file.Write(w.bytes());
 }
 
 // A point's training groups from every training shard, folded in index order.
 TrainingPartial FoldTraining(const std::vector<Manifest>& training, size_t k,
                              const StudyPipeline& pipeline) {
-  TrainingPartial total = pipeline.NewPartial();
+  TrainingPartial total = pipeline.NewPartial(), scratch = pipeline.NewPartial();
   for (const Manifest& m : training) {
     if (auto f = m.failed.find(k); f != m.failed.end()) throw Error(f->second);
-    const std::string bytes = ReadPointFile(m, k, "train");
-    ByteReader r(bytes, QuotedPath(m.dir / PointFile(k, "train")));
+    const fs::path path = m.dir / PointFile(k, "train");
+    ReadPointFile(m, k, "train", /*read=*/false);
+    PieceReader file(path, QuotedPath(path));
+    ByteReader r(file.Next(), file.what());
     if (r.GetString() != Identity(m.config_toml) || r.Get<uint64_t>() != k)
       r.Fail("it is not this shard's point " + std::to_string(k));
     const int64_t g0 = r.Get<int64_t>(), g1 = r.Get<int64_t>();
     if (g0 != total.groups || g1 < g0 || g1 > pipeline.TrainingGroups())
       r.Fail("its training groups do not follow the previous shard's");
     for (int64_t g = g0; g < g1; ++g) {
-      TrainingPartial p = pipeline.NewPartial();
-      p.Read(r);
-      total.Merge(p);
+      ByteReader group(file.Next(), file.what());
+      scratch.Read(group);
+      group.ExpectEnd();
+      if (scratch.groups != 1) file.Fail("not one group's moments");
+      total.Merge(scratch);
     }
-    r.ExpectEnd();
+    file.ExpectEnd();
   }
   if (total.groups != pipeline.TrainingGroups()) throw Error("the training shards miss groups");
   return total;
@@ -274,19 +322,26 @@ bool RunShard(const Config& config, const ShardSpec& spec, const fs::path& dir,
       const StudyPipeline pipeline(config.AtPoint(points[k]));
       const int64_t groups = pipeline.TrainingGroups(), batch = GroupsPerRound();
       if (spec.pass == Pass::kTrain) {
+        // The header, then each group's moments as a piece of its own.
         const auto [g0, g1] = PartOf(groups, spec);
-        ByteWriter w;
-        w.PutString(identity);
-        w.Put<uint64_t>(k);
-        w.Put<int64_t>(g0);
-        w.Put<int64_t>(g1);
+        io::AtomicFile file((dir / PointFile(k, "train")).string());
+        ByteWriter header;
+        header.PutString(identity);
+        header.Put<uint64_t>(k);
+        header.Put<int64_t>(g0);
+        header.Put<int64_t>(g1);
+        WritePiece(file, header);
+        std::string buffer;
         for (int64_t g = g0; g < g1; g += batch) {
           const auto parts = pipeline.TrainGroups(g, std::min(g1, g + batch), progress, stop);
           if (stopped()) return false;
-          for (const TrainingPartial& p : parts) p.Write(w);
+          for (const TrainingPartial& p : parts) {
+            ByteWriter w(std::move(buffer));
+            p.Write(w);
+            WritePiece(file, w);
+            buffer = w.Take();
+          }
         }
-        io::AtomicFile file((dir / PointFile(k, "train")).string());
-        file.Write(w.bytes());
         file.Commit();
       } else {
         TrainingPartial total = pipeline.NewPartial();
