@@ -47,14 +47,12 @@ void BuildReport(const std::string& dir, bool required) {
   }
 }
 
-// A study directory `report` can read: results.json there, parseable, and complete.
-void CheckStudyDirectory(const std::string& dir) {
+// DIR/results.json, parsed; `missing` says what the command needs it for.
+nlohmann::json ReadResults(const std::string& dir, const std::string& missing) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw Error("'" + dir + "' is not a directory");
   const fs::path results = fs::path(dir) / "results.json";
-  if (!fs::is_regular_file(results, ec))
-    throw Error("'" + dir + "' holds no study (no results.json); run 'stereobs run --out " + dir +
-                "' first");
+  if (!fs::is_regular_file(results, ec)) throw Error("'" + dir + "' holds no " + missing);
   nlohmann::json doc;
   try {
     std::ifstream in(results);
@@ -62,8 +60,16 @@ void CheckStudyDirectory(const std::string& dir) {
   } catch (const nlohmann::json::exception& e) {
     throw Error("'" + results.string() + "' is not valid JSON: " + e.what());
   }
-  if (!doc.is_object() || !doc.contains("points") || !doc["points"].is_array())
+  if (!doc.is_object() || !doc.contains("points") || !doc["points"].is_array() ||
+      !doc.contains("config_toml") || !doc["config_toml"].is_string())
     throw Error("'" + results.string() + "' is not a stereobs study");
+  return doc;
+}
+
+// A study directory `report` can read: results.json there, parseable, and complete.
+void CheckStudyDirectory(const std::string& dir) {
+  const nlohmann::json doc =
+      ReadResults(dir, "study (no results.json); run 'stereobs run --out " + dir + "' first");
   if (!doc.value("complete", false))
     throw Error("the study in '" + dir + "' is incomplete (" +
                 std::to_string(doc["points"].size()) + " points finished" +
@@ -84,19 +90,8 @@ struct RunOptions {
 
 // The configuration of the stopped study in `dir`, from its results.json.
 Config ResumedConfig(const std::string& dir) {
+  const nlohmann::json doc = ReadResults(dir, "study to resume (no results.json)");
   const fs::path path = fs::path(dir) / "results.json";
-  std::error_code ec;
-  if (!fs::is_regular_file(path, ec))
-    throw Error("'" + dir + "' holds no study to resume (no results.json)");
-  nlohmann::json doc;
-  try {
-    std::ifstream in(path);
-    doc = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw Error("'" + path.string() + "' is not valid JSON: " + e.what());
-  }
-  if (!doc.is_object() || !doc.contains("config_toml") || !doc["config_toml"].is_string())
-    throw Error("'" + path.string() + "' is not a stereobs study");
   const std::string version = doc.value("software", nlohmann::json::object()).value("version", "");
   if (version != STEREOBS_VERSION)
     throw Error("the study in '" + dir + "' was run by stereobs " + version +
