@@ -37,7 +37,7 @@ class ByteWriter {
   void PutArray(const T* values, size_t n) {
     static_assert(std::is_trivially_copyable_v<T>);
     Put<uint64_t>(n);
-    bytes_.append(reinterpret_cast<const char*>(values), n * sizeof(T));
+    if (n > 0) bytes_.append(reinterpret_cast<const char*>(values), n * sizeof(T));
   }
   void PutString(std::string_view s) { PutArray(s.data(), s.size()); }
   void PutVector(const Eigen::VectorXd& v) { PutArray(v.data(), static_cast<size_t>(v.size())); }
@@ -72,7 +72,7 @@ class ByteReader {
     const uint64_t n = Get<uint64_t>();
     if (n > rest_.size() / sizeof(T)) Fail("an array longer than the bytes left");
     std::vector<T> values(n);
-    std::memcpy(values.data(), rest_.data(), n * sizeof(T));
+    if (n > 0) std::memcpy(values.data(), rest_.data(), n * sizeof(T));
     rest_.remove_prefix(n * sizeof(T));
     return values;
   }
@@ -115,7 +115,7 @@ class ByteReader {
     const uint64_t n = Get<uint64_t>();
     if (n != expected) return false;
     if (n > rest_.size() / sizeof(double)) Fail("an array longer than the bytes left");
-    std::memcpy(values, rest_.data(), n * sizeof(double));
+    if (n > 0) std::memcpy(values, rest_.data(), n * sizeof(double));
     rest_.remove_prefix(n * sizeof(double));
     return true;
   }
