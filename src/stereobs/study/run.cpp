@@ -72,8 +72,9 @@ PointState PointState::Read(ByteReader& r, const StudyPipeline& pipeline) {
   return s;
 }
 
-bool AdvancePoint(const StudyPipeline& pipeline, Communicator& comm, PointState& state,
-                  const PointControl& control) {
+std::unique_ptr<observer::TrainedObservers> AdvancePoint(const StudyPipeline& pipeline,
+                                                         Communicator& comm, PointState& state,
+                                                         const PointControl& control) {
   const int rank = comm.rank(), ranks = comm.size();
   // Where rank 0's state stands, at every rank.
   int64_t groups_done = 0, tested = 0;
@@ -106,6 +107,9 @@ bool AdvancePoint(const StudyPipeline& pipeline, Communicator& comm, PointState&
   auto group_images = [&](int64_t g) {
     return 2 * (std::min(train, (g + 1) * observer::kTrainingGroup) - g * observer::kTrainingGroup);
   };
+  // A resumed point's work already done counts as done.
+  if (rank == 0 && control.progress)
+    control.progress->Add(2 * std::min(train, groups_done * observer::kTrainingGroup) + 2 * tested);
   std::string outgoing;
   std::vector<std::string> incoming;
   TrainingPartial scratch = pipeline.NewPartial();
@@ -119,7 +123,7 @@ bool AdvancePoint(const StudyPipeline& pipeline, Communicator& comm, PointState&
           mine = pipeline.TrainGroups(own, rank == 0 ? control.progress : nullptr, control.stop);
         })) {
       maybe_checkpoint(true);
-      return false;
+      return nullptr;
     }
     int64_t others = 0;
     for (int64_t slot = base; slot < round_end; slot += ranks) {
@@ -190,7 +194,7 @@ bool AdvancePoint(const StudyPipeline& pipeline, Communicator& comm, PointState&
                         control.stop);
         })) {
       maybe_checkpoint(true);
-      return false;
+      return nullptr;
     }
     if (ranks > 1) {
       ByteWriter w(std::move(outgoing));
@@ -212,7 +216,7 @@ bool AdvancePoint(const StudyPipeline& pipeline, Communicator& comm, PointState&
     tested = base + length;
     maybe_checkpoint(false);
   }
-  return true;
+  return trained;
 }
 
 bool RunStudyPoints(const Config& config, StudyResults* results, ProgressReporter* progress,
@@ -238,6 +242,7 @@ bool RunStudyPoints(const Config& config, StudyResults* results, ProgressReporte
     };
     std::unique_ptr<StudyPipeline> pipeline;
     std::optional<PointState> state;
+    std::unique_ptr<observer::TrainedObservers> trained;
     double seconds_before = 0;  // spent on this point before a resumed run
     bool finished = false;
     try {
@@ -252,7 +257,6 @@ bool RunStudyPoints(const Config& config, StudyResults* results, ProgressReporte
               }
           }))
         return false;
-      if (finished && progress) progress->Add(pipeline->ImagesPerRun());
       PointControl control{progress, stop, {}, settings.checkpoint_seconds};
       if (settings.checkpoints)
         control.checkpoint = [&](const PointState& s) {
@@ -260,7 +264,8 @@ bool RunStudyPoints(const Config& config, StudyResults* results, ProgressReporte
               k, s,
               seconds_before + std::chrono::duration<double>(Clock::now() - point_start).count());
         };
-      if (!AdvancePoint(*pipeline, comm, *state, control)) return false;
+      trained = AdvancePoint(*pipeline, comm, *state, control);
+      if (!trained) return false;
     } catch (const CollectiveError& e) {
       fail(e.what());
       continue;
@@ -270,11 +275,10 @@ bool RunStudyPoints(const Config& config, StudyResults* results, ProgressReporte
     StudyResult result;
     ExamplePair example;
     try {
-      const observer::TrainedObservers trained = pipeline->Train(state->training);
       const double seconds =
           seconds_before + std::chrono::duration<double>(Clock::now() - point_start).count();
       if (settings.checkpoints && !finished) settings.checkpoints->Save(k, *state, seconds);
-      result = pipeline->Finish(state->training, trained, std::move(state->statistics));
+      result = pipeline->Finish(state->training, *trained, std::move(state->statistics));
       CheckFinite(result);
       // An example stereo pair as displayed: image 0 of the signal-present class, full frame.
       example = pipeline->Example({object::Hypothesis::kPresent, 0});

@@ -17,6 +17,7 @@
 #include <atomic>
 #include <cstddef>
 #include <functional>
+#include <memory>
 #include <string>
 
 #include "stereobs/core/bytes.h"
@@ -66,10 +67,12 @@ struct PointControl {
 };
 
 // Runs the rest of a point over `comm`'s ranks from `state` (rank 0's: fresh, or read from a
-// checkpoint). Returns true when done (state complete at rank 0), false when a stop request
-// seen by any rank ended it between rounds. An Error on any rank is a CollectiveError on all.
-bool AdvancePoint(const StudyPipeline& pipeline, Communicator& comm, PointState& state,
-                  const PointControl& control);
+// checkpoint). Returns the trained observers when done (state complete at rank 0), null when a
+// stop request seen by any rank ended it between rounds. An Error on any rank is a
+// CollectiveError on all.
+std::unique_ptr<observer::TrainedObservers> AdvancePoint(const StudyPipeline& pipeline,
+                                                         Communicator& comm, PointState& state,
+                                                         const PointControl& control);
 
 // What the caller hears after each point.
 struct PointOutcome {
