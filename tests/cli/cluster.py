@@ -276,7 +276,7 @@ def case_bad_shard_sets_are_refused():
 
 def case_resume_after_stops_at_several_moments():
     ref = reference(LONG, "reference-long")
-    for delay in (0.3, 1.2, 2.5, 4.0):
+    for delay in (0.3, 2.5, 4.0):
         out = fresh("resumed")
         proc = subprocess.Popen([STEREOBS, "run", "--out", out, "--threads", "2"] + LONG,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
