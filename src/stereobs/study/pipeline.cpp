@@ -14,6 +14,7 @@
 #include "stereobs/observer/observer_config.h"
 #include "stereobs/render/volume_sampler.h"
 #include "stereobs/study/comparisons.h"
+#include "stereobs/study/run.h"
 #include "stereobs/study/study_config.h"
 
 namespace stereobs::study {
@@ -320,26 +321,17 @@ StudyResult StudyPipeline::Finish(const TrainingPartial& total,
 }
 
 StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<bool>* stop) const {
-  // Groups of training images, kBatch at a time in parallel, folded in index order; then the
-  // test images in parallel, each writing its own slot. Neither depends on the thread count.
-  constexpr int64_t kBatch = 8;
-  auto incomplete = [] {
+  // The rounds of a run on one process (study/run.h): training groups folded in index order,
+  // then the test images, each in its own slot. Neither depends on the thread count.
+  LocalCommunicator local;
+  PointState state = PointState::Fresh(*this);
+  const auto trained = AdvancePoint(*this, local, state, {progress, stop, {}, 0});
+  if (!trained) {
     StudyResult r;
     r.complete = false;
     return r;
-  };
-  TrainingPartial total = NewPartial();
-  const int64_t groups = TrainingGroups();
-  for (int64_t first = 0; first < groups; first += kBatch) {
-    const std::vector<TrainingPartial> batch =
-        TrainGroups(first, std::min(groups, first + kBatch), progress, stop);
-    if (stop && stop->load()) return incomplete();
-    for (const TrainingPartial& p : batch) total.Merge(p);
   }
-  const observer::TrainedObservers trained = Train(total);
-  observer::Statistics statistics = NewStatistics();
-  if (!Test(trained, 0, split_.test, statistics, progress, stop)) return incomplete();
-  return Finish(total, trained, std::move(statistics));
+  return Finish(state.training, *trained, std::move(state.statistics));
 }
 
 }  // namespace stereobs::study

@@ -16,10 +16,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// Test images each rank scores per round: enough to keep its threads busy, few enough that
-// progress and checkpoints stay fresh.
-constexpr int64_t kTestChunk = 256;
-
 }  // namespace
 
 int64_t GroupsPerRound() { return std::max<int64_t>(8, AllowedThreads()); }
@@ -219,6 +215,40 @@ std::unique_ptr<observer::TrainedObservers> AdvancePoint(const StudyPipeline& pi
   return trained;
 }
 
+PointOutcome RecordFailure(size_t k, const SweepPoint& point, const std::string& error,
+                           StudyResults& results) {
+  results.AddFailure(k, point, error);
+  PointOutcome outcome;
+  outcome.index = k;
+  outcome.point = &point;
+  outcome.failed = true;
+  outcome.error = error;
+  return outcome;
+}
+
+PointOutcome RecordPoint(const StudyPipeline& pipeline, const observer::TrainedObservers& trained,
+                         const TrainingPartial& training, observer::Statistics statistics, size_t k,
+                         const SweepPoint& point, StudyResults& results, double seconds) {
+  StudyResult result;
+  ExamplePair example;
+  try {
+    result = pipeline.Finish(training, trained, std::move(statistics));
+    CheckFinite(result);
+    // An example stereo pair as displayed: image 0 of the signal-present class, full frame.
+    example = pipeline.Example({object::Hypothesis::kPresent, 0});
+  } catch (const Error& e) {
+    return RecordFailure(k, point, e.what(), results);
+  }
+  const size_t first = results.AddPoint(k, point, result, example, seconds);
+  PointOutcome outcome;
+  outcome.index = k;
+  outcome.point = &point;
+  outcome.table = FormatPointTable(point, result);
+  outcome.warning = ClipWarning(point, result);
+  outcome.comparisons = results.comparisons().Format(first);
+  return outcome;
+}
+
 bool RunStudyPoints(const Config& config, StudyResults* results, ProgressReporter* progress,
                     const std::atomic<bool>* stop,
                     const std::function<void(const PointOutcome&)>& on_point,
@@ -230,14 +260,9 @@ bool RunStudyPoints(const Config& config, StudyResults* results, ProgressReporte
   const std::vector<SweepPoint> points = config.SweepPoints();
   for (size_t k = 0; k < points.size(); ++k) {
     const auto point_start = Clock::now();
-    PointOutcome outcome;
-    outcome.index = k;
-    outcome.point = &points[k];
     auto fail = [&](const std::string& error) {
       if (!root) return;
-      results->AddFailure(k, points[k], error);
-      outcome.failed = true;
-      outcome.error = error;
+      const PointOutcome outcome = RecordFailure(k, points[k], error, *results);
       if (on_point) on_point(outcome);
     };
     std::unique_ptr<StudyPipeline> pipeline;
@@ -271,29 +296,21 @@ bool RunStudyPoints(const Config& config, StudyResults* results, ProgressReporte
       continue;
     }
     if (!root) continue;
-    // Rank 0 alone: the result, its files, and the checkpoint of the finished point.
-    StudyResult result;
-    ExamplePair example;
+    // Rank 0 alone: the checkpoint of the finished point, then its result and files.
+    const auto elapsed = [&] {
+      return seconds_before + std::chrono::duration<double>(Clock::now() - point_start).count();
+    };
     try {
-      const double seconds =
-          seconds_before + std::chrono::duration<double>(Clock::now() - point_start).count();
-      if (settings.checkpoints && !finished) settings.checkpoints->Save(k, *state, seconds);
-      result = pipeline->Finish(state->training, *trained, std::move(state->statistics));
-      CheckFinite(result);
-      // An example stereo pair as displayed: image 0 of the signal-present class, full frame.
-      example = pipeline->Example({object::Hypothesis::kPresent, 0});
+      if (settings.checkpoints && !finished) settings.checkpoints->Save(k, *state, elapsed());
     } catch (const Error& e) {
       fail(e.what());
       continue;
     }
-    const double seconds =
-        seconds_before + std::chrono::duration<double>(Clock::now() - point_start).count();
-    const size_t first = results->AddPoint(k, points[k], result, example, seconds);
-    outcome.table = FormatPointTable(points[k], result);
-    outcome.warning = ClipWarning(points[k], result);
-    outcome.comparisons = results->comparisons().Format(first);
-    outcome.resumed = finished;
-    if (on_point) on_point(outcome);
+    PointOutcome recorded =
+        RecordPoint(*pipeline, *trained, state->training, std::move(state->statistics), k,
+                    points[k], *results, elapsed());
+    recorded.resumed = finished;
+    if (on_point) on_point(recorded);
   }
   // The last word on a stop: a signal after the last point still marks the run stopped.
   return !RunTogether(comm, stop, [] {});

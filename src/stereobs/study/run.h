@@ -57,6 +57,9 @@ void ReadStatistics(ByteReader& r, observer::Statistics& s, int64_t begin, int64
 
 // Training groups each rank trains per round: observer's batch of 8, or one per thread.
 int64_t GroupsPerRound();
+// Test images each rank scores per round: enough to keep its threads busy, few enough that
+// progress and checkpoints stay fresh.
+inline constexpr int64_t kTestChunk = 256;
 
 struct PointControl {
   ProgressReporter* progress = nullptr;  // rank 0's, for the whole job
@@ -91,6 +94,16 @@ struct RunSettings {
   CheckpointStore* checkpoints = nullptr;  // null: no checkpoints
   double checkpoint_seconds = 300;
 };
+
+// Rank 0's end of point k: its result from the fold of every training group and every test
+// statistic, checked, with its example pair, recorded in `results` (a failed point when any of
+// it is an Error). Returns what the caller shows.
+PointOutcome RecordPoint(const StudyPipeline& pipeline, const observer::TrainedObservers& trained,
+                         const TrainingPartial& training, observer::Statistics statistics, size_t k,
+                         const SweepPoint& point, StudyResults& results, double seconds);
+// A point that failed with `error`, recorded in `results`.
+PointOutcome RecordFailure(size_t k, const SweepPoint& point, const std::string& error,
+                           StudyResults& results);
 
 // Runs the points in order into `results` (rank 0's; other ranks pass null); returns false
 // when a stop request ended the run early. With checkpoints, a point already finished there is

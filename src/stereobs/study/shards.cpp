@@ -23,7 +23,6 @@ using Clock = std::chrono::steady_clock;
 using Pass = ShardSpec::Pass;
 
 constexpr const char* kManifest = "shard.json";
-constexpr int64_t kTestChunk = 256;
 
 std::string Identity(const std::string& config_toml) {
   return std::string("stereobs shard 1\n") + STEREOBS_VERSION + "\n" + config_toml;
@@ -343,19 +342,15 @@ bool RunShard(const Config& config, const ShardSpec& spec, const fs::path& dir,
           }
         }
         file.Commit();
+      } else if (spec.pass == Pass::kPoints) {
+        // The whole point, as one process runs it.
+        LocalCommunicator local;
+        PointState state = PointState::Fresh(pipeline);
+        if (!AdvancePoint(pipeline, local, state, {progress, stop, {}, 0})) return false;
+        WriteState(dir, identity, k, state.training, state.statistics, 0, state.tested);
       } else {
-        TrainingPartial total = pipeline.NewPartial();
-        int64_t t0 = 0, t1 = pipeline.split().test;
-        if (spec.pass == Pass::kPoints) {
-          for (int64_t g = 0; g < groups; g += batch) {
-            const auto parts = pipeline.TrainGroups(g, std::min(groups, g + batch), progress, stop);
-            if (stopped()) return false;
-            for (const TrainingPartial& p : parts) total.Merge(p);
-          }
-        } else {
-          total = FoldTraining(training, k, pipeline);
-          std::tie(t0, t1) = PartOf(pipeline.split().test, spec);
-        }
+        const TrainingPartial total = FoldTraining(training, k, pipeline);
+        const auto [t0, t1] = PartOf(pipeline.split().test, spec);
         const observer::TrainedObservers trained = pipeline.Train(total);
         observer::Statistics statistics = pipeline.NewStatistics();
         for (int64_t t = t0; t < t1; t += kTestChunk)
@@ -394,12 +389,8 @@ void MergeShards(const std::vector<std::string>& dirs, const Config& config, Stu
   const int n = shards.front().spec.count;
   const std::vector<SweepPoint> points = config.SweepPoints();
   for (size_t k = 0; k < points.size(); ++k) {
-    PointOutcome outcome;
-    outcome.index = k;
-    outcome.point = &points[k];
-    StudyResult result;
-    ExamplePair example;
     double seconds = 0;
+    PointOutcome outcome;
     try {
       const StudyPipeline pipeline(config.AtPoint(points[k]));
       std::vector<const Manifest*> holders;
@@ -440,20 +431,11 @@ void MergeShards(const std::vector<std::string>& dirs, const Config& config, Stu
       if (next != pipeline.split().test)
         throw Error("the shards miss test images of point " + std::to_string(k));
       const observer::TrainedObservers trained = pipeline.Train(*total);
-      result = pipeline.Finish(*total, trained, std::move(statistics));
-      CheckFinite(result);
-      example = pipeline.Example({object::Hypothesis::kPresent, 0});
+      outcome = RecordPoint(pipeline, trained, *total, std::move(statistics), k, points[k], results,
+                            seconds);
     } catch (const Error& e) {
-      results.AddFailure(k, points[k], e.what());
-      outcome.failed = true;
-      outcome.error = e.what();
-      if (on_point) on_point(outcome);
-      continue;
+      outcome = RecordFailure(k, points[k], e.what(), results);
     }
-    const size_t first = results.AddPoint(k, points[k], result, example, seconds);
-    outcome.table = FormatPointTable(points[k], result);
-    outcome.warning = ClipWarning(points[k], result);
-    outcome.comparisons = results.comparisons().Format(first);
     if (on_point) on_point(outcome);
   }
 }
