@@ -280,6 +280,11 @@ def case_resume_after_stops_at_several_moments():
         out = fresh("resumed")
         proc = subprocess.Popen([STEREOBS, "run", "--out", out, "--threads", "2"] + LONG,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        # The delay counts from when the run has begun (results.json written): on a loaded
+        # machine, a signal during start-up would stop it before any point has begun.
+        deadline = time.time() + 60
+        while not os.path.exists(os.path.join(out, "results.json")) and time.time() < deadline:
+            time.sleep(0.02)
         time.sleep(delay)
         proc.send_signal(signal.SIGTERM)
         _, err = proc.communicate(timeout=120)
@@ -289,7 +294,8 @@ def case_resume_after_stops_at_several_moments():
         assert proc.returncode == 128 + signal.SIGTERM, (proc.returncode, err)
         assert "stereobs run --resume" in err, err
         done = results(out)["finished_points"]
-        saved = sorted(os.listdir(os.path.join(out, ".checkpoint")))
+        checkpoints = os.path.join(out, ".checkpoint")
+        saved = sorted(os.listdir(checkpoints)) if os.path.isdir(checkpoints) else []
         # Stopped twice: the second resume goes on from the first's state.
         proc = subprocess.Popen([STEREOBS, "run", "--resume", out],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

@@ -201,6 +201,11 @@ int64_t StudyPipeline::TrainingGroups() const {
   return (split_.train + observer::kTrainingGroup - 1) / observer::kTrainingGroup;
 }
 
+int64_t StudyPipeline::GroupImages(int64_t begin, int64_t end) const {
+  return 2 * (std::min(split_.train, end * observer::kTrainingGroup) -
+              std::min(split_.train, begin * observer::kTrainingGroup));
+}
+
 TrainingPartial StudyPipeline::NewPartial() const {
   const Eigen::Index roi_pixels = roi_[0].size * roi_[0].size;
   return TrainingPartial{observer::TrainingMoments(observers_),

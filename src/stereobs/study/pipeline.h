@@ -105,6 +105,8 @@ class StudyPipeline {
   // training groups, then the templates from their fold, then test images, then the result.
   // Any piece may run anywhere; the result is the same bits.
   int64_t TrainingGroups() const;
+  // The images of both classes in training groups [begin, end).
+  int64_t GroupImages(int64_t begin, int64_t end) const;
   TrainingPartial NewPartial() const;
   // Groups [begin, end), each its own partial, in parallel. Once `stop` is set it returns
   // nothing (a group half done is no group).

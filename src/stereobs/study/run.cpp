@@ -99,13 +99,9 @@ std::unique_ptr<observer::TrainedObservers> AdvancePoint(const StudyPipeline& pi
   // rank 0 in index order, to be folded one group at a time (one group's moments per message,
   // in buffers kept from slot to slot).
   const int64_t groups = pipeline.TrainingGroups(), per_rank = GroupsPerRound();
-  const int64_t train = pipeline.split().train;
-  auto group_images = [&](int64_t g) {
-    return 2 * (std::min(train, (g + 1) * observer::kTrainingGroup) - g * observer::kTrainingGroup);
-  };
   // A resumed point's work already done counts as done.
   if (rank == 0 && control.progress)
-    control.progress->Add(2 * std::min(train, groups_done * observer::kTrainingGroup) + 2 * tested);
+    control.progress->Add(pipeline.GroupImages(0, groups_done) + 2 * tested);
   std::string outgoing;
   std::vector<std::string> incoming;
   TrainingPartial scratch = pipeline.NewPartial();
@@ -138,7 +134,7 @@ std::unique_ptr<observer::TrainedObservers> AdvancePoint(const StudyPipeline& pi
         in.ExpectEnd();
         if (scratch.groups != 1) in.Fail("not one group's moments");
         state.training.Merge(scratch);
-        others += group_images(slot + r);
+        others += pipeline.GroupImages(slot + r, slot + r + 1);
       }
     }
     if (rank == 0) {
@@ -269,6 +265,9 @@ bool RunStudyPoints(const Config& config, StudyResults* results, ProgressReporte
     std::optional<PointState> state;
     std::unique_ptr<observer::TrainedObservers> trained;
     double seconds_before = 0;  // spent on this point before a resumed run
+    const auto elapsed = [&] {
+      return seconds_before + std::chrono::duration<double>(Clock::now() - point_start).count();
+    };
     bool finished = false;
     try {
       if (RunTogether(comm, stop, [&] {
@@ -285,9 +284,7 @@ bool RunStudyPoints(const Config& config, StudyResults* results, ProgressReporte
       PointControl control{progress, stop, {}, settings.checkpoint_seconds};
       if (settings.checkpoints)
         control.checkpoint = [&](const PointState& s) {
-          settings.checkpoints->Save(
-              k, s,
-              seconds_before + std::chrono::duration<double>(Clock::now() - point_start).count());
+          settings.checkpoints->Save(k, s, elapsed());
         };
       trained = AdvancePoint(*pipeline, comm, *state, control);
       if (!trained) return false;
@@ -297,19 +294,15 @@ bool RunStudyPoints(const Config& config, StudyResults* results, ProgressReporte
     }
     if (!root) continue;
     // Rank 0 alone: the checkpoint of the finished point, then its result and files.
-    const auto elapsed = [&] {
-      return seconds_before + std::chrono::duration<double>(Clock::now() - point_start).count();
-    };
     try {
       if (settings.checkpoints && !finished) settings.checkpoints->Save(k, *state, elapsed());
     } catch (const Error& e) {
       fail(e.what());
       continue;
     }
-    PointOutcome recorded =
+    const PointOutcome recorded =
         RecordPoint(*pipeline, *trained, state->training, std::move(state->statistics), k,
                     points[k], *results, elapsed());
-    recorded.resumed = finished;
     if (on_point) on_point(recorded);
   }
   // The last word on a stop: a signal after the last point still marks the run stopped.

@@ -86,7 +86,6 @@ struct PointOutcome {
   std::string table;        // the point's console table (FormatPointTable)
   std::string comparisons;  // its comparisons' lines
   std::string warning;      // ClipWarning, when its backgrounds clip
-  bool resumed = false;     // read back from a checkpoint, not run
 };
 
 struct RunSettings {

@@ -41,6 +41,11 @@ std::string PointFile(size_t k, const char* extension) {
   return name;
 }
 
+// Whether the shard works on point k: by points, the points k mod N = K - 1; else all.
+bool Runs(const ShardSpec& s, size_t k) {
+  return s.pass != Pass::kPoints || static_cast<int>(k % s.count) == s.index - 1;
+}
+
 // Shard K's part [begin, end) of `total` things.
 std::pair<int64_t, int64_t> PartOf(int64_t total, const ShardSpec& s) {
   return {total * (s.index - 1) / s.count, total * s.index / s.count};
@@ -275,14 +280,12 @@ int64_t ShardImages(const Config& config, const ShardSpec& spec) {
   int64_t images = 0;
   const std::vector<SweepPoint> points = config.SweepPoints();
   for (size_t k = 0; k < points.size(); ++k) {
-    if (spec.pass == Pass::kPoints && static_cast<int>(k % spec.count) != spec.index - 1) continue;
+    if (!Runs(spec, k)) continue;
     const StudyPipeline p(config.AtPoint(points[k]));
-    const int64_t train = 2 * p.split().train, test = 2 * p.split().test;
-    if (spec.pass == Pass::kPoints) images += train + test;
+    if (spec.pass == Pass::kPoints) images += p.ImagesPerRun();
     if (spec.pass == Pass::kTrain) {
       const auto [g0, g1] = PartOf(p.TrainingGroups(), spec);
-      images += 2 * (std::min(p.split().train, g1 * observer::kTrainingGroup) -
-                     std::min(p.split().train, g0 * observer::kTrainingGroup));
+      images += p.GroupImages(g0, g1);
     }
     if (spec.pass == Pass::kTest) {
       const auto [t0, t1] = PartOf(p.split().test, spec);
@@ -315,7 +318,7 @@ bool RunShard(const Config& config, const ShardSpec& spec, const fs::path& dir,
 
   const std::vector<SweepPoint> points = config.SweepPoints();
   for (size_t k = 0; k < points.size(); ++k) {
-    if (spec.pass == Pass::kPoints && static_cast<int>(k % spec.count) != spec.index - 1) continue;
+    if (!Runs(spec, k)) continue;
     const auto start = Clock::now();
     try {
       const StudyPipeline pipeline(config.AtPoint(points[k]));
