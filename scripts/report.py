@@ -57,13 +57,31 @@ def load(directory, name):
     return np.load(os.path.join(directory, name))
 
 
+def eyes(a, view):
+    """An input's image as (left, right) panels: both eyes of the stereo pair, one eye's image, or
+    a voxel cube [z][y][x] as its central depth slice and central x-z plane."""
+    if view == "volume":
+        return a[a.shape[0] // 2], a[:, a.shape[1] // 2, :], ("x-y, central depth", "x-z, central row")
+    return ((a[0], a[1]) if a.ndim == 3 else (a, None)) + (("left", "right"),)
+
+
 def observer_summary(directory, points, figures, made):
     """SNR and AUC per observer with intervals, first point."""
     p0 = points[0]
     obs = p0["observers"]
     names = [o["name"] for o in obs]
     x = np.arange(len(names))
-    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    efficient = [o for o in obs if "efficiency" in o]
+    fig, axes = plt.subplots(1, 4 if efficient else 3, figsize=(17 if efficient else 13, 3.8))
+    if efficient:
+        xe = np.arange(len(efficient))
+        axes[3].bar(xe, [o["efficiency"] for o in efficient], color="#8172b3")
+        axes[3].axhline(1.0, color="gray", ls=":")
+        axes[3].set_ylabel("efficiency (SNR / SNR_Hotelling)$^2$\non the same input")
+        axes[3].set_xticks(xe)
+        axes[3].set_xticklabels([o["name"] for o in efficient], rotation=30, ha="right")
+        for xi, o in zip(xe, efficient):
+            axes[3].annotate(f"{o['efficiency']:.2f}", (xi, o["efficiency"]), ha="center", va="bottom", fontsize=7)
     for ax, values, cis, label, color in (
             (axes[0], [o["snr"]["corrected"] for o in obs], [o["snr"]["ci"] for o in obs],
              "SNR of the ideal template\n(bias-corrected)", "#4c72b0"),
@@ -83,7 +101,10 @@ def observer_summary(directory, points, figures, made):
     made.append(("SNR and AUC per observer" + (f" ({p0['label']})" if p0["label"] else ""),
                  "figures/snr_auc.png",
                  "Bars: estimates; whiskers: 95 % intervals (exact noncentral-F for the ideal "
-                 "template's SNR, large-sample for the held-out SNR, DeLong for the AUC)."))
+                 "template's SNR, large-sample for the held-out SNR, DeLong for the AUC). Observers "
+                 "without a known correction (npw, npwe, mscho_a, mscho_b) give their held-out "
+                 "SNR in the first panel. Efficiency: against the Hotelling observer of the same "
+                 "view, where the list has it."))
 
 
 def sweep_plots(directory, results, points, made):
@@ -258,16 +279,16 @@ def point_figures(directory, p, made):
     for key, label in (("side_by_side_parallel", "parallel viewing"), ("anaglyph", "red-cyan anaglyph")):
         made.append((f"Example stereo pair, {label}" + suffix, ex[key], "As displayed, for viewing."))
 
-    # The mean signal through the whole chain and the Hotelling templates, per eye.
-    panels = [("mean signal (present - absent)", load(directory, d["mean_signal"]))] if "mean_signal" in d else []
+    # The mean signal through the whole chain and every observer's template, per eye; a volume
+    # observer's as its central depth slice (x-y) and its central x-z plane.
+    rows = [("mean signal (present - absent)", *eyes(load(directory, d["mean_signal"]), "stereo"))] if "mean_signal" in d else []
     for o in p["observers"]:
         if "template" in o:
-            panels.append((f"template {o['name']}", load(directory, o["template"])))
-    if panels:
-        rows = [(t, a[0], a[1]) if a.ndim == 3 else (t, a, None) for t, a in panels]
+            rows.append((f"template {o['name']}", *eyes(load(directory, o["template"]), o["view"])))
+    if rows:
         fig, axes = plt.subplots(len(rows), 2, figsize=(6, 2.6 * len(rows)), squeeze=False)
-        for r, (title, left, right) in enumerate(rows):
-            for c, (img, eye) in enumerate(((left, "left"), (right, "right"))):
+        for r, (title, left, right, labels) in enumerate(rows):
+            for c, (img, eye) in enumerate(zip((left, right), labels)):
                 ax = axes[r][c]
                 ax.axis("off")
                 if img is None:
@@ -278,10 +299,40 @@ def point_figures(directory, p, made):
                 fig.colorbar(im, ax=ax, fraction=0.046)
         path = f"figures/signal_templates_{tag}.png"
         save(fig, os.path.join(directory, path))
-        made.append(("Mean signal and Hotelling templates" + suffix, path,
+        made.append(("Mean signal and observer templates" + suffix, path,
                      f"Over each eye's region of interest: the mean signal-present minus the mean "
-                     f"signal-absent displayed image ({units}), and each Hotelling observer's "
-                     f"trained template; symmetric scales about 0."))
+                     f"signal-absent displayed image ({units}), and each observer's trained "
+                     f"template on its input (channelized ones as the sum of their channels "
+                     f"weighted by the template; volume observers: the central depth slice and "
+                     f"the central x-z plane of the voxel cube); symmetric scales about 0."))
+
+    # The channels of the channelized observers, on their inputs.
+    channelized = [o for o in p["observers"] if "channels" in o]
+    if channelized:
+        shown = 8
+        fig, axes = plt.subplots(len(channelized), shown, figsize=(1.6 * shown, 1.8 * len(channelized)), squeeze=False)
+        for r, o in enumerate(channelized):
+            c = load(directory, o["channels"])
+            if o["kind"] == "bcho":  # (2, channels, roi, roi): left and right of each pair
+                images = [(f"{'LR'[e]} {j}", c[e, j]) for j in range(c.shape[1]) for e in (0, 1)]
+            elif c.ndim == 4:  # 3D: (channels, z, y, x), the central depth slice
+                images = [(f"{j}", c[j, c.shape[1] // 2]) for j in range(c.shape[0])]
+            else:
+                images = [(f"{j}", c[j]) for j in range(c.shape[0])]
+            for k in range(shown):
+                ax = axes[r][k]
+                ax.axis("off")
+                if k < len(images):
+                    m = np.max(np.abs(images[k][1])) or 1.0
+                    ax.imshow(images[k][1], cmap="RdBu_r", vmin=-m, vmax=m)
+                    ax.set_title(f"{o['name']} {images[k][0]}" if k == 0 else images[k][0], fontsize=7)
+        path = f"figures/channels_{tag}.png"
+        save(fig, os.path.join(directory, path))
+        made.append(("Channels of the channelized observers" + suffix, path,
+                     "Each row: one observer's channel profiles on its input (at most 8 shown): "
+                     "2D channels over the region of interest, 3D channels as their central depth "
+                     "slice, the msCHO's channels on each depth slice, the binocular CHO's pairs "
+                     "as left (L) and right (R) profiles, disparity by disparity."))
 
 
 def main(directory):
@@ -303,11 +354,13 @@ def main(directory):
     for p in points:
         for o in p["observers"]:
             rows.append(
-                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3f}</td></tr>".format(
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3f}</td><td>{}</td></tr>".format(
                     html.escape(p["label"] or "-"), html.escape(o["name"]), o["dimension"],
-                    ci_text(o["snr"]["corrected"], o["snr"]["ci"]),
+                    ci_text(o["snr"]["corrected"], o["snr"]["ci"])
+                    + (" (held-out)" if o["snr"].get("correction") == "held-out" else ""),
                     ci_text(o["snr_held_out"]["value"], o["snr_held_out"]["ci"]),
-                    ci_text(o["auc"]["value"], o["auc"]["ci"]), o["auc_from_snr"]))
+                    ci_text(o["auc"]["value"], o["auc"]["ci"]), o["auc_from_snr"],
+                    f"{o['efficiency']:.3f}" if "efficiency" in o else "-"))
     failed = "".join(f"<li>{html.escape(f['label'] or 'point ' + str(f['index']))}: {html.escape(f['error'])}</li>"
                      for f in results.get("failed_points", []))
     sections = "\n".join(
@@ -325,7 +378,8 @@ table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 8px}}<
 <th>SNR of the ideal template, bias-corrected [95 % CI]</th>
 <th>SNR of the trained template on held-out images [95 % CI]</th>
 <th>AUC on held-out images [95 % CI]</th>
-<th>AUC a Gaussian statistic with the held-out SNR would have</th></tr>
+<th>AUC a Gaussian statistic with the held-out SNR would have</th>
+<th>efficiency (SNR / SNR of the Hotelling observer on the same input)^2</th></tr>
 {''.join(rows)}</table>
 {comparisons}
 {sections}

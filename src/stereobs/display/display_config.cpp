@@ -34,6 +34,15 @@ void AddDisplayKeys(Schema& s) {
   s.Float("display.duty", 0.5, "Active: fraction of time each eye's shutter is open")
       .Above(0)
       .AtMost(1);
+  s.Float("display.pixel_pitch", 0.25,
+          "Size of one display pixel, mm (the NPWE observer's eye filter; 1 image pixel is 1 "
+          "display pixel)")
+      .Above(0)
+      .AtMost(10);
+  s.Float("display.viewing_distance", 500.0,
+          "Distance from the eyes to the screen, mm (the NPWE observer's eye filter)")
+      .Above(0)
+      .AtMost(10000);
   s.Float("display.noise_stddev", 0.0,
           "Display noise per pixel and frame, in the output's units (gray fraction or cd/m^2)")
       .AtLeast(0);

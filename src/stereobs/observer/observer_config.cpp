@@ -1,6 +1,8 @@
 #include "stereobs/observer/observer_config.h"
 
 #include <cmath>
+#include <initializer_list>
+#include <optional>
 
 #include "stereobs/observer/channels.h"
 
@@ -44,9 +46,24 @@ void AddObserverKeys(Schema& s) {
   s.Float("observer.dog_alpha", 1.67, "DOG: ratio of successive scales").Above(1);
   s.Float("observer.dog_q", 1.67, "DOG: ratio of the two Gaussians of a channel").Above(1);
   s.Float("observer.internal_noise", 0.0,
-          "Internal noise of the CHO: added channel variance as a fraction of the channel's "
-          "variance; 0: none")
+          "Internal noise of the channelized observers and NPWE: added variance of each input "
+          "as a fraction of its variance; 0: none")
       .AtLeast(0);
+  s.FloatList("observer.disparities", {-2.0, 0.0, 2.0},
+              "bcho: disparities of the binocular channel pairs, pixels (left channel d/2 right "
+              "of the ROI's centre, right channel d/2 left)");
+  s.Int("observer.volume_channel_count", 3,
+        "cho:volume: 3D Laguerre-Gauss channels; mscho_*: 2D Laguerre-Gauss channels per slice")
+      .AtLeast(1)
+      .AtMost(64);
+  s.Float("observer.volume_lg_width", 4.0,
+          "Laguerre-Gauss width a of the volume observers' channels, voxels")
+      .Above(0);
+  s.Float("observer.eye_filter_n", 1.3, "NPWE eye filter E(f) = f^n exp(-c f^g): n")
+      .Above(0)
+      .AtMost(10);
+  s.Float("observer.eye_filter_c", 0.04, "NPWE eye filter: c, in degrees^g").Above(0);
+  s.Float("observer.eye_filter_g", 2.0, "NPWE eye filter: g").Above(0).AtMost(10);
 }
 
 ObserverSettings ReadObserverSettings(const Config& c) {
@@ -60,10 +77,11 @@ ObserverSettings ReadObserverSettings(const Config& c) {
   return s;
 }
 
-Eigen::MatrixXd CreateChannels(const Config& c, int64_t size) {
+Eigen::MatrixXd CreateChannels(const Config& c, int64_t size, double shift_x) {
   const std::string& type = c.GetString("observer.channels");
   const int count = static_cast<int>(c.GetInt("observer.channel_count"));
-  if (type == "lg") return LaguerreGaussChannels(size, count, c.GetFloat("observer.lg_width"));
+  if (type == "lg")
+    return LaguerreGaussChannels(size, count, c.GetFloat("observer.lg_width"), shift_x);
   if (type == "gabor") {
     std::vector<double> orientations;
     for (double d : c.GetFloatList("observer.gabor_orientations"))
@@ -71,10 +89,16 @@ Eigen::MatrixXd CreateChannels(const Config& c, int64_t size) {
     if (orientations.empty() || c.GetFloatList("observer.gabor_frequencies").empty())
       c.Fail("observer.gabor_frequencies", "Gabor channels need frequencies and orientations");
     return GaborChannels(size, c.GetFloatList("observer.gabor_frequencies"), orientations,
-                         c.GetFloat("observer.gabor_width_factor"));
+                         c.GetFloat("observer.gabor_width_factor"), shift_x);
   }
   return DogChannels(size, count, c.GetFloat("observer.dog_sigma0"),
-                     c.GetFloat("observer.dog_alpha"), c.GetFloat("observer.dog_q"));
+                     c.GetFloat("observer.dog_alpha"), c.GetFloat("observer.dog_q"), shift_x);
+}
+
+double PixelsPerDegree(const Config& c) {
+  // One degree of visual angle at the viewing distance spans 2 D tan(0.5 deg) on the screen.
+  return 2 * c.GetFloat("display.viewing_distance") * std::tan(M_PI / 360) /
+         c.GetFloat("display.pixel_pitch");
 }
 
 ObserverSet CreateObserverSet(const Config& c, uint64_t seed) {
@@ -88,7 +112,49 @@ ObserverSet CreateObserverSet(const Config& c, uint64_t seed) {
   }
   if (specs.empty()) c.Fail("observer.list", "name at least one observer");
   const ObserverSettings settings = ReadObserverSettings(c);
-  return ObserverSet(std::move(specs), CreateChannels(c, settings.roi_size), settings, seed);
+  auto uses = [&](std::initializer_list<Kind> kinds, std::optional<View> view = {}) {
+    for (const ObserverSpec& s : specs)
+      for (Kind k : kinds)
+        if (s.kind == k && (!view || s.view == *view)) return true;
+    return false;
+  };
+  FeatureMaps maps;
+  maps.channels = CreateChannels(c, settings.roi_size);
+  if (uses({Kind::kBinocularCho})) {
+    const std::vector<double>& disparities = c.GetFloatList("observer.disparities");
+    if (disparities.empty()) c.Fail("observer.disparities", "bcho needs at least one disparity");
+    for (size_t i = 0; i < disparities.size(); ++i)
+      for (size_t j = 0; j < i; ++j)
+        if (disparities[i] == disparities[j])
+          c.Fail("observer.disparities",
+                 "disparity " + FormatConfigValue(disparities[i]) + " is listed twice");
+    const Eigen::Index j = maps.channels.cols(), p = maps.channels.rows();
+    maps.binocular_left.resize(p, j * static_cast<Eigen::Index>(disparities.size()));
+    maps.binocular_right.resizeLike(maps.binocular_left);
+    for (size_t d = 0; d < disparities.size(); ++d) {
+      const auto column = static_cast<Eigen::Index>(d) * j;
+      maps.binocular_left.middleCols(column, j) =
+          CreateChannels(c, settings.roi_size, disparities[d] / 2);
+      maps.binocular_right.middleCols(column, j) =
+          CreateChannels(c, settings.roi_size, -disparities[d] / 2);
+    }
+  }
+  const int count = static_cast<int>(c.GetInt("observer.volume_channel_count"));
+  const double width = c.GetFloat("observer.volume_lg_width");
+  if (uses({Kind::kCho}, View::kVolume))
+    maps.volume_channels = LaguerreGaussChannels3d(settings.volume_roi_size, count, width);
+  if (uses({Kind::kMsChoA, Kind::kMsChoB, Kind::kMsChoC}))
+    maps.slice_channels = LaguerreGaussChannels(settings.volume_roi_size, count, width);
+  if (uses({Kind::kNpwe})) {
+    if (settings.roi_size > 64)
+      c.Fail("observer.roi_size", "NPWE's eye filter is built for regions up to 64 pixels");
+    EyeFilterParams e;
+    e.n = c.GetFloat("observer.eye_filter_n");
+    e.c = c.GetFloat("observer.eye_filter_c");
+    e.g = c.GetFloat("observer.eye_filter_g");
+    maps.eye_filter = EyeFilterMatrix(settings.roi_size, PixelsPerDegree(c), e);
+  }
+  return ObserverSet(std::move(specs), std::move(maps), settings, seed);
 }
 
 }  // namespace stereobs::observer

@@ -50,14 +50,47 @@ TrainingMoments AccumulateTraining(
   return total;
 }
 
+namespace {
+
+// Observer o's template by its kind's rule.
+HotellingTemplate Train(const ObserverSet& set, size_t o, const stats::ClassMoments& absent,
+                        const stats::ClassMoments& present, double internal) {
+  const ObserverSpec& spec = set.spec(o);
+  switch (RuleOf(spec.kind)) {
+    case Rule::kHotelling:
+      return TrainHotelling(absent, present, spec.name, internal);
+    case Rule::kTwoStage:
+      return TrainTwoStage(absent, present, spec.name, set.slices(), spec.kind == Kind::kMsChoB,
+                           internal);
+    case Rule::kMatched:
+      break;
+  }
+  if (spec.kind == Kind::kNpw)
+    return TrainMatched(
+        absent, present, spec.name, [](const Eigen::VectorXd& ds) { return ds; }, internal);
+  // NPWE: E^T E on each eye's pixels (E symmetric).
+  const Eigen::MatrixXd& e = set.maps().eye_filter;
+  return TrainMatched(
+      absent, present, spec.name,
+      [&](const Eigen::VectorXd& ds) -> Eigen::VectorXd {
+        Eigen::VectorXd w(ds.size());
+        for (Eigen::Index begin = 0; begin < ds.size(); begin += e.rows())
+          w.segment(begin, e.rows()) = e * (e * ds.segment(begin, e.rows()));
+        return w;
+      },
+      internal);
+}
+
+}  // namespace
+
 TrainedObservers::TrainedObservers(const ObserverSet& set, const TrainingMoments& moments)
     : set_(&set), noise_sd_(set.size(), 0.0) {
   constexpr auto kAbsent = object::Hypothesis::kAbsent, kPresent = object::Hypothesis::kPresent;
   for (size_t o = 0; o < set.size(); ++o) {
     const stats::ClassMoments &absent = moments.Of(o, kAbsent), &present = moments.Of(o, kPresent);
-    const bool cho = set.spec(o).kind == Kind::kCho;
-    const double internal = cho ? set.settings().internal_noise : 0.0;
-    templates_.push_back(TrainHotelling(absent, present, set.spec(o).name, internal));
+    const ObserverSpec& spec = set.spec(o);
+    const double internal = HasInternalNoise(spec.kind) ? set.settings().internal_noise : 0.0;
+    templates_.push_back(Train(set, o, absent, present, internal));
     covariances_.push_back(stats::PooledCovariance(absent, present));
     train_.push_back({absent.count(), present.count()});
     if (internal > 0) {
@@ -94,15 +127,41 @@ ObserverResult ResultOf(const ObserverSpec& spec, const HotellingTemplate& train
   r.dimension = trained.w.size();
   r.train = train;
   r.test = {static_cast<int64_t>(statistics[0].size()), static_cast<int64_t>(statistics[1].size())};
-  r.snr = stats::EstimateHotellingSnr(trained.d2, r.train[0], r.train[1], r.dimension, confidence);
   r.auc = stats::EstimateAuc(statistics[1], statistics[0], confidence);
   r.statistic_snr = stats::StatisticSnr(statistics[1], statistics[0]);
   r.auc_from_snr = stats::AucFromSnr(r.statistic_snr);
   r.held_out = stats::HeldOutSnr({&statistics[1], &statistics[0]}, confidence);
+  if (RuleOf(spec.kind) == Rule::kHotelling) {
+    r.snr = stats::EstimateHotellingSnr(trained.d2, r.train[0], r.train[1], r.dimension,
+                                        confidence);
+  } else {
+    // No correction of the plug-in is known for these rules: the SNR of the trained template
+    // on the held-out images is the estimate, with its interval.
+    r.snr_correction = SnrCorrection::kHeldOut;
+    r.snr.d2 = trained.d2;
+    r.snr.snr = std::sqrt(trained.d2);
+    r.snr.snr_corrected = r.held_out.estimate;
+    r.snr.snr2_corrected = r.held_out.estimate * std::abs(r.held_out.estimate);
+    r.snr.ci_low = r.held_out.ci_low;
+    r.snr.ci_high = r.held_out.ci_high;
+    r.snr.confidence = confidence;
+  }
   r.statistics = std::move(statistics);
   r.covariance = std::move(covariance);
   r.template_w = trained.w;
   return r;
+}
+
+void SetEfficiencies(std::vector<ObserverResult>& results) {
+  for (ObserverResult& r : results) {
+    r.efficiency.reset();
+    for (const ObserverResult& ideal : results)
+      if (ideal.spec.kind == Kind::kHotelling && ideal.spec.view == r.spec.view &&
+          ideal.snr.snr_corrected > 0) {
+        const double ratio = r.snr.snr_corrected / ideal.snr.snr_corrected;
+        r.efficiency = ratio * std::abs(ratio);
+      }
+  }
 }
 
 stats::ClassMoments GroupedMoments(const Eigen::MatrixXd& inputs) {
@@ -120,9 +179,17 @@ stats::ClassMoments GroupedMoments(const Eigen::MatrixXd& inputs) {
 std::vector<ObserverResult> TrainedObservers::Results(Statistics statistics) const {
   STEREOBS_CHECK_EQ(statistics.size(), set_->size());
   std::vector<ObserverResult> results;
-  for (size_t o = 0; o < set_->size(); ++o)
+  for (size_t o = 0; o < set_->size(); ++o) {
     results.push_back(ResultOf(set_->spec(o), templates_[o], covariances_[o], train_[o],
                                std::move(statistics[o]), set_->settings().confidence));
+    results.back().input_template = set_->InputTemplate(o, templates_[o].w);
+    if (const Eigen::MatrixXd* profiles = set_->ChannelProfiles(o)) {
+      results.back().channels.push_back(*profiles);
+      if (set_->spec(o).kind == Kind::kBinocularCho)
+        results.back().channels.push_back(set_->maps().binocular_right);
+    }
+  }
+  SetEfficiencies(results);
   return results;
 }
 

@@ -15,6 +15,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <vector>
 
 #include "stereobs/object/image_key.h"
@@ -57,12 +58,20 @@ TrainingMoments AccumulateTraining(
     const ObserverSet& set, int64_t train,
     const std::function<ObserverInputs(const object::ImageKey&)>& inputs);
 
+// How ObserverResult::snr estimates the observer's SNR: Hotelling-rule observers correct the
+// plug-in D^2 (stats/snr.h); the others take the held-out SNR of their trained template.
+enum class SnrCorrection { kHotelling, kHeldOut };
+
 // What the study reports for one observer.
 struct ObserverResult {
   ObserverSpec spec;
   Eigen::Index dimension = 0;
-  std::array<int64_t, 2> train{}, test{};         // [absent, present]
-  stats::SnrEstimate snr;                         // of the trained template (Hotelling D^2)
+  std::array<int64_t, 2> train{}, test{};  // [absent, present]
+  stats::SnrEstimate snr;                  // of the trained template (Hotelling D^2)
+  SnrCorrection snr_correction = SnrCorrection::kHotelling;
+  // (SNR / SNR_HO)^2 against the Hotelling observer on the same view, signed as the SNR;
+  // none without that observer in the list.
+  std::optional<double> efficiency;
   stats::AucEstimate auc;                         // from the test statistics
   double statistic_snr = 0;                       // SNR of the test statistics
   stats::Difference held_out;                     // the same, with its interval
@@ -70,6 +79,11 @@ struct ObserverResult {
   std::array<std::vector<double>, 2> statistics;  // test statistics [absent, present]
   Eigen::MatrixXd covariance;                     // pooled covariance of the training inputs
   Eigen::VectorXd template_w;                     // the trained template K^-1 ds, on its inputs
+  // The template on the observer's input (pixels, left then right, or voxels), and the channel
+  // profiles on it (one matrix per eye for the binocular CHO; none unchannelized). Set by
+  // TrainedObservers::Results.
+  Eigen::VectorXd input_template;
+  std::vector<Eigen::MatrixXd> channels;
 };
 
 // One observer's result: its trained template, the pooled covariance and counts of its
@@ -77,6 +91,9 @@ struct ObserverResult {
 ObserverResult ResultOf(const ObserverSpec& spec, const HotellingTemplate& trained,
                         Eigen::MatrixXd covariance, std::array<int64_t, 2> train,
                         std::array<std::vector<double>, 2> statistics, double confidence);
+
+// Sets each result's efficiency against the Hotelling observer of its view among `results`.
+void SetEfficiencies(std::vector<ObserverResult>& results);
 
 // The moments of the rows of `inputs` (one image per row, in index order), grouped and merged
 // as the study groups its training images.

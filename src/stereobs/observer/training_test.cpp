@@ -123,6 +123,97 @@ TEST(Training, results_detect_the_known_signal_with_intervals) {
   EXPECT_EQ(r[0].statistics[1], statistics[0][1]);
 }
 
+// White unit noise on 8 x 8 ROIs with a Gaussian blob under H1, for the closed forms.
+constexpr int kWhiteRoi = 8;
+Eigen::VectorXd Blob() {
+  Eigen::VectorXd s(kWhiteRoi * kWhiteRoi);
+  for (int y = 0; y < kWhiteRoi; ++y)
+    for (int x = 0; x < kWhiteRoi; ++x)
+      s[y * kWhiteRoi + x] = 0.5 * std::exp(-(std::pow(x - 3.5, 2) + std::pow(y - 3.5, 2)) / 4);
+  return s;
+}
+ObserverInputs WhiteImage(const object::ImageKey& key) {
+  const RandomStream s{5, Stream::kBackgroundVoxels, static_cast<uint32_t>(key.hypothesis),
+                       key.index};
+  const int64_t p = kWhiteRoi * kWhiteRoi;
+  ObserverInputs in{Eigen::VectorXd(p), Eigen::VectorXd(p), Eigen::VectorXd()};
+  for (int64_t i = 0; i < p; ++i) {
+    in.left[i] = s.NormalAt(static_cast<uint64_t>(i));
+    in.right[i] = s.NormalAt(static_cast<uint64_t>(p + i));
+  }
+  if (key.hypothesis == object::Hypothesis::kPresent) in.left += Blob(), in.right += Blob();
+  return in;
+}
+
+std::vector<ObserverResult> TrainAndTest(const ObserverSet& set, int64_t images,
+                                         ObserverInputs (*image)(const object::ImageKey&)) {
+  const ImageSplit split = set.Split(images);
+  const TrainedObservers trained(set, AccumulateTraining(set, split.train, image));
+  Statistics statistics(set.size());
+  for (int64_t t = 0; t < split.test; ++t)
+    for (object::Hypothesis h : {object::Hypothesis::kAbsent, object::Hypothesis::kPresent}) {
+      const object::ImageKey key{h, static_cast<uint32_t>(split.first_test + t)};
+      const std::vector<double> scores = trained.Score(image(key), key);
+      for (size_t o = 0; o < set.size(); ++o)
+        statistics[o][static_cast<size_t>(h)].push_back(scores[o]);
+    }
+  return trained.Results(statistics);
+}
+
+TEST(Training, npw_and_npwe_snr_on_white_noise_equal_their_closed_forms) {
+  ObserverSettings settings;
+  settings.roi_size = kWhiteRoi;
+  const double ppd = 20;
+  const EyeFilterParams eye;
+  FeatureMaps maps;
+  maps.eye_filter = EyeFilterMatrix(kWhiteRoi, ppd, eye);
+  std::vector<ObserverSpec> specs;
+  for (const char* n : {"hotelling:left", "npw:left", "npwe:left", "npwe:stereo"})
+    specs.push_back(ParseObserver(n));
+  const ObserverSet set(specs, maps, settings, 3);
+  const std::vector<ObserverResult> r = TrainAndTest(set, 6000, WhiteImage);
+
+  // NPW on white noise of variance 1 is the ideal observer: SNR = |s|.
+  const Eigen::VectorXd s = Blob();
+  const double npw = s.norm();
+  // NPWE: t = (E s)^T (E g), SNR^2 = (sum_k E^2 |S|^2)^2 / (N^2 sum_k E^4 |S|^2), S the DFT of s.
+  double e2 = 0, e4 = 0;
+  const int n = kWhiteRoi;
+  for (int ky = 0; ky < n; ++ky)
+    for (int kx = 0; kx < n; ++kx) {
+      double re = 0, im = 0;
+      for (int y = 0; y < n; ++y)
+        for (int x = 0; x < n; ++x) {
+          const double phase = -2 * M_PI * static_cast<double>(kx * x + ky * y) / n;
+          re += s[y * n + x] * std::cos(phase);
+          im += s[y * n + x] * std::sin(phase);
+        }
+      auto signed_cycles = [&](int k) { return static_cast<double>(k < n / 2 ? k : k - n); };
+      const double f = std::hypot(signed_cycles(kx), signed_cycles(ky)) / n * ppd;
+      const double e = EyeFilterResponse(f, eye), power = re * re + im * im;
+      e2 += e * e * power;
+      e4 += e * e * e * e * power;
+    }
+  const double npwe = e2 / std::sqrt(n * n * e4);
+  ASSERT_LT(npwe, 0.95 * npw);  // the eye filter loses information: the test can tell them apart
+
+  for (const auto& [o, truth] :
+       {std::pair{1, npw}, std::pair{2, npwe}, std::pair{3, npwe * std::sqrt(2.0)}}) {
+    const ObserverResult& x = r[static_cast<size_t>(o)];
+    EXPECT_EQ(x.snr_correction, SnrCorrection::kHeldOut);
+    EXPECT_NEAR(x.snr.snr_corrected, truth, 4 * x.held_out.standard_error) << x.spec.name;
+    // The trained template's own SNR under the true statistics, noise-free in the test images.
+    const Eigen::VectorXd w = x.template_w.head(n * n);
+    EXPECT_NEAR(w.dot(s) / w.norm(), o == 1 ? npw : npwe, 0.02 * truth) << x.spec.name;
+    EXPECT_NEAR(x.snr.snr, truth, 0.05 * truth) << x.spec.name;  // the plug-in
+  }
+  // NPW equals the Hotelling observer here; efficiencies follow.
+  EXPECT_EQ(*r[0].efficiency, 1.0);
+  EXPECT_NEAR(*r[1].efficiency, 1.0, 0.1);
+  EXPECT_NEAR(*r[2].efficiency, std::pow(npwe / npw, 2), 0.1);
+  EXPECT_FALSE(r[3].efficiency.has_value());  // no hotelling:stereo in the list
+}
+
 TEST(ObserverConfig, reads_its_own_table_only) {
   const Schema& schema = stereobs::testing::StageSchema<AddObserverKeys>();
   const Config c = stereobs::testing::ConfigOf(

@@ -58,6 +58,45 @@ TEST(Pipeline, stereo_observer_is_never_below_the_left_only_one_on_the_same_data
   }
 }
 
+TEST(Pipeline, no_observer_beats_the_hotelling_observer_on_its_input) {
+  const StudyResult r = RunSmall(Small(
+      {"study.images_per_class=800", "observer.lg_width=3", "observer.channel_count=3",
+       "observer.volume_lg_width=2", "observer.volume_channel_count=2",
+       "observer.list=[\"hotelling:stereo\", \"hotelling:left\", \"hotelling:volume\", "
+       "\"cho:stereo\", \"cho:left\", \"cho:volume\", \"npw:stereo\", \"npw:left\", "
+       "\"npw:volume\", \"npwe:stereo\", \"npwe:left\", \"bcho:stereo\", "
+       "\"mscho_a:volume\", \"mscho_b:volume\", \"mscho_c:volume\"]"}));
+  ASSERT_EQ(r.observers.size(), 15u);
+  for (const ObserverResult& o : r.observers) {
+    const ObserverResult& ideal = Find(r, "hotelling:" + observer::ViewName(o.spec.view));
+    // Beyond estimation error: the observer's estimate within the ideal one's interval or below.
+    EXPECT_LE(o.snr.snr_corrected, ideal.snr.ci_high) << o.spec.name;
+    ASSERT_TRUE(o.efficiency.has_value()) << o.spec.name;
+    EXPECT_NEAR(*o.efficiency, std::pow(o.snr.snr_corrected / ideal.snr.snr_corrected, 2), 1e-12);
+    EXPECT_GT(o.snr.snr_corrected, 0.3 * ideal.snr.snr_corrected) << o.spec.name;
+  }
+  EXPECT_EQ(*Find(r, "hotelling:left").efficiency, 1.0);
+}
+
+TEST(Pipeline, binocular_cho_sees_disparity_and_is_the_stereo_cho_at_zero_disparity) {
+  const std::vector<std::string> sets = Small(
+      {"study.images_per_class=800", "observer.lg_width=3", "observer.channel_count=3",
+       "observer.list=[\"cho:stereo\", \"bcho:stereo\"]"});
+  std::vector<std::string> zero = sets;
+  zero.push_back("observer.disparities=[0.0]");
+  const StudyResult at_zero = RunSmall(zero);
+  // One disparity of zero: the same channels in each eye, the same statistics bit for bit.
+  EXPECT_EQ(at_zero.observers[1].dimension, at_zero.observers[0].dimension);
+  EXPECT_EQ(at_zero.observers[1].statistics, at_zero.observers[0].statistics);
+  EXPECT_EQ(at_zero.observers[1].snr.d2, at_zero.observers[0].snr.d2);
+  // Channel pairs at disparities: the background behind and before the signal has other
+  // disparities than the signal, and the pairs can tell them apart. On the default scene (the
+  // small one has almost no stereo gain even for the Hotelling observer).
+  const StudyResult r = RunSmall({"study.images_per_class=1000", "observer.disparities=[-2.0, 0.0, 2.0]",
+                                  "observer.list=[\"cho:stereo\", \"bcho:stereo\"]"});
+  EXPECT_GT(r.observers[1].snr.ci_low, r.observers[0].snr.ci_high);
+}
+
 TEST(Pipeline, results_are_identical_on_one_and_two_threads) {
   const std::vector<std::string> sets = Small({"study.images_per_class=120"});
   StudyResult one, two;

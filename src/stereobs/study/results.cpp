@@ -21,7 +21,8 @@ namespace fs = std::filesystem;
 constexpr const char* kCsvColumns =
     "parameters,observer,dimension,snr_ideal_plug_in,snr_ideal_corrected,snr_ideal_ci_low,"
     "snr_ideal_ci_high,snr_held_out,snr_held_out_ci_low,snr_held_out_ci_high,auc_held_out,"
-    "auc_held_out_ci_low,auc_held_out_ci_high,auc_gaussian_from_held_out_snr\n";
+    "auc_held_out_ci_low,auc_held_out_ci_high,auc_gaussian_from_held_out_snr,snr_correction,"
+    "efficiency\n";
 
 void WriteMatrix(const fs::path& npy, const fs::path& png, const Eigen::MatrixXd& m) {
   std::vector<double> values(static_cast<size_t>(m.size()));
@@ -87,9 +88,9 @@ std::string PointLabel(const SweepPoint& point) {
 std::string FormatPointTable(const SweepPoint& point, const StudyResult& result) {
   std::string out;
   char line[256];
-  std::snprintf(line, sizeof line, "\n%s%s\n%-18s %5s  %-24s %-24s %-24s\n",
+  std::snprintf(line, sizeof line, "\n%s%s\n%-18s %5s  %-24s %-24s %-24s %s\n",
                 point.empty() ? "" : "point: ", PointLabel(point).c_str(), "observer", "dim",
-                "SNR ideal, corrected", "SNR held-out", "AUC held-out");
+                "SNR ideal, corrected", "SNR held-out", "AUC held-out", "efficiency");
   out += line;
   for (const ObserverResult& r : result.observers) {
     char snr[64], held[64], auc[64];
@@ -98,8 +99,13 @@ std::string FormatPointTable(const SweepPoint& point, const StudyResult& result)
     std::snprintf(held, sizeof held, "%.3f [%.3f, %.3f]", r.held_out.estimate, r.held_out.ci_low,
                   r.held_out.ci_high);
     std::snprintf(auc, sizeof auc, "%.3f [%.3f, %.3f]", r.auc.auc, r.auc.ci_low, r.auc.ci_high);
-    std::snprintf(line, sizeof line, "%-18s %5lld  %-24s %-24s %-24s\n", r.spec.name.c_str(),
-                  static_cast<long long>(r.dimension), snr, held, auc);
+    char efficiency[32] = "-";
+    if (r.efficiency) std::snprintf(efficiency, sizeof efficiency, "%.3f", *r.efficiency);
+    // An SNR from the held-out images (no correction exists for the observer's rule) is marked.
+    if (r.snr_correction == observer::SnrCorrection::kHeldOut)
+      std::snprintf(snr, sizeof snr, "(held-out) %.3f", r.snr.snr_corrected);
+    std::snprintf(line, sizeof line, "%-18s %5lld  %-24s %-24s %-24s %s\n", r.spec.name.c_str(),
+                  static_cast<long long>(r.dimension), snr, held, auc, efficiency);
     out += line;
   }
   return out;
@@ -129,6 +135,7 @@ void CheckFinite(const StudyResult& result) {
     check(o + "the held-out SNR interval's upper end", r.held_out.ci_high);
     for (const auto& s : r.statistics)
       for (double v : s) check(o + "a test statistic", v);
+    if (r.efficiency) check(o + "the efficiency", *r.efficiency);
   }
   const Diagnostics& d = result.diagnostics;
   check("the volume mean", d.volume_mean);
@@ -139,10 +146,15 @@ void CheckFinite(const StudyResult& result) {
     throw Error("the pixel covariance is not finite: the statistics degenerated");
 }
 
+const char* CorrectionName(observer::SnrCorrection c) {
+  return c == observer::SnrCorrection::kHotelling ? "hotelling" : "held-out";
+}
+
 nlohmann::json ObserverJson(const ObserverResult& r) {
-  return {{"name", r.spec.name},
+  nlohmann::json o = {
+          {"name", r.spec.name},
           {"view", observer::ViewName(r.spec.view)},
-          {"kind", r.spec.kind == observer::Kind::kCho ? "cho" : "hotelling"},
+          {"kind", observer::KindName(r.spec.kind)},
           {"dimension", r.dimension},
           {"train", {{"absent", r.train[0]}, {"present", r.train[1]}}},
           {"test", {{"absent", r.test[0]}, {"present", r.test[1]}}},
@@ -152,7 +164,8 @@ nlohmann::json ObserverJson(const ObserverResult& r) {
             {"corrected", r.snr.snr_corrected},
             {"snr2_corrected", r.snr.snr2_corrected},
             {"ci", {r.snr.ci_low, r.snr.ci_high}},
-            {"confidence", r.snr.confidence}}},
+            {"confidence", r.snr.confidence},
+            {"correction", CorrectionName(r.snr_correction)}}},
           {"auc",
            {{"value", r.auc.auc},
             {"variance", r.auc.variance},
@@ -165,6 +178,8 @@ nlohmann::json ObserverJson(const ObserverResult& r) {
             {"standard_error", r.held_out.standard_error},
             {"confidence", r.held_out.confidence}}},
           {"auc_from_snr", r.auc_from_snr}};
+  if (r.efficiency) o["efficiency"] = *r.efficiency;
+  return o;
 }
 
 StudyResults::StudyResults(fs::path dir, const Config& config, int threads)
@@ -195,6 +210,14 @@ size_t StudyResults::AddPoint(size_t index, const SweepPoint& point, const Study
     io::WriteNpy((dir_ / file).string(), values, shape);
     return file;
   };
+  const int64_t cube = config_.GetInt("observer.volume_roi_size");
+  auto input_images = [&](const ObserverResult& r, const Eigen::VectorXd& v,
+                          const std::string& file) {
+    if (r.spec.view != observer::View::kVolume) return as_images(v, file);
+    const std::vector<double> values(v.data(), v.data() + v.size());
+    io::WriteNpy((dir_ / file).string(), values, {cube, cube, cube});  // [z][y][x]
+    return file;
+  };
   const std::string mean_signal =
       as_images(result.diagnostics.mean_signal, name + "/mean_signal.npy");
   nlohmann::json observers = nlohmann::json::array();
@@ -208,9 +231,28 @@ size_t StudyResults::AddPoint(size_t index, const SweepPoint& point, const Study
                  {static_cast<int64_t>(r.statistics[1].size())});
     observers.push_back(ObserverJson(r));
     observers.back()["statistics"] = {{"absent", absent}, {"present", present}};
-    // The template as images, where its inputs are pixels.
+    // The template as images, where its inputs are pixels; the Hotelling observer's as before.
     if (r.spec.kind == observer::Kind::kHotelling && r.spec.view != observer::View::kVolume)
       observers.back()["template"] = as_images(r.template_w, name + "/template_" + file + ".npy");
+    else
+      observers.back()["template"] =
+          input_images(r, r.input_template, name + "/template_" + file + ".npy");
+    if (!r.channels.empty()) {
+      // (J, roi, roi) on pixels, (J, s, s, s) for 3D channels, (J, s, s) per slice; the binocular
+      // CHO's as (2, J D, roi, roi), left eye's then right eye's.
+      const int64_t rows = r.channels[0].rows(), j = r.channels[0].cols();
+      const int64_t side = rows == roi * roi ? roi : cube;
+      std::vector<int64_t> shape = {j, side, side};
+      if (rows == cube * cube * cube && rows != roi * roi) shape.push_back(cube);
+      if (r.channels.size() == 2) shape.insert(shape.begin(), 2);
+      std::vector<double> values;
+      for (const Eigen::MatrixXd& m : r.channels)
+        for (int64_t c = 0; c < m.cols(); ++c)
+          values.insert(values.end(), m.col(c).data(), m.col(c).data() + m.rows());
+      const std::string channels = name + "/channels_" + file + ".npy";
+      io::WriteNpy((dir_ / channels).string(), values, shape);
+      observers.back()["channels"] = channels;
+    }
     std::string row = std::to_string(index);
     for (const auto& [key, value] : point) {
       row += ',';
@@ -223,6 +265,8 @@ size_t StudyResults::AddPoint(size_t index, const SweepPoint& point, const Study
       row += ',';
       row += CsvNumber(v);
     }
+    row += std::string(",") + CorrectionName(r.snr_correction) + ",";
+    if (r.efficiency) row += CsvNumber(*r.efficiency);
     row += '\n';
     csv_rows_.push_back(std::move(row));
   }
