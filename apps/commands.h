@@ -51,5 +51,6 @@ void AddRenderCommand(CLI::App& app);
 void AddRunCommand(CLI::App& app);
 void AddReportCommand(CLI::App& app);
 void AddMergeCommand(CLI::App& app);
+void AddDisplayProfileCommand(CLI::App& app);
 
 }  // namespace stereobs::app

@@ -70,7 +70,8 @@ void RunRender(const RenderOptions& o) {
     // What reaches each eye. PNGs show luminance over the pair's own range, or gray levels as
     // they are.
     const render::StereoPair shown = display.Apply(pair, key);
-    if (display.params().luminance) displayed_png = io::OwnRange(shown.left, shown.right);
+    if (display.params().luminance || display.params().profile)
+      displayed_png = io::OwnRange(shown.left, shown.right);
     io::WriteStereoPngs((dir / "displayed_").string(), shown.left, shown.right, displayed_png.scale,
                         displayed_png.offset);
     io::WriteImageNpy((dir / "displayed_left.npy").string(), shown.left);

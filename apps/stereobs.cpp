@@ -49,7 +49,7 @@ object::ImageKey ImageOptions::Key() const {
 namespace {
 
 constexpr const char* kUsage =
-    "usage: stereobs {config|volume|render|run|merge|report} [options]; "
+    "usage: stereobs {config|volume|render|run|merge|report|display-profile} [options]; "
     "'stereobs --help' or 'stereobs COMMAND --help' for more";
 
 }  // namespace
@@ -84,6 +84,7 @@ int main(int argc, char** argv) {
   stereobs::app::AddRunCommand(app);
   stereobs::app::AddReportCommand(app);
   stereobs::app::AddMergeCommand(app);
+  stereobs::app::AddDisplayProfileCommand(app);
   stereobs::ProgressReporter::SetEnabled(rank == 0);
   if (argc >= 2 && argv[1][0] != '-') {
     bool known = false;

@@ -13,6 +13,7 @@ add_library(stereobs
   stereobs/display/display_config.cpp
   stereobs/display/display_model.cpp
   stereobs/display/luminance.cpp
+  stereobs/display/profile.cpp
   stereobs/io/atomic_file.cpp
   stereobs/io/config_json.cpp
   stereobs/io/dicom.cpp
@@ -65,3 +66,4 @@ target_link_libraries(stereobs
   PRIVATE stereobs_warnings tomlplusplus::tomlplusplus ${NIFTI_IO_LIBRARY} ${NIFTI_ZNZ_LIBRARY}
           ZLIB::ZLIB PNG::PNG ${GDCM_MSFF_LIBRARY} ${GDCM_DSED_LIBRARY} ${GDCM_COMMON_LIBRARY})
 target_compile_definitions(stereobs PUBLIC STEREOBS_VERSION="${PROJECT_VERSION}")
+target_compile_definitions(stereobs PRIVATE STEREOBS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -172,7 +172,7 @@ cli_test(sweep_over_an_unknown_key_is_an_error 1 "sweep over an unknown key"
          ${STEREOBS_BIN} run "--set" "sweep.display.crosstalkk=[0, 1]" --out ${TMP}/bad)
 cli_test(sweep_value_out_of_range_is_an_error 1 "display.crosstalk must be a number in \\[0, 1\\], got 1.5"
          ${STEREOBS_BIN} run "--set" "sweep.display.crosstalk=[0, 1.5]" --out ${TMP}/bad)
-foreach(example paper lumpy crosstalk_sweep stereo_angle_sweep crosstalk_comparison)
+foreach(example paper lumpy crosstalk_sweep stereo_angle_sweep crosstalk_comparison readers)
   add_test(NAME cli.example_${example}_loads
            COMMAND ${STEREOBS_BIN} config --config ${PROJECT_SOURCE_DIR}/examples/${example}.toml)
 endforeach()
@@ -297,3 +297,47 @@ add_test(NAME cli.cluster.same_results_tells_two_studies_apart
                             --set study.seed=5 > /dev/null; \
                           ! /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/same_results.py \
                             ${TMP}/sr-a ${TMP}/sr-b")
+
+# Display profiles (docs/display.md): the command prints and plots one; a study runs on a shipped
+# one from the command line and records its file; a bad one names its file and line.
+add_test(NAME cli.display_profile_prints_and_plots
+         COMMAND bash -c "set -e; rm -rf ${TMP}/dp; \
+                          ${STEREOBS_BIN} display-profile negative_crosstalk --out ${TMP}/dp > ${TMP}/dp.txt; \
+                          grep -q 'profile: Overdriven LCD' ${TMP}/dp.txt; \
+                          grep -q 'negative down to -' ${TMP}/dp.txt; \
+                          grep -q 'system crosstalk' ${TMP}/dp.txt; \
+                          test -s ${TMP}/dp/profile.png; grep -q leakage ${TMP}/dp/profile.json; \
+                          test -z \"$(ls -A ${TMP}/dp | grep stereobs-tmp)\"")
+add_test(NAME cli.run_on_a_shipped_display_profile_records_it
+         COMMAND bash -c "set -e; rm -rf ${TMP}/prof; \
+                          ${STEREOBS_BIN} run --out ${TMP}/prof --threads 2 \
+                            --set display.profile='\"active_shutter\"' \
+                            --set study.images_per_class=1100 > ${TMP}/prof.txt; \
+                          grep -q 'display: profile .Active shutter' ${TMP}/prof.txt || \
+                            grep -q 'Active shutter' ${TMP}/prof/results.json; \
+                          /usr/bin/python3 -c \"import json; d = json.load(open('${TMP}/prof/results.json')); \
+                            assert d['complete'] and not d['failed_points'], d; \
+                            assert d['display_profile']['name'].startswith('Active shutter'); \
+                            assert 'row_scale_left' in d['display_profile']['toml']; \
+                            assert d['points'][0]['diagnostics']['pixel_units'] == 'cd/m^2'\"")
+file(WRITE ${TMP}/bad_profile.toml "name = \"x\"\nsource = \"y\"\n[luminance]\ngray = [0.0, 0.5, 1.0]\nleft = [1.0, 60.0, 50.0]\n")
+cli_test(bad_display_profile_names_file_and_line 1
+         "bad_profile.toml:5: display profile: luminance.left must rise with the gray level"
+         ${STEREOBS_BIN} run --out ${TMP}/x --set display.profile=${TMP}/bad_profile.toml)
+cli_test(display_profile_conflicting_key_is_an_error 1 "display.crosstalk.*is given by display.profile"
+         ${STEREOBS_BIN} run --out ${TMP}/x --set display.profile=passive_polarized --set display.crosstalk=0.1)
+# The readers example: every observer has its efficiency, none beats the Hotelling observer of
+# its view beyond its interval, and the report shows the channels.
+add_test(NAME cli.example_readers_runs_with_efficiencies
+         COMMAND bash -c "set -e; rm -rf ${TMP}/readers; \
+                          ${STEREOBS_BIN} run --config ${PROJECT_SOURCE_DIR}/examples/readers.toml \
+                            --set study.images_per_class=1100 --out ${TMP}/readers > ${TMP}/readers.log; \
+                          grep -q 'efficiency' ${TMP}/readers.log; \
+                          /usr/bin/python3 -c \"import json; d = json.load(open('${TMP}/readers/results.json')); \
+                            obs = {o['name']: o for o in d['points'][0]['observers']}; \
+                            assert all('efficiency' in o for o in obs.values()), obs.keys(); \
+                            assert all(o['snr']['corrected'] <= obs['hotelling:' + o['view']]['snr']['ci'][1] for o in obs.values()); \
+                            assert obs['npwe:left']['snr']['correction'] == 'held-out'; \
+                            assert 'channels' in obs['bcho:stereo'] and 'template' in obs['cho:volume']\"; \
+                          test -s ${TMP}/readers/figures/channels_points_000.png")
+set_tests_properties(cli.example_readers_runs_with_efficiencies PROPERTIES TIMEOUT 300)

@@ -87,15 +87,17 @@ def assert_same_study(expected, got):
 
 
 def reference(args=STUDY, name="reference"):
-    """The single-process, uninterrupted run everything else must equal (made once)."""
+    """The single-process, uninterrupted run everything else must equal (made once per build of
+    stereobs: a rebuilt program makes its own)."""
     out = os.path.join(TMP, name)
     marker = os.path.join(TMP, name + ".args")
-    if os.path.exists(marker) and open(marker).read() == repr(args):
+    made_by = repr(args) + " " + str(os.stat(STEREOBS).st_mtime_ns)
+    if os.path.exists(marker) and open(marker).read() == made_by:
         return out
     fresh(name)
     run(["run", "--out", out, "--threads", "2"] + args)
     with open(marker, "w") as f:
-        f.write(repr(args))
+        f.write(made_by)
     return out
 
 

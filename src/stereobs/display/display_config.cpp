@@ -3,6 +3,10 @@
 namespace stereobs::display {
 
 void AddDisplayKeys(Schema& s) {
+  s.String("display.profile", "",
+           "A measured display: a shipped profile's name or a profile file (TOML, "
+           "docs/display.md); its luminance, crosstalk, ambient light and glasses replace the "
+           "crosstalk and luminance keys; empty: none");
   s.Float("display.crosstalk", 0.0,
           "Crosstalk beta for both eyes (eq 3-4); or give crosstalk_left and crosstalk_right")
       .AtLeast(0)
@@ -48,19 +52,52 @@ void AddDisplayKeys(Schema& s) {
       .AtLeast(0);
 }
 
+namespace {
+
+// The keys a profile replaces, and those it may set instead of the configuration.
+constexpr const char* kProfileReplaces[] = {
+    "display.crosstalk", "display.crosstalk_left", "display.crosstalk_right",
+    "display.luminance", "display.gamma",          "display.l_min",
+    "display.l_max"};
+
+}  // namespace
+
 DisplayModel CreateDisplayModel(const Config& c, uint64_t seed) {
   DisplayParams p;
+  std::optional<DisplayProfile> profile;
+  if (const std::string& name = c.GetString("display.profile"); !name.empty()) {
+    try {
+      profile = ReadDisplayProfile(name);
+    } catch (const Error& e) {
+      c.Fail("display.profile", e.what());
+    }
+    for (const char* key : kProfileReplaces)
+      if (!c.IsDefault(key))
+        c.Fail(key, "is given by display.profile = '" + name +
+                        "' (its luminance and crosstalk); remove one of them");
+    auto both = [&](const char* key, bool in_profile) {
+      if (in_profile && !c.IsDefault(key))
+        c.Fail(key, std::string("is also set by display.profile = '") + name + "'; remove one");
+    };
+    both("display.technology", profile->technology.has_value());
+    both("display.bits", profile->bits.has_value());
+    both("display.duty", profile->duty.has_value());
+    both("display.pixel_pitch", profile->pixel_pitch.has_value());
+    both("display.noise_stddev", profile->noise_stddev.has_value());
+  }
   const bool per_eye =
       !c.IsDefault("display.crosstalk_left") || !c.IsDefault("display.crosstalk_right");
   if (per_eye && !c.IsDefault("display.crosstalk"))
     c.Fail("display.crosstalk",
            "give either display.crosstalk (both eyes) or display.crosstalk_left/right");
-  p.crosstalk_left =
-      per_eye ? c.GetFloat("display.crosstalk_left") : c.GetFloat("display.crosstalk");
-  p.crosstalk_right =
-      per_eye ? c.GetFloat("display.crosstalk_right") : c.GetFloat("display.crosstalk");
+  if (!profile) {
+    p.crosstalk_left =
+        per_eye ? c.GetFloat("display.crosstalk_left") : c.GetFloat("display.crosstalk");
+    p.crosstalk_right =
+        per_eye ? c.GetFloat("display.crosstalk_right") : c.GetFloat("display.crosstalk");
+  }
 
-  const int64_t bits = c.GetInt("display.bits");
+  const int64_t bits = profile && profile->bits ? *profile->bits : c.GetInt("display.bits");
   if (bits != 0 && bits != 8 && bits != 10 && bits != 12)
     c.Fail("display.bits", "supported bit depths are 8, 10 and 12 (0 turns the step off)");
   p.bits = static_cast<int>(bits);
@@ -82,11 +119,22 @@ DisplayModel CreateDisplayModel(const Config& c, uint64_t seed) {
   p.technology = technology == "passive"  ? Technology::kPassive
                  : technology == "active" ? Technology::kActive
                                           : Technology::kNone;
+  if (profile && profile->technology) p.technology = *profile->technology;
   p.passive_fill =
       c.GetString("display.passive_fill") == "repeat" ? PassiveFill::kRepeat : PassiveFill::kBlack;
-  p.duty = c.GetFloat("display.duty");
-  p.noise_stddev = c.GetFloat("display.noise_stddev");
+  p.duty = profile && profile->duty ? *profile->duty : c.GetFloat("display.duty");
+  p.noise_stddev = profile && profile->noise_stddev ? *profile->noise_stddev
+                                                    : c.GetFloat("display.noise_stddev");
+  p.profile = std::move(profile);
   return DisplayModel(std::move(p), seed);
+}
+
+double DisplayPixelPitch(const Config& c) {
+  if (const std::string& name = c.GetString("display.profile"); !name.empty()) {
+    const DisplayProfile profile = ReadDisplayProfile(name);
+    if (profile.pixel_pitch) return *profile.pixel_pitch;
+  }
+  return c.GetFloat("display.pixel_pitch");
 }
 
 }  // namespace stereobs::display

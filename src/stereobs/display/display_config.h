@@ -12,4 +12,7 @@ void AddDisplayKeys(Schema& schema);
 // the crosstalk. Reads the [display] table only; `seed` is the study's (display noise).
 DisplayModel CreateDisplayModel(const Config& config, uint64_t seed);
 
+// The display's pixel pitch in mm: the profile's where it gives one, else display.pixel_pitch.
+double DisplayPixelPitch(const Config& config);
+
 }  // namespace stereobs::display

@@ -40,9 +40,10 @@ void ApplyLuminance(Image<float>& image, const LuminanceResponse& response) {
   for (int64_t n = 0; n < image.size(); ++n) p[n] = static_cast<float>(response(p[n]));
 }
 
-void ApplyPassive(render::StereoPair& pair, PassiveFill fill, float black) {
+void ApplyPassive(render::StereoPair& pair, PassiveFill fill, float black_left, float black_right) {
   const int64_t row0 = pair.left.y0();
   for (auto [image, kept] : {std::pair{&pair.left, 0}, std::pair{&pair.right, 1}}) {
+    const float black = kept == 0 ? black_left : black_right;
     for (int64_t y = 0; y < image->height(); ++y) {
       if ((row0 + y) % 2 == kept) continue;
       // Row y belongs to the other eye: dark, or a copy of this eye's neighbouring row.
@@ -50,6 +51,33 @@ void ApplyPassive(render::StereoPair& pair, PassiveFill fill, float black) {
       for (int64_t x = 0; x < image->width(); ++x) {
         const bool has_source = source >= 0 && (row0 + source) % 2 == kept;
         (*image)(x, y) = fill == PassiveFill::kRepeat && has_source ? (*image)(x, source) : black;
+      }
+    }
+  }
+}
+
+void ApplyProfileLuminance(render::StereoPair& pair, const DisplayProfile& p) {
+  STEREOBS_CHECK(pair.left.width() == pair.right.width() &&
+                 pair.left.height() == pair.right.height());
+  const LuminanceResponse &rl = p.luminance[0], &rr = p.luminance[1];
+  // The other eye's black, as the constant model's leakage counts light above it.
+  const auto kl = static_cast<float>(rl.black()), kr = static_cast<float>(rr.black());
+  const int64_t w = pair.left.width(), rows = pair.left.frame_height();
+  for (int64_t y = 0; y < pair.left.height(); ++y) {
+    const double fraction =
+        rows > 1 ? static_cast<double>(pair.left.y0() + y) / static_cast<double>(rows - 1) : 0.0;
+    const auto sl = static_cast<float>(p.RowScale(0, fraction)),
+               sr = static_cast<float>(p.RowScale(1, fraction));
+    const auto bl = static_cast<float>(p.beta[0]) * sl, br = static_cast<float>(p.beta[1]) * sr;
+    for (int64_t x = 0; x < w; ++x) {
+      const float gl = pair.left(x, y), gr = pair.right(x, y);
+      const auto ll = static_cast<float>(rl(gl)), lr = static_cast<float>(rr(gr));
+      if (p.table) {
+        pair.left(x, y) = ll + sl * static_cast<float>((*p.table)[0](gl, gr));
+        pair.right(x, y) = lr + sr * static_cast<float>((*p.table)[1](gr, gl));
+      } else {
+        pair.left(x, y) = ll + bl * (lr - kr);
+        pair.right(x, y) = lr + br * (ll - kl);
       }
     }
   }
@@ -88,7 +116,16 @@ DisplayModel::DisplayModel(DisplayParams params, uint64_t seed)
 bool DisplayModel::IsIdentity() const {
   const DisplayParams& p = params_;
   return p.crosstalk_left == 0 && p.crosstalk_right == 0 && p.bits == 0 && !p.luminance &&
-         p.technology == Technology::kNone && p.noise_stddev == 0;
+         !p.profile && p.technology == Technology::kNone && p.noise_stddev == 0;
+}
+
+float DisplayModel::Black(int eye) const {
+  const DisplayParams& p = params_;
+  if (p.profile) {
+    const auto e = static_cast<size_t>(eye);
+    return static_cast<float>(p.profile->luminance[e].black() + p.profile->ambient);
+  }
+  return p.luminance ? static_cast<float>(p.luminance->black()) : 0.0f;
 }
 
 render::StereoPair DisplayModel::Apply(const render::StereoPair& rendered,
@@ -97,21 +134,35 @@ render::StereoPair DisplayModel::Apply(const render::StereoPair& rendered,
   if (IsIdentity()) return pair;
   const DisplayParams& p = params_;
   const bool crosstalk = p.crosstalk_left != 0 || p.crosstalk_right != 0;
-  if (crosstalk && !p.luminance) ApplyCrosstalk(pair, p.crosstalk_left, p.crosstalk_right);
+  if (crosstalk && !p.luminance && !p.profile)
+    ApplyCrosstalk(pair, p.crosstalk_left, p.crosstalk_right);
   if (p.bits > 0) {
     QuantizeToBits(pair.left, p.bits);
     QuantizeToBits(pair.right, p.bits);
   }
-  float black = 0;
-  if (p.luminance) {
+  if (p.profile) {
+    ApplyProfileLuminance(pair, *p.profile);
+    if (p.profile->ambient != 0) {
+      const auto a = static_cast<float>(p.profile->ambient);
+      for (Image<float>* image : {&pair.left, &pair.right})
+        for (int64_t n = 0; n < image->size(); ++n) image->data()[n] += a;
+    }
+  } else if (p.luminance) {
     ApplyLuminance(pair.left, *p.luminance);
     ApplyLuminance(pair.right, *p.luminance);
-    black = static_cast<float>(p.luminance->black());
     // Light from the other eye's image adds above the display's black level.
-    if (crosstalk) ApplyCrosstalk(pair, p.crosstalk_left, p.crosstalk_right, black);
+    if (crosstalk)
+      ApplyCrosstalk(pair, p.crosstalk_left, p.crosstalk_right,
+                     static_cast<float>(p.luminance->black()));
   }
-  if (p.technology == Technology::kPassive) ApplyPassive(pair, p.passive_fill, black);
+  if (p.technology == Technology::kPassive) ApplyPassive(pair, p.passive_fill, Black(0), Black(1));
   if (p.technology == Technology::kActive) ApplyActive(pair, p.duty);
+  if (p.profile)
+    for (int e = 0; e < 2; ++e)
+      if (const double t = p.profile->transmission[static_cast<size_t>(e)]; t != 1) {
+        Image<float>& image = e == 0 ? pair.left : pair.right;
+        for (int64_t n = 0; n < image.size(); ++n) image.data()[n] *= static_cast<float>(t);
+      }
   if (p.noise_stddev > 0) AddDisplayNoise(pair, p.noise_stddev, seed_, key);
   return pair;
 }
@@ -126,6 +177,7 @@ std::string DisplayModel::Describe() const {
     sep = ", ";
     return os;
   };
+  if (p.profile) next() << "profile '" << p.profile->name << "'";
   if (p.crosstalk_left != 0 || p.crosstalk_right != 0)
     next() << "crosstalk " << p.crosstalk_left << "/" << p.crosstalk_right
            << (p.luminance ? " in luminance" : " in gray levels");

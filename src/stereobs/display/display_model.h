@@ -19,12 +19,12 @@
 #include <string>
 
 #include "stereobs/display/luminance.h"
+#include "stereobs/display/profile.h"
 #include "stereobs/object/image_key.h"
 #include "stereobs/render/ray_caster.h"
 
 namespace stereobs::display {
 
-enum class Technology { kNone, kPassive, kActive };
 enum class PassiveFill {
   kBlack,   // the other eye's rows are dark for this eye (what the polarizer does)
   kRepeat,  // each of this eye's rows shown twice (line doubling)
@@ -39,6 +39,9 @@ struct DisplayParams {
   PassiveFill passive_fill = PassiveFill::kBlack;
   double duty = 0.5;        // active: fraction of the time each eye's shutter is open
   double noise_stddev = 0;  // in the output's units (gray level fraction, or cd/m^2)
+  // A measured display (display/profile.h): its luminance, crosstalk, ambient light and glasses
+  // replace the crosstalk and luminance above.
+  std::optional<DisplayProfile> profile;
 };
 
 class DisplayModel {
@@ -54,7 +57,11 @@ class DisplayModel {
   std::string Describe() const;
   // The units of the displayed images: "cd/m^2" with a luminance model, otherwise
   // "gray level fraction" (0 black, 1 the top gray level).
-  const char* Units() const { return params_.luminance ? "cd/m^2" : "gray level fraction"; }
+  const char* Units() const {
+    return params_.luminance || params_.profile ? "cd/m^2" : "gray level fraction";
+  }
+  // Black: what each eye sees of gray level 0 with no crosstalk, in the output's units.
+  float Black(int eye) const;
 
  private:
   DisplayParams params_;
@@ -67,7 +74,11 @@ void ApplyCrosstalk(render::StereoPair& pair, double beta_left, double beta_righ
 void QuantizeToBits(Image<float>& image, int bits);
 void ApplyLuminance(Image<float>& image, const LuminanceResponse& response);
 // Passive: the left eye keeps the frame's rows 0, 2, 4, ...; the right eye rows 1, 3, 5, ...
-void ApplyPassive(render::StereoPair& pair, PassiveFill fill, float black);
+void ApplyPassive(render::StereoPair& pair, PassiveFill fill, float black_left, float black_right);
+// A profile's luminance and crosstalk (L_e = R_e(g_e) + s_e(y) X_e(g_e, g_o)), from gray levels
+// to cd/m^2; with one constant beta per eye and no row scale it is ApplyLuminance then
+// ApplyCrosstalk in luminance, bit for bit.
+void ApplyProfileLuminance(render::StereoPair& pair, const DisplayProfile& profile);
 void ApplyActive(render::StereoPair& pair, double duty);
 // Adds noise_stddev z per pixel from the image's display-noise stream: left pixel (x, y) of the
 // full frame takes normal draw 2 (x + W y), right pixel draw 2 (x + W y) + 1, W the frame width.

@@ -1,5 +1,6 @@
 #include "stereobs/display/luminance.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "stereobs/core/check.h"
@@ -39,7 +40,7 @@ double GsdfJndPolynomial(double luminance) {
 
 LuminanceResponse::LuminanceResponse(Kind kind, double gamma, double l_min, double l_max)
     : kind_(kind), gamma_(gamma), l_min_(l_min), l_max_(l_max) {
-  STEREOBS_CHECK(l_min > 0 && l_max > l_min);
+  STEREOBS_CHECK(l_min >= 0 && l_max > l_min);
   if (kind == Kind::kGsdf) {
     j_min_ = GsdfJnd(l_min);
     j_max_ = GsdfJnd(l_max);
@@ -55,7 +56,24 @@ LuminanceResponse LuminanceResponse::Gsdf(double l_min, double l_max) {
   return LuminanceResponse(Kind::kGsdf, 1.0, l_min, l_max);
 }
 
+LuminanceResponse LuminanceResponse::Table(std::vector<double> gray,
+                                           std::vector<double> luminance) {
+  STEREOBS_CHECK(gray.size() >= 2 && gray.size() == luminance.size());
+  STEREOBS_CHECK(gray.front() == 0 && gray.back() == 1);
+  LuminanceResponse r(Kind::kTable, 1.0, luminance.front(), luminance.back());
+  r.gray_ = std::move(gray);
+  r.luminance_ = std::move(luminance);
+  return r;
+}
+
 double LuminanceResponse::operator()(double x) const {
+  if (kind_ == Kind::kTable) {
+    // The segment holding x (the end segments beyond [0, 1]).
+    const auto above = std::upper_bound(gray_.begin() + 1, gray_.end() - 1, x);
+    const size_t i = static_cast<size_t>(above - gray_.begin()) - 1;
+    const double t = (x - gray_[i]) / (gray_[i + 1] - gray_[i]);
+    return luminance_[i] + t * (luminance_[i + 1] - luminance_[i]);
+  }
   if (kind_ == Kind::kGamma) {
     const double p = std::pow(std::fabs(x), gamma_);
     return l_min_ + (l_max_ - l_min_) * (x < 0 ? -p : p);

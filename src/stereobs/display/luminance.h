@@ -5,6 +5,8 @@
 //   double l = gsdf(0.5);   // cd/m^2 at half drive: the middle JND index between Lmin and Lmax
 #pragma once
 
+#include <vector>
+
 namespace stereobs::display {
 
 // The GSDF: luminance in cd/m^2 of JND index j (PS3.14 eq 1; defined for 1 <= j <= 1023,
@@ -24,16 +26,21 @@ class LuminanceResponse {
   static LuminanceResponse Gamma(double gamma, double l_min, double l_max);
   // Equal steps of x are equal steps of JND index between j(Lmin) and j(Lmax).
   static LuminanceResponse Gsdf(double l_min, double l_max);
+  // A measured response: luminance[i] cd/m^2 at gray[i], linear between the points and beyond
+  // the ends along the end segments. gray rises from 0 to 1, luminance rises (checked by the
+  // profile reader, display/profile.h).
+  static LuminanceResponse Table(std::vector<double> gray, std::vector<double> luminance);
 
   double operator()(double x) const;
   double black() const { return l_min_; }  // L(0)
   double white() const { return l_max_; }  // L(1)
 
  private:
-  enum class Kind { kGamma, kGsdf };
+  enum class Kind { kGamma, kGsdf, kTable };
   LuminanceResponse(Kind kind, double gamma, double l_min, double l_max);
   Kind kind_;
   double gamma_, l_min_, l_max_, j_min_ = 0, j_max_ = 0;
+  std::vector<double> gray_, luminance_;  // kTable
 };
 
 }  // namespace stereobs::display

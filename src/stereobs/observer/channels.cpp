@@ -65,8 +65,8 @@ Eigen::MatrixXd LaguerreGaussChannels3d(int64_t size, int count, double a) {
   // is a^3 Gamma(j + 3/2) / (sqrt(2 pi) j!).
   std::vector<double> norm(static_cast<size_t>(count));
   for (int j = 0; j < count; ++j)
-    norm[static_cast<size_t>(j)] =
-        1 / std::sqrt(a * a * a / std::sqrt(2 * M_PI) * std::tgamma(j + 1.5) / std::tgamma(j + 1.0));
+    norm[static_cast<size_t>(j)] = 1 / std::sqrt(a * a * a / std::sqrt(2 * M_PI) *
+                                                 std::tgamma(j + 1.5) / std::tgamma(j + 1.0));
   for (int64_t z = 0; z < size; ++z)
     for (int64_t y = 0; y < size; ++y)
       for (int64_t x = 0; x < size; ++x) {

@@ -32,8 +32,8 @@ Eigen::VectorXd Solve(const Eigen::MatrixXd& k, const Eigen::VectorXd& ds, const
   const double scale = k.diagonal().cwiseAbs().maxCoeff();
   if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || scale == 0 ||
       ldlt.vectorD().minCoeff() <= 1e-12 * scale)
-    throw Error("observer '" + name + "': the covariance of its " + std::to_string(k.rows()) +
-                " " + what +
+    throw Error("observer '" + name + "': the covariance of its " + std::to_string(k.rows()) + " " +
+                what +
                 " is singular (an input with zero variance, or linearly dependent "
                 "inputs); no Hotelling template exists. Add noise, or use fewer inputs");
   return ldlt.solve(ds);
@@ -65,8 +65,7 @@ HotellingTemplate TrainMatched(const stats::ClassMoments& absent,
   t.mean_difference = present.mean() - absent.mean();
   t.w = filter(t.mean_difference);
   const double signal = t.w.dot(t.mean_difference);
-  const double variance =
-      t.w.dot(k * t.w) + internal_noise * t.w.cwiseAbs2().dot(k.diagonal());
+  const double variance = t.w.dot(k * t.w) + internal_noise * t.w.cwiseAbs2().dot(k.diagonal());
   if (!(variance > 0))
     throw Error("observer '" + name +
                 "': its statistic has no variance on the training images (a noiseless "
@@ -81,7 +80,8 @@ HotellingTemplate TrainTwoStage(const stats::ClassMoments& absent,
   const Eigen::Index p = absent.dimension();
   STEREOBS_CHECK(slices > 0 && p % slices == 0);
   const Eigen::Index j = p / slices;
-  CheckInputs(absent, present, name, stats::MinimumTrainingImages(std::max<Eigen::Index>(j, slices)),
+  CheckInputs(absent, present, name,
+              stats::MinimumTrainingImages(std::max<Eigen::Index>(j, slices)),
               std::max<Eigen::Index>(j, slices));
   Eigen::MatrixXd k = stats::PooledCovariance(absent, present);
   if (internal_noise > 0) k.diagonal() *= 1 + internal_noise;
@@ -95,8 +95,7 @@ HotellingTemplate TrainTwoStage(const stats::ClassMoments& absent,
   for (int64_t s = 0; s < slices; ++s)
     w_slices.block(s * j, s, j, 1) =
         shared ? shared_w
-               : Solve(k.block(s * j, s * j, j, j), ds.segment(s * j, j), name,
-                       "slice's channels");
+               : Solve(k.block(s * j, s * j, j, j), ds.segment(s * j, j), name, "slice's channels");
   const Eigen::VectorXd dt = w_slices.transpose() * ds;
   const Eigen::MatrixXd kt = w_slices.transpose() * k * w_slices;
   const Eigen::VectorXd a = Solve(kt, dt, name, "slice statistics");

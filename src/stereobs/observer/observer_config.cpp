@@ -4,6 +4,7 @@
 #include <initializer_list>
 #include <optional>
 
+#include "stereobs/display/display_config.h"
 #include "stereobs/observer/channels.h"
 
 namespace stereobs::observer {
@@ -98,7 +99,7 @@ Eigen::MatrixXd CreateChannels(const Config& c, int64_t size, double shift_x) {
 double PixelsPerDegree(const Config& c) {
   // One degree of visual angle at the viewing distance spans 2 D tan(0.5 deg) on the screen.
   return 2 * c.GetFloat("display.viewing_distance") * std::tan(M_PI / 360) /
-         c.GetFloat("display.pixel_pitch");
+         display::DisplayPixelPitch(c);
 }
 
 ObserverSet CreateObserverSet(const Config& c, uint64_t seed) {

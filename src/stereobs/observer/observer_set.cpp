@@ -142,8 +142,8 @@ ObserverSet::ObserverSet(std::vector<ObserverSpec> specs, FeatureMaps maps,
     // Slice k of the cube (constant z, the viewing direction) is voxels k s^2 .. (k + 1) s^2 - 1.
     const Eigen::Index j = maps_.slice_channels.cols();
     slice_block_ = Eigen::MatrixXd::Zero(volume_voxels_, s * j);
-    for (int64_t k = 0; k < s; ++k) slice_block_.block(k * s * s, k * j, s * s, j) =
-        maps_.slice_channels;
+    for (int64_t k = 0; k < s; ++k)
+      slice_block_.block(k * s * s, k * j, s * s, j) = maps_.slice_channels;
   }
 }
 

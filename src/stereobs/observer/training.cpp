@@ -132,8 +132,8 @@ ObserverResult ResultOf(const ObserverSpec& spec, const HotellingTemplate& train
   r.auc_from_snr = stats::AucFromSnr(r.statistic_snr);
   r.held_out = stats::HeldOutSnr({&statistics[1], &statistics[0]}, confidence);
   if (RuleOf(spec.kind) == Rule::kHotelling) {
-    r.snr = stats::EstimateHotellingSnr(trained.d2, r.train[0], r.train[1], r.dimension,
-                                        confidence);
+    r.snr =
+        stats::EstimateHotellingSnr(trained.d2, r.train[0], r.train[1], r.dimension, confidence);
   } else {
     // No correction of the plug-in is known for these rules: the SNR of the trained template
     // on the held-out images is the estimate, with its interval.

@@ -155,7 +155,7 @@ ExamplePair StudyPipeline::Example(const object::ImageKey& key) const {
   ExamplePair e;
   e.shown = display_.Apply(rendered, key);
   e.units = display_.Units();
-  if (display_.params().luminance) {
+  if (display_.params().luminance || display_.params().profile) {
     const io::PngScale range = io::OwnRange(e.shown.left, e.shown.right);
     e.png_scale = range.scale;
     e.png_offset = range.offset;

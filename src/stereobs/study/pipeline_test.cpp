@@ -3,9 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
 
 #include "stereobs/core/parallel.h"
 #include "stereobs/core/test_support.h"
+#include "stereobs/display/luminance.h"
 #include "stereobs/object/object_config.h"
 #include "stereobs/render/render_config.h"
 #include "stereobs/study/study_config.h"
@@ -59,13 +63,13 @@ TEST(Pipeline, stereo_observer_is_never_below_the_left_only_one_on_the_same_data
 }
 
 TEST(Pipeline, no_observer_beats_the_hotelling_observer_on_its_input) {
-  const StudyResult r = RunSmall(Small(
-      {"study.images_per_class=800", "observer.lg_width=3", "observer.channel_count=3",
-       "observer.volume_lg_width=2", "observer.volume_channel_count=2",
-       "observer.list=[\"hotelling:stereo\", \"hotelling:left\", \"hotelling:volume\", "
-       "\"cho:stereo\", \"cho:left\", \"cho:volume\", \"npw:stereo\", \"npw:left\", "
-       "\"npw:volume\", \"npwe:stereo\", \"npwe:left\", \"bcho:stereo\", "
-       "\"mscho_a:volume\", \"mscho_b:volume\", \"mscho_c:volume\"]"}));
+  const StudyResult r = RunSmall(
+      Small({"study.images_per_class=800", "observer.lg_width=3", "observer.channel_count=3",
+             "observer.volume_lg_width=2", "observer.volume_channel_count=2",
+             "observer.list=[\"hotelling:stereo\", \"hotelling:left\", \"hotelling:volume\", "
+             "\"cho:stereo\", \"cho:left\", \"cho:volume\", \"npw:stereo\", \"npw:left\", "
+             "\"npw:volume\", \"npwe:stereo\", \"npwe:left\", \"bcho:stereo\", "
+             "\"mscho_a:volume\", \"mscho_b:volume\", \"mscho_c:volume\"]"}));
   ASSERT_EQ(r.observers.size(), 15u);
   for (const ObserverResult& o : r.observers) {
     const ObserverResult& ideal = Find(r, "hotelling:" + observer::ViewName(o.spec.view));
@@ -79,9 +83,9 @@ TEST(Pipeline, no_observer_beats_the_hotelling_observer_on_its_input) {
 }
 
 TEST(Pipeline, binocular_cho_sees_disparity_and_is_the_stereo_cho_at_zero_disparity) {
-  const std::vector<std::string> sets = Small(
-      {"study.images_per_class=800", "observer.lg_width=3", "observer.channel_count=3",
-       "observer.list=[\"cho:stereo\", \"bcho:stereo\"]"});
+  const std::vector<std::string> sets =
+      Small({"study.images_per_class=800", "observer.lg_width=3", "observer.channel_count=3",
+             "observer.list=[\"cho:stereo\", \"bcho:stereo\"]"});
   std::vector<std::string> zero = sets;
   zero.push_back("observer.disparities=[0.0]");
   const StudyResult at_zero = RunSmall(zero);
@@ -92,9 +96,38 @@ TEST(Pipeline, binocular_cho_sees_disparity_and_is_the_stereo_cho_at_zero_dispar
   // Channel pairs at disparities: the background behind and before the signal has other
   // disparities than the signal, and the pairs can tell them apart. On the default scene (the
   // small one has almost no stereo gain even for the Hotelling observer).
-  const StudyResult r = RunSmall({"study.images_per_class=1000", "observer.disparities=[-2.0, 0.0, 2.0]",
-                                  "observer.list=[\"cho:stereo\", \"bcho:stereo\"]"});
+  const StudyResult r =
+      RunSmall({"study.images_per_class=1000", "observer.disparities=[-2.0, 0.0, 2.0]",
+                "observer.list=[\"cho:stereo\", \"bcho:stereo\"]"});
   EXPECT_GT(r.observers[1].snr.ci_low, r.observers[0].snr.ci_high);
+}
+
+TEST(Pipeline, a_measured_luminance_table_sampling_the_gsdf_gives_the_gsdf_results) {
+  // The GSDF between 0.5 and 350 cd/m^2 at every 8-bit gray level, as a photometer would list it.
+  const display::LuminanceResponse gsdf = display::LuminanceResponse::Gsdf(0.5, 350);
+  std::string gray, luminance;
+  for (int k = 0; k <= 255; ++k) {
+    char g[48], l[48];
+    std::snprintf(g, sizeof g, "%s%.17g", k ? ", " : "", k / 255.0);
+    std::snprintf(l, sizeof l, "%s%.17g", k ? ", " : "", gsdf(k / 255.0));
+    gray += g;
+    luminance += l;
+  }
+  std::filesystem::create_directories(STEREOBS_TEST_TMP);
+  const std::string path = std::string(STEREOBS_TEST_TMP) + "/gsdf_profile.toml";
+  std::ofstream(path) << "name = \"GSDF as a table\"\nsource = \"the GSDF sampled\"\n"
+                      << "[luminance]\ngray = [" << gray << "]\nleft = [" << luminance << "]\n";
+  const std::vector<std::string> common = {"study.images_per_class=300", "display.bits=8",
+                                           "display.noise_stddev=0.1"};
+  std::vector<std::string> table = Small(common), keys = Small(common);
+  table.push_back("display.profile=\"" + path + "\"");
+  keys.push_back("display.luminance=\"gsdf\"");
+  const StudyResult a = RunSmall(table), b = RunSmall(keys);
+  for (size_t o = 0; o < a.observers.size(); ++o) {
+    EXPECT_NEAR(a.observers[o].snr.d2, b.observers[o].snr.d2, 1e-6 * b.observers[o].snr.d2);
+    EXPECT_NEAR(a.observers[o].auc.auc, b.observers[o].auc.auc, 1e-6);
+  }
+  EXPECT_GT(b.observers[0].snr.d2, 0.1);
 }
 
 TEST(Pipeline, results_are_identical_on_one_and_two_threads) {

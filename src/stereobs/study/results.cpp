@@ -6,6 +6,7 @@
 
 #include "stereobs/core/error.h"
 #include "stereobs/core/memory.h"
+#include "stereobs/display/profile.h"
 #include "stereobs/io/atomic_file.h"
 #include "stereobs/io/config_json.h"
 #include "stereobs/io/npy.h"
@@ -146,38 +147,37 @@ void CheckFinite(const StudyResult& result) {
     throw Error("the pixel covariance is not finite: the statistics degenerated");
 }
 
-const char* CorrectionName(observer::SnrCorrection c) {
+static const char* CorrectionName(observer::SnrCorrection c) {
   return c == observer::SnrCorrection::kHotelling ? "hotelling" : "held-out";
 }
 
 nlohmann::json ObserverJson(const ObserverResult& r) {
-  nlohmann::json o = {
-          {"name", r.spec.name},
-          {"view", observer::ViewName(r.spec.view)},
-          {"kind", observer::KindName(r.spec.kind)},
-          {"dimension", r.dimension},
-          {"train", {{"absent", r.train[0]}, {"present", r.train[1]}}},
-          {"test", {{"absent", r.test[0]}, {"present", r.test[1]}}},
-          {"snr",
-           {{"plug_in", r.snr.snr},
-            {"d2", r.snr.d2},
-            {"corrected", r.snr.snr_corrected},
-            {"snr2_corrected", r.snr.snr2_corrected},
-            {"ci", {r.snr.ci_low, r.snr.ci_high}},
-            {"confidence", r.snr.confidence},
-            {"correction", CorrectionName(r.snr_correction)}}},
-          {"auc",
-           {{"value", r.auc.auc},
-            {"variance", r.auc.variance},
-            {"ci", {r.auc.ci_low, r.auc.ci_high}},
-            {"confidence", r.auc.confidence}}},
-          {"statistic_snr", r.statistic_snr},
-          {"snr_held_out",
-           {{"value", r.held_out.estimate},
-            {"ci", {r.held_out.ci_low, r.held_out.ci_high}},
-            {"standard_error", r.held_out.standard_error},
-            {"confidence", r.held_out.confidence}}},
-          {"auc_from_snr", r.auc_from_snr}};
+  nlohmann::json o = {{"name", r.spec.name},
+                      {"view", observer::ViewName(r.spec.view)},
+                      {"kind", observer::KindName(r.spec.kind)},
+                      {"dimension", r.dimension},
+                      {"train", {{"absent", r.train[0]}, {"present", r.train[1]}}},
+                      {"test", {{"absent", r.test[0]}, {"present", r.test[1]}}},
+                      {"snr",
+                       {{"plug_in", r.snr.snr},
+                        {"d2", r.snr.d2},
+                        {"corrected", r.snr.snr_corrected},
+                        {"snr2_corrected", r.snr.snr2_corrected},
+                        {"ci", {r.snr.ci_low, r.snr.ci_high}},
+                        {"confidence", r.snr.confidence},
+                        {"correction", CorrectionName(r.snr_correction)}}},
+                      {"auc",
+                       {{"value", r.auc.auc},
+                        {"variance", r.auc.variance},
+                        {"ci", {r.auc.ci_low, r.auc.ci_high}},
+                        {"confidence", r.auc.confidence}}},
+                      {"statistic_snr", r.statistic_snr},
+                      {"snr_held_out",
+                       {{"value", r.held_out.estimate},
+                        {"ci", {r.held_out.ci_low, r.held_out.ci_high}},
+                        {"standard_error", r.held_out.standard_error},
+                        {"confidence", r.held_out.confidence}}},
+                      {"auc_from_snr", r.auc_from_snr}};
   if (r.efficiency) o["efficiency"] = *r.efficiency;
   return o;
 }
@@ -352,6 +352,12 @@ void StudyResults::Save(bool complete, const std::string& stopped) {
   doc["comparisons"] = comparisons_.ToJson();
   doc["config"] = io::ConfigToJson(config_);
   doc["config_toml"] = config_.ToToml();
+  // A profile is a file beside the configuration: its contents belong to the record.
+  if (const std::string& name = config_.GetString("display.profile"); !name.empty()) {
+    const display::DisplayProfile profile = display::ReadDisplayProfile(name);
+    doc["display_profile"] = {
+        {"name", profile.name}, {"file", profile.path}, {"toml", profile.text}};
+  }
   // summary.csv first: results.json, the record of what is finished, never names more than
   // the files beside it hold.
   std::string csv = "point,";
