@@ -47,6 +47,7 @@ add_library(stereobs
   stereobs/observer/training.cpp
   stereobs/observer/roi.cpp
   stereobs/stats/comparison.cpp
+  stereobs/stats/estimation.cpp
   stereobs/stats/moments.cpp
   stereobs/stats/snr.cpp
   stereobs/study/comparisons.cpp

@@ -1,0 +1,183 @@
+#include "stereobs/stats/estimation.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "stereobs/core/random.h"
+#include "stereobs/stats/moments.h"
+
+namespace stereobs::stats {
+namespace {
+
+// n draws of N(0, I_p) as the rows' sample covariance (nu = n - 1).
+Eigen::MatrixXd SampleCovariance(int64_t p, int64_t n, CounterRng& rng) {
+  ClassMoments m(p);
+  for (int64_t i = 0; i < n; ++i) {
+    Eigen::VectorXd x(p);
+    for (Eigen::Index j = 0; j < p; ++j) x[j] = rng.Normal();
+    m.Add(x);
+  }
+  return m.Covariance();
+}
+
+Eigen::VectorXd Signal(int64_t p, double scale, double phase) {
+  Eigen::VectorXd d(p);
+  for (Eigen::Index j = 0; j < p; ++j)
+    d[j] = scale * std::cos(0.7 * static_cast<double>(j) + phase);
+  return d;
+}
+
+TEST(Estimation, the_bound_from_sample_covariances_is_unbiased_and_its_interval_covers) {
+  // White unit noise, exact derivatives: J = D^T D, the depth-alone bound 1 / J_00 and the
+  // marginal [J^-1]_00 of two correlated parameters.
+  const int64_t p = 10, n = 60, trials = 600;
+  Eigen::MatrixXd d(p, 2);
+  d.col(0) = Signal(p, 0.6, 0);
+  d.col(1) = Signal(p, 0.5, 0.9);
+  const Eigen::MatrixXd j = d.transpose() * d;
+  const double alone = 1 / j(0, 0), marginal = j.inverse()(0, 0);
+  ASSERT_GT(marginal, 1.2 * alone);  // the nuisance parameter costs: the test can tell
+  CounterRng rng(RandomStream{21, Stream::kImagingNoise, 0, 0});
+  int covered_alone = 0, covered_marginal = 0;
+  double sum_alone = 0, sum_marginal = 0, sum_j = 0, sum_plug_in = 0;
+  for (int64_t t = 0; t < trials; ++t) {
+    const FisherInformation f = FisherFromImages(d, {}, 0, SampleCovariance(p, n, rng), n - 1);
+    const CramerRaoBound a = f.Alone(0), m = f.Marginal(0);
+    ASSERT_TRUE(a.bounded && m.bounded);
+    EXPECT_LT(a.std_dev, m.std_dev);
+    covered_alone += a.ci_low <= std::sqrt(alone) && std::sqrt(alone) <= a.ci_high;
+    covered_marginal += m.ci_low <= std::sqrt(marginal) && std::sqrt(marginal) <= m.ci_high;
+    sum_alone += a.variance;
+    sum_marginal += m.variance;
+    sum_j += f.corrected()(0, 0);
+    sum_plug_in += f.plug_in()(0, 0);
+  }
+  const double tr = static_cast<double>(trials);
+  EXPECT_NEAR(covered_alone / tr, 0.95, 0.025);
+  EXPECT_NEAR(covered_marginal / tr, 0.95, 0.025);
+  // Unbiased to Monte Carlo error (the variance estimates have a relative spread of about
+  // sqrt(2 / (nu - p)) = 0.2 per trial, 0.008 over the trials).
+  EXPECT_NEAR(sum_alone / tr / alone, 1.0, 0.03);
+  EXPECT_NEAR(sum_marginal / tr / marginal, 1.0, 0.03);
+  EXPECT_NEAR(sum_j / tr / j(0, 0), 1.0, 0.03);
+  EXPECT_GT(sum_plug_in / tr / j(0, 0), 1.15);  // the plug-in is biased, by nu / (nu - p - 1)
+}
+
+TEST(Estimation, noisy_derivatives_are_corrected_for_their_noise) {
+  // Derivatives that differ from image to image (a nonlinear chain): d_i = d + tau e_i. The
+  // plug-in gains tr(K^-1 Cov(D hat)) = p tau^2 / N; the corrected information does not.
+  const int64_t p = 8, n = 400, pairs = 50, trials = 300;
+  const double tau = 0.5;
+  const Eigen::VectorXd d = Signal(p, 0.4, 0.3);
+  CounterRng rng(RandomStream{22, Stream::kImagingNoise, 0, 0});
+  double sum_corrected = 0, sum_plug_in = 0;
+  for (int64_t t = 0; t < trials; ++t) {
+    Eigen::MatrixXd rows(pairs, p);
+    for (int64_t i = 0; i < pairs; ++i)
+      for (Eigen::Index k = 0; k < p; ++k) rows(i, k) = d[k] + tau * rng.Normal();
+    const Eigen::VectorXd mean = rows.colwise().mean().transpose();
+    const Eigen::MatrixXd centred = rows.rowwise() - mean.transpose();
+    const std::vector<std::vector<Eigen::MatrixXd>> scatter = {{centred.transpose() * centred}};
+    const FisherInformation f =
+        FisherFromImages(mean, scatter, pairs, SampleCovariance(p, n, rng), n - 1);
+    sum_corrected += f.corrected()(0, 0);
+    sum_plug_in += f.plug_in()(0, 0);
+  }
+  const double truth = d.squaredNorm(), tr = static_cast<double>(trials);
+  EXPECT_NEAR(sum_corrected / tr / truth, 1.0, 0.04);
+  EXPECT_GT(sum_plug_in / tr - truth, 0.8 * static_cast<double>(p) * tau * tau / pairs);
+}
+
+TEST(Estimation, no_information_is_an_unbounded_bound_not_a_number) {
+  CounterRng rng(RandomStream{23, Stream::kImagingNoise, 0, 0});
+  const int64_t p = 6, n = 100;
+  const Eigen::MatrixXd k = SampleCovariance(p, n, rng);
+  // A signal that does not change with depth: zero derivative.
+  const FisherInformation none = FisherFromImages(Eigen::MatrixXd::Zero(p, 1), {}, 0, k, n - 1);
+  EXPECT_FALSE(none.Alone(0).bounded);
+  EXPECT_TRUE(none.Alone(0).ci_high_unbounded);
+  // Depth and offset that move the image the same way: each alone is bounded, each with the
+  // other unknown is not.
+  Eigen::MatrixXd d(p, 2);
+  d.col(0) = Signal(p, 1.0, 0.2);
+  d.col(1) = 2 * d.col(0);
+  const FisherInformation same = FisherFromImages(d, {}, 0, k, n - 1);
+  EXPECT_TRUE(same.Alone(0).bounded);
+  EXPECT_FALSE(same.Marginal(0).bounded);
+  EXPECT_FALSE(same.Marginal(1).bounded);
+  // An offset the images say nothing about costs nothing when unknown.
+  d.col(1).setZero();
+  const FisherInformation blind = FisherFromImages(d, {}, 0, k, n - 1);
+  EXPECT_NEAR(blind.Marginal(0).variance, blind.Alone(0).variance, 1e-12);
+}
+
+TEST(Estimation, the_linear_estimator_reaches_the_linear_minimum_mean_squared_error) {
+  // theta ~ U(-1, 1) (variance 1/3), g = theta d + white unit noise: the LMMSE estimator's
+  // mean squared error is var / (1 + var J), J = |d|^2.
+  const int64_t p = 6, train = 4000, test = 8000;
+  const Eigen::VectorXd d = Signal(p, 0.8, 0.1);
+  CounterRng rng(RandomStream{24, Stream::kImagingNoise, 0, 0});
+  auto draw = [&](double* theta) {
+    *theta = 2 * rng.Uniform() - 1;
+    Eigen::VectorXd g(p);
+    for (Eigen::Index k = 0; k < p; ++k) g[k] = *theta * d[k] + rng.Normal();
+    return g;
+  };
+  ClassMoments joint(p + 1);
+  for (int64_t i = 0; i < train; ++i) {
+    double theta = 0;
+    const Eigen::VectorXd g = draw(&theta);
+    Eigen::VectorXd x(p + 1);
+    x << theta, g;
+    joint.Add(x);
+  }
+  const LinearEstimator e = TrainLinearEstimator(joint.mean(), joint.Covariance(), 1);
+  std::vector<double> estimates, truths;
+  for (int64_t i = 0; i < test; ++i) {
+    double theta = 0;
+    const Eigen::VectorXd g = draw(&theta);
+    estimates.push_back(e(g)[0]);
+    truths.push_back(theta);
+  }
+  const EstimationError err = ErrorOf(estimates, truths);
+  const double var = 1.0 / 3, lmmse = var / (1 + var * d.squaredNorm());
+  EXPECT_NEAR(err.rmse, std::sqrt(lmmse), 4 * err.rmse_se + 0.005);
+  EXPECT_NEAR(err.bias, 0, 4 * err.bias_se);
+}
+
+TEST(Estimation, the_scanning_estimator_is_the_maximum_likelihood_and_attains_the_bound) {
+  // Linear Gaussian: the log-likelihood is a parabola in theta, so the vertex through three
+  // grid points is the maximum-likelihood estimate d^T K^-1 g / d^T K^-1 d, which is unbiased
+  // with variance 1 / J: the bound is attained, and not beaten.
+  const int64_t p = 6, test = 6000;
+  const Eigen::VectorXd d = Signal(p, 2.5, 0.4);
+  std::vector<double> grid;
+  std::vector<Eigen::VectorXd> means;
+  for (int j = 0; j <= 16; ++j) {
+    grid.push_back(-2.0 + 0.25 * j);
+    means.push_back(grid.back() * d);
+  }
+  const ScanningEstimator scan(grid, means, Eigen::MatrixXd::Identity(p, p));
+  CounterRng rng(RandomStream{25, Stream::kImagingNoise, 0, 0});
+  std::vector<double> estimates, truths;
+  for (int64_t i = 0; i < test; ++i) {
+    const double theta = 2 * rng.Uniform() - 1;
+    Eigen::VectorXd g(p);
+    for (Eigen::Index k = 0; k < p; ++k) g[k] = theta * d[k] + rng.Normal();
+    const double ml = d.dot(g) / d.squaredNorm();
+    if (std::abs(ml) < 1.7) {
+      EXPECT_NEAR(scan(g), ml, 1e-9);
+    }
+    estimates.push_back(scan(g));
+    truths.push_back(theta);
+  }
+  const EstimationError err = ErrorOf(estimates, truths);
+  const double bound = 1 / d.norm();
+  EXPECT_NEAR(err.rmse, bound, 4 * err.rmse_se);
+  EXPECT_GT(err.rmse, bound - 4 * err.rmse_se);
+  EXPECT_NEAR(err.bias, 0, 4 * err.bias_se);
+}
+
+}  // namespace
+}  // namespace stereobs::stats
