@@ -335,12 +335,109 @@ def point_figures(directory, p, made):
                      "as left (L) and right (R) profiles, disparity by disparity."))
 
 
+def bound_text(b):
+    if not b["bounded"]:
+        return "unbounded"
+    high = "inf" if b["ci"][1] is None else f"{b['ci'][1]:.3f}"
+    return f"{b['std_dev']:.3f} [{b['ci'][0]:.3f}, {high}]"
+
+
+def estimation_report(directory, results):
+    """The estimation task: RMSE and bound against the true depth per input, and the bound
+    against each swept setting."""
+    points = results["points"]
+    figures = os.path.join(directory, "figures")
+    os.makedirs(figures, exist_ok=True)
+    made, rows = [], []
+    for p in points:
+        e = p["estimation"]
+        tag = p["directory"].replace("/", "_")
+        inputs = e["inputs"]
+        fig, axes = plt.subplots(1, len(inputs), figsize=(4.2 * len(inputs), 3.8), squeeze=False)
+        for ax, inp in zip(axes[0], inputs):
+            depth = np.array([b["depth"] for b in inp["bound"]])
+            for key, label, color in (("others_unknown", "bound, others unknown", "#c44e52"),
+                                      ("alone", "bound, depth alone", "#dd8452")):
+                sd = np.array([b[key]["std_dev"] if b[key]["bounded"] else np.nan for b in inp["bound"]])
+                ax.plot(depth, sd, "-", color=color, label=label)
+                low = np.array([b[key]["ci"][0] if b[key]["ci"][0] is not None else np.nan for b in inp["bound"]])
+                high = np.array([b[key]["ci"][1] if b[key]["ci"][1] is not None else np.nan for b in inp["bound"]])
+                ax.fill_between(depth, low, high, color=color, alpha=0.15)
+            for key, label, color in (("linear", "RMSE, linear", "#4c72b0"), ("scanning", "RMSE, scanning ML", "#55a868")):
+                rmse = np.array([b[key]["rmse"] for b in inp["bound"]])
+                se = np.array([b[key]["rmse_se"] for b in inp["bound"]])
+                ax.errorbar(depth, rmse, yerr=2 * se, fmt="o", color=color, label=label, capsize=3)
+            ax.set_xlabel("true depth, voxels")
+            ax.set_ylabel("depth error (standard deviation), voxels")
+            ax.set_title(inp["input"])
+            ax.set_ylim(bottom=0)
+        axes[0][0].legend(fontsize=7)
+        path = f"figures/estimation_{tag}.png"
+        save(fig, os.path.join(directory, path))
+        made.append(("Depth: bounds and estimator errors per input" + (f" ({p['label']})" if p["label"] else ""), path,
+                     "Lines: the Cramer-Rao bound on depth (with the other parameters unknown, and alone) at the "
+                     "reference depths, bands their 95 % intervals; points: RMSE of the linear and the scanning "
+                     "estimators on held-out images nearest each reference depth, whiskers 2 standard errors. "
+                     "A biased estimator (the linear one pulls towards the middle of the range) may fall below "
+                     "the bound, which holds for unbiased estimators."))
+        mid = len(e["reference_depths"]) // 2
+        for inp in inputs:
+            b = inp["bound"][mid]
+            rows.append("<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.3g}</td><td>{}</td><td>{}</td><td>{:.3f} ({:+.3f})</td><td>{:.3f} ({:+.3f})</td></tr>".format(
+                html.escape(p["label"] or "-"), inp["input"], inp["dimension"], b["depth"], bound_text(b["alone"]),
+                bound_text(b["others_unknown"]), inp["linear"]["rmse"], inp["linear"]["bias"],
+                inp["scanning"]["rmse"], inp["scanning"]["bias"]))
+    for sweep in results.get("sweep", []):
+        key = sweep["key"]
+        fig, ax = plt.subplots(figsize=(5.5, 3.8))
+        names = [i["input"] for i in points[0]["estimation"]["inputs"]]
+        for n in names:
+            xs, ys = [], []
+            for p in points:
+                inp = next(i for i in p["estimation"]["inputs"] if i["input"] == n)
+                b = inp["bound"][len(inp["bound"]) // 2]["others_unknown"]
+                xs.append(p["parameters"][key])
+                ys.append(b["std_dev"] if b["bounded"] else np.nan)
+            ax.plot(xs, ys, "o-", label=n)
+        ax.set_xlabel(key)
+        ax.set_ylabel("depth bound (others unknown), voxels")
+        ax.legend(fontsize=7)
+        path = f"figures/estimation_sweep_{key.replace('.', '_')}.png"
+        save(fig, os.path.join(directory, path))
+        made.append((f"Depth bound against {key}", path, "At the middle reference depth; unbounded points are left out."))
+    sections = "\n".join(
+        f"<h2>{html.escape(t)}</h2>\n<img src=\"{html.escape(src)}\" alt=\"{html.escape(t)}\">"
+        f"\n<p>{html.escape(cap)}</p>" for t, src, cap in made)
+    page = f"""<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>stereobs estimation study</title>
+<style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto}}img{{max-width:100%}}
+table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 8px}}</style></head>
+<body><h1>stereobs estimation study: depth</h1>
+<p>{len(points)} study point(s), {'complete' if results['complete'] else 'INCOMPLETE'},
+{results['seconds']:.1f} s on {results['threads']} threads, stereobs {html.escape(results['software']['version'])}.</p>
+<table><tr><th>point</th><th>input</th><th>dim</th><th>reference depth</th>
+<th>bound on depth alone [95 % CI], voxels</th><th>bound with the other parameters unknown [95 % CI]</th>
+<th>RMSE (bias), linear estimator</th><th>RMSE (bias), scanning ML estimator</th></tr>
+{''.join(rows)}</table>
+{sections}
+<h2>Configuration</h2><pre>{html.escape(results['config_toml'])}</pre>
+</body></html>
+"""
+    def write_page(temp):
+        with open(temp, "w") as f:
+            f.write(page)
+    replace_atomically(os.path.join(directory, "report.html"), write_page)
+    print(f"report: {os.path.join(directory, 'report.html')} ({len(made)} figures)")
+
+
 def main(directory):
     with open(os.path.join(directory, "results.json")) as f:
         results = json.load(f)
     points = results["points"]
     if not points:
         raise SystemExit("no finished points in results.json")
+    if results.get("task") == "estimation":
+        return estimation_report(directory, results)
     figures = os.path.join(directory, "figures")
     os.makedirs(figures, exist_ok=True)
     made = []  # (title, relative path, caption)

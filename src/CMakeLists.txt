@@ -51,6 +51,7 @@ add_library(stereobs
   stereobs/stats/moments.cpp
   stereobs/stats/snr.cpp
   stereobs/study/comparisons.cpp
+  stereobs/study/estimation.cpp
   stereobs/study/pipeline.cpp
   stereobs/study/results.cpp
   stereobs/study/checkpoint.cpp

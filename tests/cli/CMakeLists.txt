@@ -172,7 +172,7 @@ cli_test(sweep_over_an_unknown_key_is_an_error 1 "sweep over an unknown key"
          ${STEREOBS_BIN} run "--set" "sweep.display.crosstalkk=[0, 1]" --out ${TMP}/bad)
 cli_test(sweep_value_out_of_range_is_an_error 1 "display.crosstalk must be a number in \\[0, 1\\], got 1.5"
          ${STEREOBS_BIN} run "--set" "sweep.display.crosstalk=[0, 1.5]" --out ${TMP}/bad)
-foreach(example paper lumpy crosstalk_sweep stereo_angle_sweep crosstalk_comparison readers)
+foreach(example paper lumpy crosstalk_sweep stereo_angle_sweep crosstalk_comparison readers estimation)
   add_test(NAME cli.example_${example}_loads
            COMMAND ${STEREOBS_BIN} config --config ${PROJECT_SOURCE_DIR}/examples/${example}.toml)
 endforeach()
@@ -341,3 +341,28 @@ add_test(NAME cli.example_readers_runs_with_efficiencies
                             assert 'channels' in obs['bcho:stereo'] and 'template' in obs['cho:volume']\"; \
                           test -s ${TMP}/readers/figures/channels_points_000.png")
 set_tests_properties(cli.example_readers_runs_with_efficiencies PROPERTIES TIMEOUT 300)
+# The estimation task on the default scene (docs/estimation.md), with fewer images: bounds for
+# every input, estimates and true depths as files, the report's figure.
+add_test(NAME cli.estimation_task_runs_on_the_default_scene
+         COMMAND bash -c "set -e; rm -rf ${TMP}/est; \
+                          ${STEREOBS_BIN} run --out ${TMP}/est --threads 2 --set study.task=estimation \
+                            --set signal.amplitude=40 --set estimation.points=3 \
+                            --set estimation.images_per_point=600 --set estimation.train_images=1100 \
+                            --set estimation.test_images=300 > ${TMP}/est.log; \
+                          grep -q 'estimation of depth' ${TMP}/est.log; \
+                          /usr/bin/python3 -c \"import json; d = json.load(open('${TMP}/est/results.json')); \
+                            assert d['task'] == 'estimation' and d['complete'], d.keys(); \
+                            e = d['points'][0]['estimation']; \
+                            assert e['parameters'] == ['depth', 'offset_x'], e['parameters']; \
+                            ins = {i['input']: i for i in e['inputs']}; \
+                            assert sorted(ins) == ['left', 'right', 'stereo', 'volume']; \
+                            assert all(len(i['bound']) == 3 for i in ins.values()); \
+                            b = ins['stereo']['bound'][1]; \
+                            assert b['others_unknown']['bounded'] and b['others_unknown']['std_dev'] >= b['alone']['std_dev'] * 0.999; \
+                            assert ins['stereo']['linear']['n'] == 300\"; \
+                          test -s ${TMP}/est/points/000/estimates_stereo_scanning.npy; \
+                          test -s ${TMP}/est/points/000/truth_depth.npy; test -s ${TMP}/est/estimation.csv; \
+                          test -s ${TMP}/est/figures/estimation_points_000.png")
+set_tests_properties(cli.estimation_task_runs_on_the_default_scene PROPERTIES TIMEOUT 300)
+cli_test(estimation_refuses_shards 1 "runs in one process"
+         ${STEREOBS_BIN} run --out ${TMP}/x --set study.task=estimation --shard 1/2)

@@ -127,8 +127,6 @@ void AddObjectKeys(Schema& s) {
   s.Float("imaging.noise_stddev", 0.0, "Additive Gaussian noise n after H; 0: none").AtLeast(0);
 }
 
-namespace {
-
 std::shared_ptr<const Signal> CreateSignal(const Config& c, const Extent3& e) {
   const std::string& type = c.GetString("signal.type");
   if (type == "none") return nullptr;
@@ -155,8 +153,6 @@ std::shared_ptr<const Signal> CreateSignal(const Config& c, const Extent3& e) {
   if (type == "gaussian") return std::make_shared<GaussianSignal>(shape);
   return std::make_shared<CubeSignal>(shape);
 }
-
-}  // namespace
 
 ObjectModel CreateObjectModel(const Config& c, const Randomness& randomness) {
   const uint64_t seed = randomness.seed;

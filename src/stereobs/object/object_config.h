@@ -21,4 +21,8 @@ struct Randomness {
 // one volume.
 ObjectModel CreateObjectModel(const Config& config, const Randomness& randomness);
 
+// The [signal] table's signal in a volume of `extent` (null for signal.type = "none"); an
+// Error when its centre is outside the volume.
+std::shared_ptr<const Signal> CreateSignal(const Config& config, const Extent3& extent);
+
 }  // namespace stereobs::object

@@ -38,6 +38,12 @@ class ObjectModel {
   VoxelType voxel_type() const { return voxel_type_; }
   const Background& background() const { return *background_; }
   const Signal* signal() const { return signal_.get(); }  // null when there is none
+  // The same backgrounds, imaging and noise with another signal: image (h, i) of the copy has
+  // the voxels of image (h, i) of this model but for the signal (the estimation task's paired
+  // images at other signal parameters).
+  ObjectModel WithSignal(std::shared_ptr<const Signal> signal) const {
+    return ObjectModel(extent_, voxel_type_, seed_, background_, std::move(signal), imaging_);
+  }
   const ImagingSystem& imaging() const { return imaging_; }
   // Voxels whose value fell outside [0, 255] before the 8-bit quantization clipped them, of
   // how many (8-bit volumes; float volumes clip nothing).

@@ -89,8 +89,18 @@ CramerRaoBound FisherInformation::Marginal(int k) const {
   // about do not count.
   Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(plug_in_);
   cod.setThreshold(1e-12);
-  return Bound(SchurInformation(corrected_, k), SchurInformation(plug_in_, k),
-               std::max<int64_t>(1, cod.rank()));
+  CramerRaoBound b = Bound(SchurInformation(corrected_, k), SchurInformation(plug_in_, k),
+                           std::max<int64_t>(1, cod.rank()));
+  // Unknown parameters never tighten the bound: where the two estimates cross (a nuisance that
+  // costs little, and each estimate's own correction), the marginal is the bound alone.
+  const CramerRaoBound alone = Alone(k);
+  if (b.bounded && alone.bounded && b.variance < alone.variance) {
+    b.variance = alone.variance;
+    b.std_dev = alone.std_dev;
+    b.ci_low = std::max(b.ci_low, alone.ci_low);
+    b.ci_high = std::max(b.ci_high, alone.ci_high);
+  }
+  return b;
 }
 
 CramerRaoBound FisherInformation::Alone(int k) const {
@@ -142,25 +152,36 @@ LinearEstimator TrainLinearEstimator(const Eigen::VectorXd& mean, const Eigen::M
 ScanningEstimator::ScanningEstimator(std::vector<double> grid,
                                      const std::vector<Eigen::VectorXd>& means,
                                      const Eigen::MatrixXd& covariance)
-    : grid_(std::move(grid)) {
-  STEREOBS_CHECK(grid_.size() >= 2 && grid_.size() == means.size());
+    : ScanningEstimator(std::move(grid), std::vector<std::vector<Eigen::VectorXd>>{means},
+                        covariance) {}
+
+ScanningEstimator::ScanningEstimator(std::vector<double> grid,
+                                     const std::vector<std::vector<Eigen::VectorXd>>& rows,
+                                     const Eigen::MatrixXd& covariance)
+    : grid_(std::move(grid)), rows_(static_cast<Eigen::Index>(rows.size())) {
+  STEREOBS_CHECK(grid_.size() >= 2 && !rows.empty());
   for (size_t j = 1; j < grid_.size(); ++j) STEREOBS_CHECK(grid_[j] > grid_[j - 1]);
   const Eigen::LDLT<Eigen::MatrixXd> k = Factor(covariance, "the images");
-  const Eigen::Index p = covariance.rows();
-  templates_.resize(p, static_cast<Eigen::Index>(means.size()));
-  offsets_.resize(static_cast<Eigen::Index>(means.size()));
-  for (size_t j = 0; j < means.size(); ++j) {
-    const auto c = static_cast<Eigen::Index>(j);
-    templates_.col(c) = k.solve(means[j]);
-    offsets_[c] = -0.5 * means[j].dot(templates_.col(c));
+  const auto n = static_cast<Eigen::Index>(grid_.size());
+  templates_.resize(covariance.rows(), rows_ * n);
+  offsets_.resize(rows_ * n);
+  for (Eigen::Index r = 0; r < rows_; ++r) {
+    STEREOBS_CHECK_EQ(rows[static_cast<size_t>(r)].size(), grid_.size());
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const Eigen::VectorXd& mu = rows[static_cast<size_t>(r)][static_cast<size_t>(j)];
+      templates_.col(r * n + j) = k.solve(mu);
+      offsets_[r * n + j] = -0.5 * mu.dot(templates_.col(r * n + j));
+    }
   }
 }
 
 double ScanningEstimator::operator()(const Eigen::VectorXd& g) const {
-  const Eigen::VectorXd l = templates_.transpose() * g + offsets_;
-  Eigen::Index best = 0;
-  l.maxCoeff(&best);
+  const Eigen::VectorXd all = templates_.transpose() * g + offsets_;
+  Eigen::Index at = 0;
+  all.maxCoeff(&at);
   const auto n = static_cast<Eigen::Index>(grid_.size());
+  const Eigen::VectorXd l = all.segment((at / n) * n, n);
+  const Eigen::Index best = at % n;
   if (best == 0 || best == n - 1) return grid_[static_cast<size_t>(best)];
   // The vertex of the parabola through the three points (unequal spacing allowed).
   const double x0 = grid_[static_cast<size_t>(best - 1)], x1 = grid_[static_cast<size_t>(best)],

@@ -46,7 +46,7 @@ class FisherInformation {
 
   const Eigen::MatrixXd& plug_in() const { return plug_in_; }
   const Eigen::MatrixXd& corrected() const { return corrected_; }
-  // Parameter k with all others unknown: [J^-1]_kk.
+  // Parameter k with all others unknown: [J^-1]_kk, never below the bound alone.
   CramerRaoBound Marginal(int k) const;
   // Parameter k with all others known: 1 / J_kk.
   CramerRaoBound Alone(int k) const;
@@ -92,23 +92,28 @@ struct LinearEstimator {
 LinearEstimator TrainLinearEstimator(const Eigen::VectorXd& mean, const Eigen::MatrixXd& covariance,
                                      int m);
 
-// The scanning maximum-likelihood estimator over one parameter: the Gaussian log-likelihood
-// l(theta_j) = -1/2 (g - mu_j)^T K^-1 (g - mu_j) on a grid of candidates, maximized on the grid
-// and refined by the vertex of the parabola through the best point and its neighbours (clamped
-// to the neighbours' interval; at the grid's ends, the end).
+// The scanning maximum-likelihood estimator of one parameter: the Gaussian log-likelihood
+// l = -1/2 (g - mu)^T K^-1 (g - mu) over a grid of candidates, maximized on the grid and refined
+// by the vertex of the parabola through the best point and its neighbours (clamped to the
+// neighbours' interval; at the grid's ends, the end). With nuisance parameters the grid has
+// rows, one per nuisance value: the best row's parabola gives the estimate.
 class ScanningEstimator {
  public:
   // `grid` rising; `means[j]` = mu(grid[j]); `covariance` K. An Error when K is singular.
   ScanningEstimator(std::vector<double> grid, const std::vector<Eigen::VectorXd>& means,
+                    const Eigen::MatrixXd& covariance);
+  // `rows[r][j]` = mu(grid[j], nuisance value r).
+  ScanningEstimator(std::vector<double> grid, const std::vector<std::vector<Eigen::VectorXd>>& rows,
                     const Eigen::MatrixXd& covariance);
   double operator()(const Eigen::VectorXd& g) const;
   const std::vector<double>& grid() const { return grid_; }
 
  private:
   std::vector<double> grid_;
+  Eigen::Index rows_ = 1;
   // l(theta_j) = w_j^T g + c_j, w_j = K^-1 mu_j, c_j = -1/2 mu_j^T K^-1 mu_j (the g^T K^-1 g
-  // term is the same for every candidate).
-  Eigen::MatrixXd templates_;  // p x J
+  // term is the same for every candidate); column r J + j for row r.
+  Eigen::MatrixXd templates_;  // p x (rows J)
   Eigen::VectorXd offsets_;
 };
 

@@ -135,10 +135,21 @@ StudyPipeline::StudyPipeline(const Config& c)
 
 observer::ObserverInputs StudyPipeline::Inputs(const object::ImageKey& key,
                                                object::ObjectModel::Clipping* clipping) const {
+  return InputsOf(model_, key, clipping);
+}
+
+observer::ObserverInputs StudyPipeline::InputsOf(const object::ObjectModel& model,
+                                                 const object::ImageKey& key) const {
+  return InputsOf(model, key, nullptr);
+}
+
+observer::ObserverInputs StudyPipeline::InputsOf(const object::ObjectModel& model,
+                                                 const object::ImageKey& key,
+                                                 object::ObjectModel::Clipping* clipping) const {
   // Only the voxels the rays and the volume observer read, unless asked for whole volumes:
   // the same pixels either way (tested).
-  const object::Volume volume = region_only_ ? model_.GenerateRegion(key, region_, clipping)
-                                             : model_.Generate(key, nullptr, clipping);
+  const object::Volume volume = region_only_ ? model.GenerateRegion(key, region_, clipping)
+                                             : model.Generate(key, nullptr, clipping);
   const render::StereoPair rendered = render_.caster.RenderStereo(
       render::Pad(volume, render_.caster.settings().simd), render_.rig, window_);
   const render::StereoPair shown = display_.Apply(rendered, key);

@@ -131,6 +131,10 @@ class StudyPipeline {
   // The inputs of one image, for tests.
   observer::ObserverInputs Inputs(const object::ImageKey& key,
                                   object::ObjectModel::Clipping* clipping = nullptr) const;
+  // The inputs of image `key` of `model` (model().WithSignal(...): another signal in the same
+  // backgrounds), read where this pipeline's observers read.
+  observer::ObserverInputs InputsOf(const object::ObjectModel& model,
+                                    const object::ImageKey& key) const;
   // The whole displayed frame of one image.
   ExamplePair Example(const object::ImageKey& key) const;
 
@@ -150,8 +154,12 @@ class StudyPipeline {
   const render::RenderSetup& render() const { return render_; }
   const observer::ObserverSet& observers() const { return observers_; }
   const display::DisplayModel& display() const { return display_; }
+  const std::array<observer::Roi, 2>& roi() const { return roi_; }
 
  private:
+  observer::ObserverInputs InputsOf(const object::ObjectModel& model, const object::ImageKey& key,
+                                    object::ObjectModel::Clipping* clipping) const;
+
   object::Randomness randomness_;
   object::ObjectModel model_;
   render::RenderSetup render_;

@@ -12,6 +12,7 @@
 #include "stereobs/display/luminance.h"
 #include "stereobs/object/object_config.h"
 #include "stereobs/render/render_config.h"
+#include "stereobs/study/estimation.h"
 #include "stereobs/study/study_config.h"
 
 namespace stereobs::study {
@@ -151,24 +152,19 @@ TEST(Pipeline, results_are_identical_on_one_and_two_threads) {
 // The analytic SNR of the linear x-ray render: pixel values are A f, with A the images of unit
 // impulses, so for white voxel noise of variance s^2 the pixels have covariance s^2 A A^T and
 // the mean difference is A s (the rendered signal).
-TEST(Pipeline, xray_snr_from_rendered_images_matches_the_render_operator) {
-  std::vector<std::string> sets =
-      Small({"render.mode=xray", "volume.voxel_type=float32", "signal.amplitude=8",
-             "study.images_per_class=600", "observer.roi_size=3"});
-  const Config config = LoadConfig(std::nullopt, sets);
-  const StudyPipeline pipeline(config);
-  const StudyResult r = pipeline.Run();
-  // A: render each unit impulse (over a zero background) into the observers' windows.
+// The linear render operator A of an x-ray configuration: each unit impulse (over a zero
+// background) rendered into the ROIs of `roi` (left, then right, row by row).
+Eigen::MatrixXd RenderOperator(const Config& config, const std::array<observer::Roi, 2>& roi) {
   const object::ObjectModel model =
       object::CreateObjectModel(config, study::ReadRandomness(config));
   const render::RenderSetup setup = render::CreateRenderSetup(config, model.extent());
   const Extent3 e = model.extent();
-  const Eigen::Index p = 2 * 9;
-  Eigen::MatrixXd a(p, e.Count());
+  const int64_t size = roi[0].size;
+  Eigen::MatrixXd a(2 * size * size, e.Count());
   // Only the window holding both ROIs is rendered for each impulse.
-  const int64_t x0 = std::min(r.roi[0].x0, r.roi[1].x0), y0 = std::min(r.roi[0].y0, r.roi[1].y0);
-  const render::PixelWindow window{x0, y0, std::max(r.roi[0].x0, r.roi[1].x0) + 3 - x0,
-                                   std::max(r.roi[0].y0, r.roi[1].y0) + 3 - y0};
+  const int64_t x0 = std::min(roi[0].x0, roi[1].x0), y0 = std::min(roi[0].y0, roi[1].y0);
+  const render::PixelWindow window{x0, y0, std::max(roi[0].x0, roi[1].x0) + size - x0,
+                                   std::max(roi[0].y0, roi[1].y0) + size - y0};
   Grid3<float> impulse(e, 0.0f);
   for (int64_t n = 0; n < e.Count(); ++n) {
     impulse[n] = 1.0f;
@@ -176,25 +172,131 @@ TEST(Pipeline, xray_snr_from_rendered_images_matches_the_render_operator) {
         setup.caster.RenderStereo(render::Pad(object::Volume(impulse)), setup.rig, window);
     for (int eye = 0; eye < 2; ++eye) {
       const Image<float>& img = eye == 0 ? pair.left : pair.right;
-      const observer::Roi& roi = r.roi[static_cast<size_t>(eye)];
-      for (int64_t y = 0; y < 3; ++y)
-        for (int64_t x = 0; x < 3; ++x)
-          a(eye * 9 + y * 3 + x, n) = img(roi.x0 - x0 + x, roi.y0 - y0 + y);
+      const observer::Roi& r = roi[static_cast<size_t>(eye)];
+      for (int64_t y = 0; y < size; ++y)
+        for (int64_t x = 0; x < size; ++x)
+          a(eye * size * size + y * size + x, n) = img(r.x0 - x0 + x, r.y0 - y0 + y);
     }
     impulse[n] = 0.0f;
   }
+  return a;
+}
+
+// The voxels of `config`'s signal, x fastest.
+Eigen::VectorXd SignalVoxels(const Config& config, const Extent3& e) {
+  const std::shared_ptr<const object::Signal> signal = object::CreateSignal(config, e);
   Eigen::VectorXd s(e.Count());
   for (int64_t k = 0; k < e.nz; ++k)
     for (int64_t j = 0; j < e.ny; ++j)
-      for (int64_t i = 0; i < e.nx; ++i)
-        s[i + e.nx * (j + e.ny * k)] = model.signal()->ValueAt(i, j, k);
-  const Eigen::VectorXd ds = a * s;
+      for (int64_t i = 0; i < e.nx; ++i) s[i + e.nx * (j + e.ny * k)] = signal->ValueAt(i, j, k);
+  return s;
+}
+
+TEST(Pipeline, xray_snr_from_rendered_images_matches_the_render_operator) {
+  std::vector<std::string> sets =
+      Small({"render.mode=xray", "volume.voxel_type=float32", "signal.amplitude=8",
+             "study.images_per_class=600", "observer.roi_size=3"});
+  const Config config = LoadConfig(std::nullopt, sets);
+  const StudyPipeline pipeline(config);
+  const StudyResult r = pipeline.Run();
+  const Eigen::MatrixXd a = RenderOperator(config, r.roi);
+  const object::ObjectModel model =
+      object::CreateObjectModel(config, study::ReadRandomness(config));
+  const Extent3 e = model.extent();
+  const Eigen::VectorXd ds = a * SignalVoxels(config, e);
   const Eigen::MatrixXd k = 32.0 * 32.0 * a * a.transpose();
   const double analytic = std::sqrt(ds.dot(k.ldlt().solve(ds)));
   const ObserverResult& stereo = Find(r, "hotelling:stereo");
   EXPECT_GE(analytic, stereo.snr.ci_low) << "estimated " << stereo.snr.snr_corrected;
   EXPECT_LE(analytic, stereo.snr.ci_high) << "estimated " << stereo.snr.snr_corrected;
   EXPECT_GT(analytic, 0.5);  // a signal the study can see
+}
+
+// The estimation task on the small scene in x-ray mode with float voxels: linear and Gaussian.
+std::vector<std::string> EstimationScene(std::vector<std::string> extra = {}) {
+  std::vector<std::string> s =
+      Small({"study.task=estimation", "render.mode=xray", "volume.voxel_type=float32",
+             "signal.type=gaussian", "signal.size=2", "signal.amplitude=1500",
+             "observer.roi_size=3", "estimation.depth_range=[5.0, 9.0]",
+             "estimation.offset_x_range=[0.0, 0.0]", "estimation.points=9", "estimation.step=0.5",
+             "estimation.images_per_point=400", "estimation.train_images=400",
+             "estimation.test_images=1000", "estimation.views=[\"stereo\", \"left\"]"});
+  s.insert(s.end(), extra.begin(), extra.end());
+  return s;
+}
+
+TEST(Estimation, xray_fisher_information_matches_the_render_operator) {
+  // Linear chain, white noise of variance sigma^2: J = d^T (sigma^2 A A^T)^-1 d with
+  // d = A ds/dtheta, exactly the rendered signal's derivative. Four seeds: each estimate within
+  // 25 %, their mean at the middle depth within 8 % (the spread over seeds is about 5.5 %).
+  const Config config = LoadConfig(std::nullopt, EstimationScene());
+  const Config centre = config.AtPoint({{"signal.depth", 7.0}});
+  const StudyPipeline pipeline(centre);
+  const Eigen::MatrixXd a = RenderOperator(centre, pipeline.roi());
+  const Extent3 e = pipeline.model().extent();
+  const Eigen::MatrixXd k = 32.0 * 32.0 * a * a.transpose();
+  std::array<double, 2> mean_ratio{};
+  EstimationResult r;
+  for (int seed = 1; seed <= 4; ++seed) {
+    std::vector<std::string> sets = EstimationScene();
+    sets.push_back("study.seed=" + std::to_string(seed));
+    r = RunEstimation(LoadConfig(std::nullopt, sets));
+    ASSERT_TRUE(r.complete);
+    for (size_t j = 0; j < r.reference_depths.size(); ++j) {
+      const double depth = r.reference_depths[j], h = 0.5;
+      const Eigen::VectorXd d = a *
+                                (SignalVoxels(config.AtPoint({{"signal.depth", depth + h}}), e) -
+                                 SignalVoxels(config.AtPoint({{"signal.depth", depth - h}}), e)) /
+                                (2 * h);
+      for (size_t v = 0; v < r.views.size(); ++v) {
+        const Eigen::Index p = r.views[v].view == "stereo" ? 18 : 9;
+        const Eigen::VectorXd dv = d.head(p);
+        const double bound = 1 / std::sqrt(dv.dot(k.topLeftCorner(p, p).ldlt().solve(dv)));
+        const stats::CramerRaoBound& b = r.views[v].depth_alone[j];
+        ASSERT_TRUE(b.bounded) << r.views[v].view;
+        EXPECT_NEAR(b.std_dev / bound, 1.0, 0.25) << r.views[v].view << " at " << depth;
+        EXPECT_LT(bound, 1.0) << r.views[v].view;  // a depth the images can tell
+        if (j == 4) mean_ratio[v] += b.std_dev / bound / 4;
+      }
+    }
+  }
+  EXPECT_NEAR(mean_ratio[0], 1.0, 0.08);
+  EXPECT_NEAR(mean_ratio[1], 1.0, 0.08);
+  // Stereo sees the depth through disparity as well: a tighter bound than one eye's.
+  EXPECT_LT(r.views[0].depth_alone[4].ci_high, r.views[1].depth_alone[4].ci_low);
+  // No estimator beats the bound beyond Monte Carlo error where it is unbiased (away from the
+  // range's ends, where clamping to the range helps).
+  for (const ViewEstimation& v : r.views)
+    for (size_t j = 2; j + 2 < r.reference_depths.size(); ++j) {
+      const stats::EstimationError& err = v.scanning_by_depth[j];
+      EXPECT_GT(err.rmse, v.depth_alone[j].ci_low - 3 * err.rmse_se) << v.view << " at " << j;
+      EXPECT_LT(std::abs(err.bias), 3 * err.bias_se + 0.05) << v.view << " at " << j;
+    }
+}
+
+TEST(Estimation, no_depth_cue_is_an_unbounded_bound) {
+  // A signal of amplitude 0 does not change with depth: no information, no bound.
+  const EstimationResult r =
+      RunEstimation(LoadConfig(std::nullopt, EstimationScene({"signal.amplitude=0"})));
+  for (const ViewEstimation& v : r.views)
+    for (size_t j = 0; j < r.reference_depths.size(); ++j) {
+      EXPECT_FALSE(v.depth_alone[j].bounded) << v.view;
+      EXPECT_FALSE(v.depth_marginal[j].bounded) << v.view;
+    }
+  EXPECT_NE(FormatEstimationTable(r).find("unbounded"), std::string::npos);
+}
+
+TEST(Estimation, identical_eyes_give_two_independent_looks_and_no_more) {
+  // No eye separation, a noiseless volume and independent display noise in each eye: the
+  // stereo pair is two independent noisy copies of one image, J_stereo = 2 J_eye.
+  const EstimationResult r = RunEstimation(
+      LoadConfig(std::nullopt,
+                 EstimationScene({"camera.eye_separation=0", "background.white.stddev=0",
+                                  "display.noise_stddev=20", "estimation.images_per_point=800"})));
+  for (size_t j = 0; j < r.reference_depths.size(); ++j) {
+    const double stereo = r.views[0].information[j](0, 0), eye = r.views[1].information[j](0, 0);
+    EXPECT_NEAR(stereo / (2 * eye), 1.0, 0.15) << "at depth " << r.reference_depths[j];
+  }
 }
 
 TEST(Pipeline, crosstalk_leaves_stereo_snr_unchanged_on_the_zero_parallax_plane) {

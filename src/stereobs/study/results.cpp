@@ -47,6 +47,8 @@ std::string FileName(const std::string& observer) {
   return file;
 }
 
+}  // namespace
+
 std::string PointDirectory(size_t index) {
   char b[32];
   std::snprintf(b, sizeof b, "points/%03zu", index);
@@ -58,8 +60,6 @@ nlohmann::json Parameters(const SweepPoint& point) {
   for (const auto& [key, value] : point) parameters[key] = value;
   return parameters;
 }
-
-}  // namespace
 
 double ClippedFraction(const Diagnostics& d) {
   return object::ObjectModel::Clipping{d.clipped_voxels, d.counted_voxels}.fraction();

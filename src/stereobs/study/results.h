@@ -27,6 +27,9 @@ std::string CsvNumber(double v);
 
 // "display.crosstalk = 0.1, camera.stereo_angle = 2.0"; empty without sweeps.
 std::string PointLabel(const SweepPoint& point);
+// "points/003", the directory of point 3's files; the point's values as a JSON object.
+std::string PointDirectory(size_t index);
+nlohmann::json Parameters(const SweepPoint& point);
 
 // The console table of one finished point: each observer's SNR and AUC with intervals.
 std::string FormatPointTable(const SweepPoint& point, const StudyResult& result);

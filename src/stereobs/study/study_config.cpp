@@ -5,6 +5,7 @@
 #include "stereobs/observer/observer_config.h"
 #include "stereobs/render/render_config.h"
 #include "stereobs/study/comparisons.h"
+#include "stereobs/study/estimation.h"
 
 namespace stereobs::study {
 
@@ -31,6 +32,7 @@ const Schema& StudySchema() {
     display::AddDisplayKeys(s);
     observer::AddObserverKeys(s);
     AddCompareKeys(s);
+    AddEstimationKeys(s);
     return s;
   }();
   return schema;

@@ -1,0 +1,549 @@
+#include "stereobs/study/estimation.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "stereobs/core/check.h"
+#include "stereobs/core/error.h"
+#include "stereobs/core/parallel.h"
+#include "stereobs/core/random.h"
+#include "stereobs/io/atomic_file.h"
+#include "stereobs/io/config_json.h"
+#include "stereobs/io/npy.h"
+#include "stereobs/object/object_config.h"
+#include "stereobs/stats/moments.h"
+#include "stereobs/study/pipeline.h"
+#include "stereobs/study/results.h"
+#include "stereobs/study/study_config.h"
+
+namespace stereobs::study {
+namespace {
+
+constexpr int64_t kBatch = 32;  // images rendered at once, then accumulated in index order
+
+const std::vector<std::string> kViews = {"stereo", "left", "right", "volume"};
+
+Eigen::VectorXd ViewOf(const observer::ObserverInputs& in, const std::string& view) {
+  if (view == "left") return in.left;
+  if (view == "right") return in.right;
+  if (view == "volume") return in.volume;
+  Eigen::VectorXd both(in.left.size() + in.right.size());
+  both << in.left, in.right;
+  return both;
+}
+
+// The signal parameters of one image as a sweep point of the configuration.
+SweepPoint AtValues(const EstimationSettings& s, const std::vector<double>& theta) {
+  SweepPoint point;
+  for (size_t k = 0; k < s.parameters.size(); ++k)
+    point.emplace_back(s.parameters[k].key, theta[k]);
+  return point;
+}
+
+}  // namespace
+
+void AddEstimationKeys(Schema& s) {
+  s.String("study.task", "detection",
+           "detection: is there a signal? (SNR, AUC); estimation: where is it in depth? "
+           "(Fisher information, Cramer-Rao bounds, estimators: docs/estimation.md)")
+      .OneOf({"detection", "estimation"});
+  s.FloatList("estimation.depth_range", {8.0, 16.0},
+              "Estimation: the range of the signal's depth, voxels; each image draws its depth "
+              "uniformly in it, and the bound is computed at estimation.points depths across it")
+      .Length(2);
+  s.FloatList("estimation.offset_x_range", {-1.0, 1.0},
+              "Estimation: the range of the signal's lateral offset (a nuisance parameter), "
+              "voxels; equal ends fix it")
+      .Length(2);
+  s.FloatList("estimation.amplitude_range", {},
+              "Estimation: the range of the signal's amplitude (a nuisance parameter), gray "
+              "levels; empty or equal ends fix it (empty: signal.amplitude)");
+  s.Int("estimation.points", 5, "Estimation: reference depths at which the bound is computed")
+      .AtLeast(2)
+      .AtMost(50);
+  s.Int("estimation.images_per_point", 1000,
+        "Estimation: images at each reference depth (covariance and finite differences)")
+      .AtLeast(4)
+      .AtMost(10000000);
+  s.Int("estimation.train_images", 2000,
+        "Estimation: images with random parameters that train the linear estimator")
+      .AtLeast(4)
+      .AtMost(10000000);
+  s.Int("estimation.test_images", 1000,
+        "Estimation: held-out images with random parameters that test both estimators")
+      .AtLeast(2)
+      .AtMost(10000000);
+  s.Float("estimation.step", 1.0,
+          "Estimation: step h of the finite differences (voxels for depth and offset, gray "
+          "levels for amplitude)")
+      .Above(0);
+  s.StringList("estimation.views", {"stereo", "left", "right", "volume"},
+               "Estimation: the inputs whose information and estimators are computed")
+      .OneOf(kViews);
+}
+
+bool IsEstimation(const Config& c) { return c.GetString("study.task") == "estimation"; }
+
+EstimationSettings ReadEstimationSettings(const Config& c) {
+  EstimationSettings s;
+  const int64_t n = c.GetInt("volume.size");
+  s.step = c.GetFloat("estimation.step");
+  auto range = [&](const char* name, const char* key, const char* range_key, double fixed,
+                   bool always) {
+    std::vector<double> r = c.GetFloatList(range_key);
+    if (r.empty()) r = {fixed, fixed};
+    if (r.size() != 2 || !(r[0] <= r[1])) c.Fail(range_key, "must be [low, high] with low <= high");
+    if (always || r[0] < r[1]) s.parameters.push_back({name, key, r[0], r[1]});
+    return r;
+  };
+  const std::vector<double> depth =
+      range("depth", "signal.depth", "estimation.depth_range", 0, true);
+  if (!(depth[0] < depth[1])) c.Fail("estimation.depth_range", "must have low < high");
+  if (!(depth[0] - s.step > 0 && depth[1] + s.step < static_cast<double>(n)))
+    c.Fail("estimation.depth_range",
+           "with the step h = " + FormatConfigValue(s.step) +
+               ", depths from low - h to high + h must lie inside the volume (0, " +
+               std::to_string(n) + ")");
+  const std::vector<double> offset =
+      range("offset_x", "signal.offset_x", "estimation.offset_x_range", 0, false);
+  if (!(std::max(std::fabs(offset[0]), std::fabs(offset[1])) + s.step < static_cast<double>(n) / 2))
+    c.Fail("estimation.offset_x_range", "offsets +- h must lie inside the volume");
+  range("amplitude", "signal.amplitude", "estimation.amplitude_range",
+        c.GetFloat("signal.amplitude"), false);
+  if (c.GetString("signal.type") == "none")
+    c.Fail("signal.type", "the estimation task estimates a signal's parameters: give one");
+  s.views = c.GetStringList("estimation.views");
+  if (s.views.empty()) c.Fail("estimation.views", "name at least one input");
+  s.points = c.GetInt("estimation.points");
+  s.images_per_point = c.GetInt("estimation.images_per_point");
+  s.train = c.GetInt("estimation.train_images");
+  s.test = c.GetInt("estimation.test_images");
+  s.confidence = c.GetFloat("observer.confidence");
+  return s;
+}
+
+int64_t EstimationImages(const Config& c) {
+  const EstimationSettings s = ReadEstimationSettings(c);
+  const auto m = static_cast<int64_t>(s.parameters.size());
+  return s.points * s.images_per_point * (1 + 2 * m) + s.train + s.test;
+}
+
+EstimationResult RunEstimation(const Config& config, ProgressReporter* progress,
+                               const std::atomic<bool>* stop) {
+  const EstimationSettings s = ReadEstimationSettings(config);
+  const size_t m = s.parameters.size();
+  std::vector<double> centre;
+  for (const EstimationParameter& p : s.parameters) centre.push_back(p.centre());
+  // The observers read where the signal is at the centre of its ranges.
+  const StudyPipeline pipeline(config.AtPoint(AtValues(s, centre)));
+  if (!pipeline.observers().NeedsVolume())
+    for (const std::string& v : s.views)
+      if (v == "volume")
+        config.Fail("estimation.views",
+                    "the volume input needs a volume observer in observer.list (it places the "
+                    "voxel cube), e.g. hotelling:volume");
+  const Extent3 extent = pipeline.model().extent();
+  const uint64_t seed = static_cast<uint64_t>(config.GetInt("study.seed"));
+  auto model_at = [&](const std::vector<double>& theta) {
+    return pipeline.model().WithSignal(
+        object::CreateSignal(config.AtPoint(AtValues(s, theta)), extent));
+  };
+  const size_t views = s.views.size();
+  EstimationResult result;
+  for (const EstimationParameter& p : s.parameters) result.parameters.push_back(p.name);
+  result.views.resize(views);
+  for (size_t v = 0; v < views; ++v) result.views[v].view = s.views[v];
+
+  // Renders images [begin, end) of the models models(i), in parallel, and hands each image's
+  // views to `add` in index order. False when stopped.
+  auto render = [&](int64_t begin, int64_t end,
+                    const std::function<std::vector<object::ObjectModel>(int64_t)>& models,
+                    const std::function<void(
+                        int64_t, const std::vector<std::vector<Eigen::VectorXd>>&)>& add) {
+    for (int64_t b0 = begin; b0 < end; b0 += kBatch) {
+      if (stop && stop->load()) return false;
+      const int64_t b1 = std::min(end, b0 + kBatch);
+      // [image][setting][view]
+      std::vector<std::vector<std::vector<Eigen::VectorXd>>> batch(static_cast<size_t>(b1 - b0));
+      ParallelFor(b0, b1, [&](int64_t i) {
+        const std::vector<object::ObjectModel> ms = models(i);
+        auto& out = batch[static_cast<size_t>(i - b0)];
+        for (const object::ObjectModel& model : ms) {
+          const observer::ObserverInputs in =
+              pipeline.InputsOf(model, {object::Hypothesis::kPresent, static_cast<uint32_t>(i)});
+          std::vector<Eigen::VectorXd> per_view;
+          for (const std::string& view : s.views) per_view.push_back(ViewOf(in, view));
+          out.push_back(std::move(per_view));
+        }
+        if (progress) progress->Add(static_cast<int64_t>(ms.size()));
+      });
+      for (int64_t i = b0; i < b1; ++i) add(i, batch[static_cast<size_t>(i - b0)]);
+      result.images += (b1 - b0) * static_cast<int64_t>(batch.empty() ? 0 : batch[0].size());
+    }
+    return true;
+  };
+
+  // 1. The bound at each reference depth, the grid's means and the pooled covariance.
+  const double h = s.step;
+  const bool offset = m > 1 && s.parameters[1].name == "offset_x";
+  std::vector<Eigen::MatrixXd> pooled_scatter(views);
+  int64_t pooled_dof = 0;
+  // rows[view][offset row][depth j]
+  std::vector<std::vector<std::vector<Eigen::VectorXd>>> rows(views);
+  for (size_t v = 0; v < views; ++v) rows[v].resize(offset ? 3 : 1);
+  for (int64_t j = 0; j < s.points; ++j) {
+    std::vector<double> theta = centre;
+    theta[0] = s.parameters[0].lo + (s.parameters[0].hi - s.parameters[0].lo) *
+                                        static_cast<double>(j) / static_cast<double>(s.points - 1);
+    result.reference_depths.push_back(theta[0]);
+    std::vector<object::ObjectModel> models = {model_at(theta)};
+    for (size_t k = 0; k < m; ++k)
+      for (double sign : {1.0, -1.0}) {
+        std::vector<double> t = theta;
+        t[k] += sign * h;
+        models.push_back(model_at(t));
+      }
+    std::vector<stats::ClassMoments> images, derivatives;
+    std::vector<std::array<Eigen::VectorXd, 2>> offset_sums(views);
+    for (size_t v = 0; v < views; ++v) {
+      images.emplace_back(0);
+      derivatives.emplace_back(0);
+    }
+    const bool done = render(
+        0, s.images_per_point, [&](int64_t) { return models; },
+        [&](int64_t, const std::vector<std::vector<Eigen::VectorXd>>& x) {
+          for (size_t v = 0; v < views; ++v) {
+            const Eigen::Index p = x[0][v].size();
+            if (images[v].dimension() == 0) {
+              images[v] = stats::ClassMoments(p);
+              derivatives[v] = stats::ClassMoments(p * static_cast<Eigen::Index>(m));
+              offset_sums[v] = {Eigen::VectorXd::Zero(p), Eigen::VectorXd::Zero(p)};
+            }
+            images[v].Add(x[0][v]);
+            Eigen::VectorXd d(p * static_cast<Eigen::Index>(m));
+            for (size_t k = 0; k < m; ++k)
+              d.segment(static_cast<Eigen::Index>(k) * p, p) =
+                  (x[1 + 2 * k][v] - x[2 + 2 * k][v]) / (2 * h);
+            derivatives[v].Add(d);
+            if (offset) {
+              offset_sums[v][0] += x[3][v];  // offset + h
+              offset_sums[v][1] += x[4][v];  // offset - h
+            }
+          }
+        });
+    if (!done) {
+      result.complete = false;
+      return result;
+    }
+    const auto n = static_cast<double>(s.images_per_point);
+    for (size_t v = 0; v < views; ++v) {
+      const Eigen::Index p = images[v].dimension();
+      const Eigen::MatrixXd d_mean = Eigen::Map<const Eigen::MatrixXd>(
+          derivatives[v].mean().data(), p, static_cast<Eigen::Index>(m));
+      std::vector<std::vector<Eigen::MatrixXd>> scatter(m, std::vector<Eigen::MatrixXd>(m));
+      for (size_t a = 0; a < m; ++a)
+        for (size_t b = 0; b < m; ++b)
+          scatter[a][b] = derivatives[v].scatter().block(static_cast<Eigen::Index>(a) * p,
+                                                         static_cast<Eigen::Index>(b) * p, p, p);
+      ViewEstimation& out = result.views[v];
+      out.dimension = p;
+      try {
+        const stats::FisherInformation f =
+            stats::FisherFromImages(d_mean, scatter, s.images_per_point, images[v].Covariance(),
+                                    s.images_per_point - 1, s.confidence);
+        out.depth_alone.push_back(f.Alone(0));
+        out.depth_marginal.push_back(f.Marginal(0));
+        out.information.push_back(f.corrected());
+      } catch (const Error& e) {
+        throw Error("estimation, input '" + s.views[v] + "' at depth " +
+                    FormatConfigValue(theta[0]) + ": " + e.what() +
+                    "; raise estimation.images_per_point or shrink observer.roi_size");
+      }
+      if (pooled_scatter[v].size() == 0) pooled_scatter[v] = Eigen::MatrixXd::Zero(p, p);
+      pooled_scatter[v] += images[v].scatter();
+      rows[v][0].push_back(images[v].mean());
+      if (offset) {
+        rows[v][1].push_back(offset_sums[v][0] / n);
+        rows[v][2].push_back(offset_sums[v][1] / n);
+      }
+    }
+    pooled_dof += s.images_per_point - 1;
+  }
+
+  // 2. The linear estimator, trained on images with random parameters.
+  auto draw = [&](int64_t index) {
+    const RandomStream stream{seed, Stream::kEstimationDraws, 0, static_cast<uint32_t>(index)};
+    std::vector<double> theta(m);
+    for (size_t k = 0; k < m; ++k)
+      theta[k] =
+          s.parameters[k].lo + (s.parameters[k].hi - s.parameters[k].lo) * stream.UniformAt(k);
+    return theta;
+  };
+  const int64_t first_train = s.images_per_point, first_test = first_train + s.train;
+  std::vector<stats::ClassMoments> joint;
+  const bool trained = render(
+      first_train, first_test,
+      [&](int64_t i) { return std::vector<object::ObjectModel>{model_at(draw(i))}; },
+      [&](int64_t i, const std::vector<std::vector<Eigen::VectorXd>>& x) {
+        const std::vector<double> theta = draw(i);
+        for (size_t v = 0; v < views; ++v) {
+          const Eigen::Index p = x[0][v].size();
+          if (joint.size() <= v) joint.emplace_back(static_cast<Eigen::Index>(m) + p);
+          Eigen::VectorXd z(static_cast<Eigen::Index>(m) + p);
+          for (size_t k = 0; k < m; ++k) z[static_cast<Eigen::Index>(k)] = theta[k];
+          z.tail(p) = x[0][v];
+          joint[v].Add(z);
+        }
+      });
+  if (!trained) {
+    result.complete = false;
+    return result;
+  }
+  std::vector<stats::LinearEstimator> wiener;
+  std::vector<stats::ScanningEstimator> scanning;
+  for (size_t v = 0; v < views; ++v) {
+    try {
+      wiener.push_back(
+          stats::TrainLinearEstimator(joint[v].mean(), joint[v].Covariance(), static_cast<int>(m)));
+      scanning.emplace_back(result.reference_depths, rows[v],
+                            pooled_scatter[v] / static_cast<double>(pooled_dof));
+    } catch (const Error& e) {
+      throw Error("estimation, input '" + s.views[v] + "': " + e.what() +
+                  "; raise estimation.train_images or shrink observer.roi_size");
+    }
+  }
+
+  // 3. Both estimators on held-out images.
+  result.truths.assign(m, {});
+  const bool tested = render(
+      first_test, first_test + s.test,
+      [&](int64_t i) { return std::vector<object::ObjectModel>{model_at(draw(i))}; },
+      [&](int64_t i, const std::vector<std::vector<Eigen::VectorXd>>& x) {
+        const std::vector<double> theta = draw(i);
+        for (size_t k = 0; k < m; ++k) result.truths[k].push_back(theta[k]);
+        for (size_t v = 0; v < views; ++v) {
+          result.views[v].wiener_estimates.push_back(wiener[v](x[0][v])[0]);
+          result.views[v].scanning_estimates.push_back(scanning[v](x[0][v]));
+        }
+      });
+  if (!tested) {
+    result.complete = false;
+    return result;
+  }
+  const std::vector<double>& depth = result.truths[0];
+  for (ViewEstimation& out : result.views) {
+    out.wiener = stats::ErrorOf(out.wiener_estimates, depth);
+    out.scanning = stats::ErrorOf(out.scanning_estimates, depth);
+    // By the reference depth nearest each image's true depth.
+    const size_t points = result.reference_depths.size();
+    std::vector<std::vector<double>> we(points), se(points), truth(points);
+    for (size_t i = 0; i < depth.size(); ++i) {
+      size_t nearest = 0;
+      for (size_t j = 1; j < points; ++j)
+        if (std::fabs(depth[i] - result.reference_depths[j]) <
+            std::fabs(depth[i] - result.reference_depths[nearest]))
+          nearest = j;
+      we[nearest].push_back(out.wiener_estimates[i]);
+      se[nearest].push_back(out.scanning_estimates[i]);
+      truth[nearest].push_back(depth[i]);
+    }
+    for (size_t j = 0; j < points; ++j) {
+      out.wiener_by_depth.push_back(stats::ErrorOf(we[j], truth[j]));
+      out.scanning_by_depth.push_back(stats::ErrorOf(se[j], truth[j]));
+    }
+  }
+  return result;
+}
+
+std::string FormatEstimationTable(const EstimationResult& r) {
+  std::string out;
+  char line[320];
+  const size_t mid = r.reference_depths.size() / 2;
+  std::string nuisance;
+  for (size_t k = 1; k < r.parameters.size(); ++k) {
+    if (k > 1) nuisance += ", ";
+    nuisance += r.parameters[k];
+  }
+  std::snprintf(line, sizeof line,
+                "\nestimation of depth (voxels), bound at depth %.3g; nuisance: %s\n%-8s %5s  "
+                "%-26s %-26s %-22s %-22s\n",
+                r.reference_depths[mid], nuisance.empty() ? "none" : nuisance.c_str(), "input",
+                "dim", "bound, depth alone", "bound, others unknown", "RMSE linear",
+                "RMSE scanning");
+  out += line;
+  auto bound = [](const stats::CramerRaoBound& b) {
+    char text[64];
+    if (!b.bounded)
+      std::snprintf(text, sizeof text, "unbounded");
+    else if (b.ci_high_unbounded)
+      std::snprintf(text, sizeof text, "%.3f [%.3f, inf]", b.std_dev, b.ci_low);
+    else
+      std::snprintf(text, sizeof text, "%.3f [%.3f, %.3f]", b.std_dev, b.ci_low, b.ci_high);
+    return std::string(text);
+  };
+  for (const ViewEstimation& v : r.views) {
+    char wiener[48], scan[48];
+    std::snprintf(wiener, sizeof wiener, "%.3f (bias %+.3f)", v.wiener.rmse, v.wiener.bias);
+    std::snprintf(scan, sizeof scan, "%.3f (bias %+.3f)", v.scanning.rmse, v.scanning.bias);
+    std::snprintf(line, sizeof line, "%-8s %5lld  %-26s %-26s %-22s %-22s\n", v.view.c_str(),
+                  static_cast<long long>(v.dimension), bound(v.depth_alone[mid]).c_str(),
+                  bound(v.depth_marginal[mid]).c_str(), wiener, scan);
+    out += line;
+  }
+  return out;
+}
+
+namespace {
+
+nlohmann::json BoundJson(const stats::CramerRaoBound& b) {
+  // Unbounded is said, never written as a number.
+  return {
+      {"bounded", b.bounded},
+      {"std_dev", b.bounded ? nlohmann::json(b.std_dev) : nlohmann::json(nullptr)},
+      {"variance", b.bounded ? nlohmann::json(b.variance) : nlohmann::json(nullptr)},
+      {"ci",
+       {b.ci_high_unbounded && b.ci_low == 0 ? nlohmann::json(nullptr) : nlohmann::json(b.ci_low),
+        b.ci_high_unbounded ? nlohmann::json(nullptr) : nlohmann::json(b.ci_high)}},
+      {"confidence", b.confidence}};
+}
+
+nlohmann::json ErrorJson(const stats::EstimationError& e) {
+  return {{"rmse", e.rmse},
+          {"rmse_se", e.rmse_se},
+          {"bias", e.bias},
+          {"bias_se", e.bias_se},
+          {"n", e.n}};
+}
+
+}  // namespace
+
+bool RunEstimationStudy(const Config& config, const std::string& dir, int threads,
+                        ProgressReporter* progress, const std::atomic<bool>* stop,
+                        const std::function<void(size_t, const EstimationResult&)>& on_point) {
+  namespace fs = std::filesystem;
+  const auto start = std::chrono::steady_clock::now();
+  const std::vector<SweepPoint> points = config.SweepPoints();
+  nlohmann::json done = nlohmann::json::array();
+  std::string csv = "point,";
+  for (const Sweep& sw : config.sweeps()) csv += sw.key + ",";
+  csv +=
+      "parameters,input,dimension,reference_depth,bound_alone,bound_alone_ci_low,"
+      "bound_alone_ci_high,bound_others_unknown,bound_others_unknown_ci_low,"
+      "bound_others_unknown_ci_high,rmse_linear,bias_linear,rmse_scanning,bias_scanning\n";
+  int64_t images = 0;
+  auto save = [&](bool complete, const std::string& stopped) {
+    nlohmann::json sweeps = nlohmann::json::array();
+    for (const Sweep& sw : config.sweeps())
+      sweeps.push_back({{"key", sw.key}, {"values", sw.values}});
+    nlohmann::json doc;
+    doc["software"] = {{"name", "stereobs"}, {"version", STEREOBS_VERSION}};
+    doc["task"] = "estimation";
+    doc["complete"] = complete;
+    if (!stopped.empty()) doc["stopped"] = stopped;
+    doc["points_total"] = points.size();
+    doc["images"] = images;
+    doc["seconds"] =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    doc["threads"] = threads;
+    doc["sweep"] = sweeps;
+    doc["points"] = done;
+    doc["failed_points"] = nlohmann::json::array();
+    doc["config"] = io::ConfigToJson(config);
+    doc["config_toml"] = config.ToToml();
+    io::WriteTextFile((fs::path(dir) / "estimation.csv").string(), csv);
+    io::WriteJson((fs::path(dir) / "results.json").string(), doc);
+  };
+  save(false, "");
+  for (size_t index = 0; index < points.size(); ++index) {
+    const SweepPoint& point = points[index];
+    const EstimationResult r = RunEstimation(config.AtPoint(point), progress, stop);
+    images += r.images;
+    if (!r.complete) {
+      save(false, "stopped");
+      return false;
+    }
+    const std::string name = PointDirectory(index);
+    std::error_code ec;
+    fs::create_directories(fs::path(dir) / name, ec);
+    if (ec) throw Error("cannot create '" + (fs::path(dir) / name).string() + "': " + ec.message());
+    auto npy = [&](const std::string& file, const std::vector<double>& v) {
+      io::WriteNpy((fs::path(dir) / name / file).string(), v, {static_cast<int64_t>(v.size())});
+      return std::string(name).append("/").append(file);
+    };
+    nlohmann::json truths = nlohmann::json::object();
+    for (size_t k = 0; k < r.parameters.size(); ++k)
+      truths[r.parameters[k]] =
+          npy(std::string("truth_").append(r.parameters[k]).append(".npy"), r.truths[k]);
+    nlohmann::json inputs = nlohmann::json::array();
+    const std::string label = PointLabel(point);
+    for (const ViewEstimation& v : r.views) {
+      nlohmann::json bounds = nlohmann::json::array();
+      for (size_t j = 0; j < r.reference_depths.size(); ++j) {
+        nlohmann::json info = nlohmann::json::array();
+        for (Eigen::Index a = 0; a < v.information[j].rows(); ++a) {
+          nlohmann::json row = nlohmann::json::array();
+          for (Eigen::Index b = 0; b < v.information[j].cols(); ++b)
+            row.push_back(v.information[j](a, b));
+          info.push_back(row);
+        }
+        bounds.push_back({{"depth", r.reference_depths[j]},
+                          {"alone", BoundJson(v.depth_alone[j])},
+                          {"others_unknown", BoundJson(v.depth_marginal[j])},
+                          {"information", info},
+                          {"linear", ErrorJson(v.wiener_by_depth[j])},
+                          {"scanning", ErrorJson(v.scanning_by_depth[j])}});
+        std::string row = std::to_string(index);
+        auto field = [&row](const std::string& text) {
+          row += ',';
+          row += text;
+        };
+        for (const auto& [key, value] : point) field(CsvNumber(value));
+        field('"' + label + '"');
+        field(v.view);
+        field(std::to_string(v.dimension));
+        field(CsvNumber(r.reference_depths[j]));
+        for (const stats::CramerRaoBound* b : {&v.depth_alone[j], &v.depth_marginal[j]}) {
+          field(b->bounded ? CsvNumber(b->std_dev) : std::string("unbounded"));
+          field(CsvNumber(b->ci_low));
+          field(b->ci_high_unbounded ? std::string("inf") : CsvNumber(b->ci_high));
+        }
+        field(CsvNumber(v.wiener_by_depth[j].rmse));
+        field(CsvNumber(v.wiener_by_depth[j].bias));
+        field(CsvNumber(v.scanning_by_depth[j].rmse));
+        field(CsvNumber(v.scanning_by_depth[j].bias));
+        row += '\n';
+        csv += row;
+      }
+      inputs.push_back(
+          {{"input", v.view},
+           {"dimension", v.dimension},
+           {"bound", bounds},
+           {"linear", ErrorJson(v.wiener)},
+           {"scanning", ErrorJson(v.scanning)},
+           {"estimates",
+            {{"linear", npy(std::string("estimates_").append(v.view).append("_linear.npy"),
+                            v.wiener_estimates)},
+             {"scanning", npy(std::string("estimates_").append(v.view).append("_scanning.npy"),
+                              v.scanning_estimates)}}}});
+    }
+    done.push_back({{"index", index},
+                    {"parameters", Parameters(point)},
+                    {"label", label},
+                    {"directory", name},
+                    {"images", r.images},
+                    {"estimation",
+                     {{"parameters", r.parameters},
+                      {"reference_depths", r.reference_depths},
+                      {"truths", truths},
+                      {"inputs", inputs}}}});
+    save(false, "");
+    if (on_point) on_point(index, r);
+  }
+  save(true, "");
+  return true;
+}
+
+}  // namespace stereobs::study
