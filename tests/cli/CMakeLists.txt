@@ -348,7 +348,8 @@ add_test(NAME cli.estimation_task_runs_on_the_default_scene
                           ${STEREOBS_BIN} run --out ${TMP}/est --threads 2 --set study.task=estimation \
                             --set signal.amplitude=40 --set estimation.points=3 \
                             --set estimation.images_per_point=600 --set estimation.train_images=1100 \
-                            --set estimation.test_images=300 > ${TMP}/est.log; \
+                            --set estimation.test_images=300 \
+                            --set 'sweep.display.noise_stddev=[0.0, 0.02]' > ${TMP}/est.log; \
                           grep -q 'estimation of depth' ${TMP}/est.log; \
                           /usr/bin/python3 -c \"import json; d = json.load(open('${TMP}/est/results.json')); \
                             assert d['task'] == 'estimation' and d['complete'], d.keys(); \
@@ -359,7 +360,10 @@ add_test(NAME cli.estimation_task_runs_on_the_default_scene
                             assert all(len(i['bound']) == 3 for i in ins.values()); \
                             b = ins['stereo']['bound'][1]; \
                             assert b['others_unknown']['bounded'] and b['others_unknown']['std_dev'] >= b['alone']['std_dev'] * 0.999; \
-                            assert ins['stereo']['linear']['n'] == 300\"; \
+                            assert ins['stereo']['linear']['n'] == 300; \
+                            c = d['comparisons']; \
+                            assert len(c['within_points']) == 8 and all(x['paired'] for x in c['within_points']); \
+                            assert len(c['between_points']) == 8 and all(x['paired'] for x in c['between_points']), c\"; \
                           test -s ${TMP}/est/points/000/estimates_stereo_scanning.npy; \
                           test -s ${TMP}/est/points/000/truth_depth.npy; test -s ${TMP}/est/estimation.csv; \
                           test -s ${TMP}/est/figures/estimation_points_000.png")

@@ -1,6 +1,7 @@
 #include "stereobs/stats/estimation.h"
 
 #include <boost/math/distributions/chi_squared.hpp>
+#include <boost/math/distributions/normal.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -215,6 +216,53 @@ EstimationError ErrorOf(const std::vector<double>& estimates, const std::vector<
   const double var_mse = std::max(0.0, sum4 / n - mse * mse) / n;
   e.rmse_se = e.rmse > 0 ? std::sqrt(var_mse) / (2 * e.rmse) : 0;
   return e;
+}
+
+MseDifference CompareMse(const std::vector<double>& ea, const std::vector<double>& ta,
+                         const std::vector<double>& eb, const std::vector<double>& tb, bool paired,
+                         double confidence) {
+  STEREOBS_CHECK(ea.size() == ta.size() && eb.size() == tb.size());
+  STEREOBS_CHECK(ea.size() >= 2 && eb.size() >= 2);
+  MseDifference d;
+  d.paired = paired;
+  d.confidence = confidence;
+  auto squared = [](const std::vector<double>& e, const std::vector<double>& t) {
+    std::vector<double> s(e.size());
+    for (size_t i = 0; i < e.size(); ++i) s[i] = (e[i] - t[i]) * (e[i] - t[i]);
+    return s;
+  };
+  auto mean_var = [](const std::vector<double>& x) {
+    const auto n = static_cast<double>(x.size());
+    double m = 0;
+    for (double v : x) m += v;
+    m /= n;
+    double ss = 0;
+    for (double v : x) ss += (v - m) * (v - m);
+    return std::pair{m, ss / (n - 1)};
+  };
+  const std::vector<double> a = squared(ea, ta), b = squared(eb, tb);
+  if (paired) {
+    STEREOBS_CHECK_EQ(a.size(), b.size());
+    std::vector<double> diff(a.size());
+    for (size_t i = 0; i < a.size(); ++i) diff[i] = a[i] - b[i];
+    const auto [m, v] = mean_var(diff);
+    d.estimate = m;
+    d.standard_error = std::sqrt(v / static_cast<double>(diff.size()));
+  } else {
+    const auto [ma, va] = mean_var(a);
+    const auto [mb, vb] = mean_var(b);
+    d.estimate = ma - mb;
+    d.standard_error =
+        std::sqrt(va / static_cast<double>(a.size()) + vb / static_cast<double>(b.size()));
+  }
+  const boost::math::normal normal;
+  const double z = boost::math::quantile(normal, 0.5 + confidence / 2);
+  d.ci_low = d.estimate - z * d.standard_error;
+  d.ci_high = d.estimate + z * d.standard_error;
+  d.p_value = d.standard_error > 0 ? 2 * boost::math::cdf(boost::math::complement(
+                                             normal, std::fabs(d.estimate) / d.standard_error))
+                                   : (d.estimate == 0 ? 1.0 : 0.0);
+  return d;
 }
 
 }  // namespace stereobs::stats

@@ -179,5 +179,34 @@ TEST(Estimation, the_scanning_estimator_is_the_maximum_likelihood_and_attains_th
   EXPECT_NEAR(err.bias, 0, 4 * err.bias_se);
 }
 
+TEST(Estimation, paired_mse_differences_use_the_per_image_differences) {
+  // b's errors are a's plus a fixed 0.1 on every image: MSE_b - MSE_a = 0.2 mean(err_a) + 0.01.
+  CounterRng rng(RandomStream{26, Stream::kImagingNoise, 0, 0});
+  std::vector<double> truth, a, b;
+  for (int i = 0; i < 2000; ++i) {
+    truth.push_back(rng.Uniform());
+    a.push_back(truth.back() + 0.3 * rng.Normal());
+    b.push_back(a.back() + 0.1);
+  }
+  double mean_error = 0;
+  for (size_t i = 0; i < a.size(); ++i) mean_error += (a[i] - truth[i]) / 2000;
+  const MseDifference paired = CompareMse(b, truth, a, truth, true, 0.95);
+  EXPECT_NEAR(paired.estimate, 0.2 * mean_error + 0.01, 1e-12);
+  const MseDifference unpaired = CompareMse(b, truth, a, truth, false, 0.95);
+  EXPECT_NEAR(unpaired.estimate, paired.estimate, 1e-12);
+  // Per image the difference is 0.2 err_i + 0.01: its standard error is 0.2 sd(err) / sqrt(n),
+  // far sharper than independent samples' would be.
+  double ss = 0;
+  for (size_t i = 0; i < a.size(); ++i) ss += std::pow(a[i] - truth[i] - mean_error, 2);
+  EXPECT_NEAR(paired.standard_error, 0.2 * std::sqrt(ss / 1999) / std::sqrt(2000.0), 1e-12);
+  EXPECT_LT(paired.standard_error, 0.5 * unpaired.standard_error);
+  EXPECT_LT(paired.ci_low, paired.estimate);
+  EXPECT_GT(paired.ci_high, paired.estimate);
+  // Identical estimates: exactly no difference.
+  const MseDifference same = CompareMse(a, truth, a, truth, true, 0.95);
+  EXPECT_EQ(same.estimate, 0);
+  EXPECT_EQ(same.p_value, 1);
+}
+
 }  // namespace
 }  // namespace stereobs::stats

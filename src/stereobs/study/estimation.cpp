@@ -393,6 +393,14 @@ std::string FormatEstimationTable(const EstimationResult& r) {
                   bound(v.depth_marginal[mid]).c_str(), wiener, scan);
     out += line;
   }
+  for (const EstimationComparison& c : CompareWithinPoint(r, 0.95)) {
+    std::snprintf(line, sizeof line,
+                  "  %s vs %s, %s estimator: MSE difference %+.4f [%+.4f, %+.4f] voxels^2 "
+                  "(paired)\n",
+                  c.a.c_str(), c.b.c_str(), c.estimator.c_str(), c.difference.estimate,
+                  c.difference.ci_low, c.difference.ci_high);
+    out += line;
+  }
   return out;
 }
 
@@ -420,6 +428,39 @@ nlohmann::json ErrorJson(const stats::EstimationError& e) {
 
 }  // namespace
 
+namespace {
+
+nlohmann::json DifferenceJson(const stats::MseDifference& d) {
+  return {{"mse_difference", d.estimate}, {"standard_error", d.standard_error},
+          {"ci", {d.ci_low, d.ci_high}},  {"p_value", d.p_value},
+          {"paired", d.paired},           {"confidence", d.confidence}};
+}
+
+const ViewEstimation* FindView(const EstimationResult& r, const std::string& view) {
+  for (const ViewEstimation& v : r.views)
+    if (v.view == view) return &v;
+  return nullptr;
+}
+
+}  // namespace
+
+std::vector<EstimationComparison> CompareWithinPoint(const EstimationResult& r, double confidence) {
+  std::vector<EstimationComparison> out;
+  const ViewEstimation* stereo = FindView(r, "stereo");
+  if (!stereo || r.truths.empty()) return out;
+  const std::vector<double>& truth = r.truths[0];
+  for (const char* eye : {"left", "right"})
+    if (const ViewEstimation* v = FindView(r, eye)) {
+      out.push_back({"stereo", eye, "linear",
+                     stats::CompareMse(stereo->wiener_estimates, truth, v->wiener_estimates, truth,
+                                       true, confidence)});
+      out.push_back({"stereo", eye, "scanning",
+                     stats::CompareMse(stereo->scanning_estimates, truth, v->scanning_estimates,
+                                       truth, true, confidence)});
+    }
+  return out;
+}
+
 bool RunEstimationStudy(const Config& config, const std::string& dir, int threads,
                         ProgressReporter* progress, const std::atomic<bool>* stop,
                         const std::function<void(size_t, const EstimationResult&)>& on_point) {
@@ -434,6 +475,9 @@ bool RunEstimationStudy(const Config& config, const std::string& dir, int thread
       "bound_alone_ci_high,bound_others_unknown,bound_others_unknown_ci_low,"
       "bound_others_unknown_ci_high,rmse_linear,bias_linear,rmse_scanning,bias_scanning\n";
   int64_t images = 0;
+  std::vector<EstimationResult> finished;
+  nlohmann::json within = nlohmann::json::array(), between = nlohmann::json::array();
+  const double confidence = config.GetFloat("observer.confidence");
   auto save = [&](bool complete, const std::string& stopped) {
     nlohmann::json sweeps = nlohmann::json::array();
     for (const Sweep& sw : config.sweeps())
@@ -451,6 +495,7 @@ bool RunEstimationStudy(const Config& config, const std::string& dir, int thread
     doc["sweep"] = sweeps;
     doc["points"] = done;
     doc["failed_points"] = nlohmann::json::array();
+    doc["comparisons"] = {{"within_points", within}, {"between_points", between}};
     doc["config"] = io::ConfigToJson(config);
     doc["config_toml"] = config.ToToml();
     io::WriteTextFile((fs::path(dir) / "estimation.csv").string(), csv);
@@ -539,6 +584,35 @@ bool RunEstimationStudy(const Config& config, const std::string& dir, int thread
                       {"reference_depths", r.reference_depths},
                       {"truths", truths},
                       {"inputs", inputs}}}});
+    for (const EstimationComparison& c : CompareWithinPoint(r, confidence)) {
+      nlohmann::json j = DifferenceJson(c.difference);
+      j["point"] = index;
+      j["a"] = c.a;
+      j["b"] = c.b;
+      j["estimator"] = c.estimator;
+      within.push_back(j);
+    }
+    // Each point against the first, input by input: paired when both drew the same true
+    // parameters for the same test images (a sweep that leaves the ranges alone).
+    if (!finished.empty()) {
+      const EstimationResult& ref = finished.front();
+      const bool paired = ref.truths == r.truths;
+      for (const ViewEstimation& v : r.views)
+        if (const ViewEstimation* w = FindView(ref, v.view))
+          for (const char* estimator : {"linear", "scanning"}) {
+            const bool linear = std::string(estimator) == "linear";
+            nlohmann::json j = DifferenceJson(
+                stats::CompareMse(linear ? v.wiener_estimates : v.scanning_estimates, r.truths[0],
+                                  linear ? w->wiener_estimates : w->scanning_estimates,
+                                  ref.truths[0], paired, confidence));
+            j["point"] = index;
+            j["reference_point"] = 0;
+            j["input"] = v.view;
+            j["estimator"] = estimator;
+            between.push_back(j);
+          }
+    }
+    finished.push_back(r);
     save(false, "");
     if (on_point) on_point(index, r);
   }

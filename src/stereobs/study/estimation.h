@@ -77,6 +77,14 @@ EstimationResult RunEstimation(const Config& config, ProgressReporter* progress 
 // The images RunEstimation renders.
 int64_t EstimationImages(const Config& config);
 
+// A paired comparison of two inputs' estimators within a point: stereo against each eye.
+struct EstimationComparison {
+  std::string a, b, estimator;
+  stats::MseDifference difference;  // MSE of a minus MSE of b, depth
+};
+std::vector<EstimationComparison> CompareWithinPoint(const EstimationResult& result,
+                                                     double confidence);
+
 // The console table of one point.
 std::string FormatEstimationTable(const EstimationResult& result);
 
