@@ -335,6 +335,15 @@ def point_figures(directory, p, made):
                      "as left (L) and right (R) profiles, disparity by disparity."))
 
 
+def write_page(directory, page, figures):
+    """DIR/report.html, written whole."""
+    def write(temp):
+        with open(temp, "w") as f:
+            f.write(page)
+    replace_atomically(os.path.join(directory, "report.html"), write)
+    print(f"report: {os.path.join(directory, 'report.html')} ({figures} figures)")
+
+
 def bound_text(b):
     if not b["bounded"]:
         return "unbounded"
@@ -423,11 +432,7 @@ table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 8px}}<
 <h2>Configuration</h2><pre>{html.escape(results['config_toml'])}</pre>
 </body></html>
 """
-    def write_page(temp):
-        with open(temp, "w") as f:
-            f.write(page)
-    replace_atomically(os.path.join(directory, "report.html"), write_page)
-    print(f"report: {os.path.join(directory, 'report.html')} ({len(made)} figures)")
+    write_page(directory, page, len(made))
 
 
 def main(directory):
@@ -483,11 +488,7 @@ table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 8px}}<
 <h2>Configuration</h2><pre>{html.escape(results['config_toml'])}</pre>
 </body></html>
 """
-    def write_page(temp):
-        with open(temp, "w") as f:
-            f.write(page)
-    replace_atomically(os.path.join(directory, "report.html"), write_page)
-    print(f"report: {os.path.join(directory, 'report.html')} ({len(made)} figures)")
+    write_page(directory, page, len(made))
 
 
 if __name__ == "__main__":
