@@ -225,6 +225,9 @@ void RunStudy(const RunOptions& o) {
   int64_t images = 0;
   study::RunTogether(comm, nullptr, [&] {
     config = o.resume.empty() ? o.common.Load() : ResumedConfig(o.resume);
+    if (study::IsEstimation(*config))
+      throw Error("an estimation study does not resume: run it again (its finished points are in " +
+                  o.resume + "/results.json)");
     // Every point is checked before any runs, so a bad sweep value fails at once.
     images = study::CheckStudy(*config, threads.threads());
   });

@@ -24,6 +24,7 @@
 #include "stereobs/observer/observer_config.h"
 #include "stereobs/observer/training.h"
 #include "stereobs/render/render_config.h"
+#include "stereobs/study/estimation.h"
 #include "stereobs/study/pipeline.h"
 #include "stereobs/study/results.h"
 #include "stereobs/study/run.h"
@@ -189,6 +190,10 @@ py::dict Evaluate(const observer::ObserverSpec& spec,
 // turns into an exception) stops it after the image in progress and saves what is finished.
 std::string Run(const Config& config, const std::string& out, bool force, int threads,
                 const py::object& progress) {
+  if (study::IsEstimation(config))
+    throw Error(
+        "stereobs.run() runs detection studies; run study.task = \"estimation\" with "
+        "'stereobs run' (docs/estimation.md)");
   std::optional<ThreadLimit> limit;
   limit.emplace(threads);
   int64_t images = 0;

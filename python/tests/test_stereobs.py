@@ -224,3 +224,10 @@ def test_the_worked_example_reproduces_the_studys_table_and_plots(tmp_path):
     with open(png, "rb") as f:
         assert f.read(8) == b"\x89PNG\r\n\x1a\n"
     assert "4 crosstalk values" in done.stdout
+
+
+def test_run_refuses_the_estimation_task_it_does_not_run(tmp_path):
+    config = stereobs.Config(overrides={**SMALL, "study.task": "estimation"})
+    with pytest.raises(ValueError, match="detection studies"):
+        stereobs.run(config, out=str(tmp_path / "never"))
+    assert not (tmp_path / "never").exists()
