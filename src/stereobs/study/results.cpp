@@ -188,7 +188,14 @@ StudyResults::StudyResults(fs::path dir, const Config& config, int threads)
       threads_(threads),
       total_points_(config.SweepPoints().size()),
       start_(std::chrono::steady_clock::now()),
-      comparisons_(config) {}
+      comparisons_(config) {
+  // A profile is a file beside the configuration: its contents, as the study began with them,
+  // belong to the record.
+  if (const std::string& name = config.GetString("display.profile"); !name.empty()) {
+    const display::DisplayProfile profile = display::ReadDisplayProfile(name);
+    display_profile_ = {{"name", profile.name}, {"file", profile.path}, {"toml", profile.text}};
+  }
+}
 
 size_t StudyResults::AddPoint(size_t index, const SweepPoint& point, const StudyResult& result,
                               const ExamplePair& example, double seconds) {
@@ -352,12 +359,7 @@ void StudyResults::Save(bool complete, const std::string& stopped) {
   doc["comparisons"] = comparisons_.ToJson();
   doc["config"] = io::ConfigToJson(config_);
   doc["config_toml"] = config_.ToToml();
-  // A profile is a file beside the configuration: its contents belong to the record.
-  if (const std::string& name = config_.GetString("display.profile"); !name.empty()) {
-    const display::DisplayProfile profile = display::ReadDisplayProfile(name);
-    doc["display_profile"] = {
-        {"name", profile.name}, {"file", profile.path}, {"toml", profile.text}};
-  }
+  if (!display_profile_.is_null()) doc["display_profile"] = display_profile_;
   // summary.csv first: results.json, the record of what is finished, never names more than
   // the files beside it hold.
   std::string csv = "point,";

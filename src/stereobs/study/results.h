@@ -81,6 +81,7 @@ class StudyResults {
   std::vector<std::string> warnings_;
   std::vector<std::string> csv_rows_;
   StudyComparisons comparisons_;
+  nlohmann::json display_profile_;  // the profile's record, read once; null without one
   int64_t images_ = 0;
 };
 
