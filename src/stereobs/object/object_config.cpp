@@ -119,6 +119,11 @@ void AddObjectKeys(Schema& s) {
           "centre, voxels");
   s.Float("signal.offset_x", 0.0, "Signal centre right of the volume's central axis, voxels");
   s.Float("signal.offset_y", 0.0, "Signal centre above the volume's central axis, voxels");
+  s.String("signal.sampling", "centre",
+           "How the sphere and the cube fill voxels: centre (the value at each voxel's centre), "
+           "or partial_volume (the fraction of each voxel inside the shape; a signal that moves "
+           "continuously, as the estimation task needs); the Gaussian is sampled at centres")
+      .OneOf({"centre", "partial_volume"});
 
   s.Float("imaging.blur_sigma", 0.0,
           "Gaussian PSF of the imaging system H, sigma in voxels; 0: none")
@@ -149,6 +154,11 @@ std::shared_ptr<const Signal> CreateSignal(const Config& c, const Extent3& e) {
   shape.centre = {WorldToVoxel(ox, e.nx), WorldToVoxel(oy, e.ny), depth - 0.5};
   shape.amplitude = c.GetFloat("signal.amplitude");
   shape.size = c.GetFloat("signal.size");
+  shape.partial_volume = c.GetString("signal.sampling") == "partial_volume";
+  if (shape.partial_volume && type == "gaussian")
+    c.Fail("signal.sampling",
+           "the Gaussian is smooth and sampled at voxel centres; partial_volume is for the "
+           "sphere and the cube");
   if (type == "sphere") return std::make_shared<SphereSignal>(shape);
   if (type == "gaussian") return std::make_shared<GaussianSignal>(shape);
   return std::make_shared<CubeSignal>(shape);

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 
 #include "stereobs/core/parallel.h"
 #include "stereobs/object/backgrounds.h"
@@ -100,6 +101,129 @@ TEST(ObjectModel, sphere_is_inserted_exactly_at_voxels_within_its_radius) {
   EXPECT_EQ(inside, 179);  // lattice points within radius 3.5 of a lattice point
   const auto& absent = As<float>(model.Generate({Hypothesis::kAbsent, 0}));
   EXPECT_EQ(absent(20, 19, 15), 100.0f);
+}
+
+// The fraction of voxel (i, j, k) inside the ball, integrated another way than SphereSignal
+// does: exactly along x, and a 256 x 256 midpoint rule across (y, z).
+double BallFractionAlongX(const std::array<double, 3>& c, double r, int64_t i, int64_t j,
+                          int64_t k) {
+  constexpr int q = 256;
+  double sum = 0;
+  for (int a = 0; a < q; ++a)
+    for (int b = 0; b < q; ++b) {
+      const double y = static_cast<double>(j) + (a + 0.5) / q - 0.5 - c[1],
+                   z = static_cast<double>(k) + (b + 0.5) / q - 0.5 - c[2];
+      const double w2 = r * r - y * y - z * z;
+      if (w2 <= 0) continue;
+      const double w = std::sqrt(w2), x0 = static_cast<double>(i) - 0.5 - c[0],
+                   x1 = static_cast<double>(i) + 0.5 - c[0];
+      sum += std::max(0.0, std::min(x1, w) - std::max(x0, -w));
+    }
+  return sum / (q * q);
+}
+
+TEST(ObjectModel, partial_volume_sphere_holds_the_fraction_of_each_voxel_inside) {
+  const Extent3 e{40, 40, 40};
+  for (const auto& [centre, radius] : {std::pair{std::array<double, 3>{20.0, 19.0, 15.0}, 3.5},
+                                       std::pair{std::array<double, 3>{20.37, 18.81, 15.52}, 4.0},
+                                       std::pair{std::array<double, 3>{19.5, 19.5, 11.5}, 2.2}}) {
+    SignalShape shape;
+    shape.centre = centre;
+    shape.amplitude = 1;
+    shape.size = radius;
+    shape.partial_volume = true;
+    const SphereSignal sphere(shape);
+    const VoxelBox box = sphere.Support(e);
+    double volume = 0, worst = 0;
+    for (int64_t k = box.lo[2]; k < box.hi[2]; ++k)
+      for (int64_t j = box.lo[1]; j < box.hi[1]; ++j)
+        for (int64_t i = box.lo[0]; i < box.hi[0]; ++i) {
+          const double f = sphere.ValueAt(i, j, k);
+          ASSERT_GE(f, 0.0);
+          ASSERT_LE(f, 1.0 + 1e-12);
+          volume += f;
+          if (f > 0 && f < 1)
+            worst = std::max(worst, std::fabs(f - BallFractionAlongX(centre, radius, i, j, k)));
+        }
+    EXPECT_NEAR(volume / (4.0 / 3.0 * M_PI * radius * radius * radius), 1.0, 5e-4) << radius;
+    EXPECT_LT(worst, 0.005) << radius;
+    EXPECT_GT(worst, 0.0);  // the boundary voxels were compared
+    // Outside the support, nothing.
+    EXPECT_EQ(sphere.ValueAt(box.lo[0] - 1, box.lo[1], box.lo[2]), 0.0);
+  }
+}
+
+TEST(ObjectModel, partial_volume_signals_move_continuously_and_centre_sampled_ones_jump) {
+  // Moving the centre by 1e-7 voxel along depth or across changes no voxel by more than a
+  // few 1e-7 with partial volume; sampled at centres, a voxel switches on at once.
+  auto largest_change = [](bool partial, const char* type, int axis) {
+    SignalShape a;
+    a.centre = {20.0, 19.0, 15.0};  // the surface passes through voxel centres (20, 19, 18)
+    a.amplitude = 1;
+    a.size = 3.0;
+    a.partial_volume = partial;
+    SignalShape b = a;
+    b.centre[static_cast<size_t>(axis)] -= 1e-7;
+    std::unique_ptr<Signal> sa, sb;
+    if (std::string(type) == "sphere")
+      sa = std::make_unique<SphereSignal>(a), sb = std::make_unique<SphereSignal>(b);
+    else
+      sa = std::make_unique<CubeSignal>(a), sb = std::make_unique<CubeSignal>(b);
+    double change = 0;
+    for (int64_t k = 8; k < 24; ++k)
+      for (int64_t j = 12; j < 27; ++j)
+        for (int64_t i = 12; i < 28; ++i)
+          change = std::max(change, std::fabs(sa->ValueAt(i, j, k) - sb->ValueAt(i, j, k)));
+    return change;
+  };
+  for (const char* type : {"sphere", "cube"}) {
+    for (int axis = 0; axis < 3; ++axis) EXPECT_LT(largest_change(true, type, axis), 1e-5) << type;
+    EXPECT_EQ(largest_change(false, type, 2), 1.0) << type;
+  }
+}
+
+TEST(ObjectModel, partial_volume_cube_holds_its_exact_overlaps) {
+  SignalShape shape;
+  shape.centre = {20.3, 19.0, 15.75};
+  shape.amplitude = 2;
+  shape.size = 1.5;  // edge 3
+  shape.partial_volume = true;
+  const CubeSignal cube(shape);
+  // x: [18.8, 21.8] covers voxel 19 ([18.5, 19.5]) by 0.7, voxel 22 ([21.5, 22.5]) by 0.3.
+  EXPECT_NEAR(cube.ValueAt(19, 19, 15), 2 * 0.7 * 1 * 1, 1e-12);
+  EXPECT_NEAR(cube.ValueAt(22, 19, 16), 2 * 0.3 * 1 * 1, 1e-12);
+  // z: [14.25, 17.25]: voxel 14 by 0.25, voxel 17 by 0.75; y: [17.5, 20.5] whole voxels.
+  EXPECT_NEAR(cube.ValueAt(22, 20, 14), 2 * 0.3 * 1 * 0.25, 1e-12);
+  EXPECT_EQ(cube.ValueAt(22, 21, 14), 0.0);
+  double total = 0;
+  const VoxelBox box = cube.Support({40, 40, 40});
+  for (int64_t k = box.lo[2]; k < box.hi[2]; ++k)
+    for (int64_t j = box.lo[1]; j < box.hi[1]; ++j)
+      for (int64_t i = box.lo[0]; i < box.hi[0]; ++i) total += cube.ValueAt(i, j, k);
+  EXPECT_NEAR(total, 2 * 27.0, 1e-9);
+}
+
+TEST(ObjectModel, partial_volume_reaches_the_voxels_and_is_refused_for_the_gaussian) {
+  std::vector<std::string> sets = Noiseless("sphere");
+  sets.push_back("signal.sampling=partial_volume");
+  const ObjectModel model = MakeModel(sets);
+  const auto& g = As<float>(model.Generate({Hypothesis::kPresent, 0}));
+  SignalShape shape;
+  shape.centre = {20, 19, 15};
+  shape.amplitude = 25;
+  shape.size = 3.5;
+  shape.partial_volume = true;
+  const SphereSignal sphere(shape);
+  for (int64_t i = 14; i < 27; ++i)
+    EXPECT_FLOAT_EQ(g(i, 19, 15), static_cast<float>(100 + sphere.ValueAt(i, 19, 15))) << i;
+  // The ball reaches x = 23.5: voxel 23 partly inside, voxel 24 not at all.
+  EXPECT_GT(g(23, 19, 15), 100.0f);
+  EXPECT_LT(g(23, 19, 15), 125.0f);
+  EXPECT_EQ(g(24, 19, 15), 100.0f);
+  std::vector<std::string> gaussian = Noiseless("gaussian");
+  gaussian.push_back("signal.sampling=partial_volume");
+  const std::string m = ErrorOf([&] { MakeModel(gaussian); });
+  EXPECT_NE(m.find("signal.sampling"), std::string::npos) << m;
 }
 
 TEST(ObjectModel, gaussian_is_inserted_with_its_profile) {
