@@ -12,6 +12,7 @@
 #include "stereobs/io/npy.h"
 #include "stereobs/io/png.h"
 #include "stereobs/io/stereo_images.h"
+#include "stereobs/study/study_config.h"
 
 namespace stereobs::study {
 namespace {
@@ -81,8 +82,14 @@ std::string CsvNumber(double v) {
 
 std::string PointLabel(const SweepPoint& point) {
   std::string label;
-  for (const auto& [key, value] : point)
-    label += (label.empty() ? "" : ", ") + key + " = " + FormatConfigValue(value);
+  for (const auto& [key, value] : point) {
+    // A swept integer key keeps its type in the label: "study.seed = 1", not "1.0".
+    const KeySpec* spec = StudySchema().Find(key);
+    const bool integer = spec && spec->type == ValueType::kInt && value == std::floor(value) &&
+                         std::fabs(value) < 9e15;
+    label += (label.empty() ? "" : ", ") + key + " = " +
+             (integer ? FormatConfigValue(static_cast<int64_t>(value)) : FormatConfigValue(value));
+  }
   return label;
 }
 

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "stereobs/core/test_support.h"
+#include "stereobs/study/results.h"
 
 namespace stereobs::study {
 namespace {
@@ -70,6 +71,13 @@ TEST(StudyConfig, a_plain_study_is_one_point_and_sweeps_print_back) {
   EXPECT_EQ(back.sweeps()[0].key, "study.images_per_class");
   EXPECT_EQ(back.SweepPoints()[1][0].second, 200);
   EXPECT_EQ(back.AtPoint(back.SweepPoints()[1]).GetInt("study.images_per_class"), 200);
+}
+
+TEST(StudyConfig, sweep_labels_print_integer_keys_as_integers) {
+  EXPECT_EQ(PointLabel({{"study.seed", 1.0}, {"display.crosstalk", 0.0}}),
+            "study.seed = 1, display.crosstalk = 0.0");
+  EXPECT_EQ(PointLabel({{"volume.size", 64.0}, {"signal.depth", 12.5}}),
+            "volume.size = 64, signal.depth = 12.5");
 }
 
 TEST(StudyConfig, bad_sweeps_are_errors) {
