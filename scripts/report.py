@@ -357,7 +357,7 @@ def estimation_report(directory, results):
     points = results["points"]
     figures = os.path.join(directory, "figures")
     os.makedirs(figures, exist_ok=True)
-    made, rows = [], []
+    made, rows, gain_rows, eff_rows = [], [], [], []
     for p in points:
         e = p["estimation"]
         tag = p["directory"].replace("/", "_")
@@ -372,7 +372,7 @@ def estimation_report(directory, results):
                 low = np.array([b[key]["ci"][0] if b[key]["ci"][0] is not None else np.nan for b in inp["bound"]])
                 high = np.array([b[key]["ci"][1] if b[key]["ci"][1] is not None else np.nan for b in inp["bound"]])
                 ax.fill_between(depth, low, high, color=color, alpha=0.15)
-            for key, label, color in (("linear", "RMSE, linear", "#4c72b0"), ("scanning", "RMSE, scanning ML", "#55a868")):
+            for key, label, color in (("linear", "RMSE, linear", "#4c72b0"), ("ml", "RMSE, maximum likelihood", "#55a868")):
                 rmse = np.array([b[key]["rmse"] for b in inp["bound"]])
                 se = np.array([b[key]["rmse_se"] for b in inp["bound"]])
                 ax.errorbar(depth, rmse, yerr=2 * se, fmt="o", color=color, label=label, capsize=3)
@@ -385,17 +385,56 @@ def estimation_report(directory, results):
         save(fig, os.path.join(directory, path))
         made.append(("Depth: bounds and estimator errors per input" + (f" ({p['label']})" if p["label"] else ""), path,
                      "Lines: the Cramer-Rao bound on depth (with the other parameters unknown, and alone) at the "
-                     "reference depths, bands their 95 % intervals; points: RMSE of the linear and the scanning "
+                     "reference depths, bands their intervals; points: RMSE of the linear and the maximum-likelihood "
                      "estimators on held-out images nearest each reference depth, whiskers 2 standard errors. "
-                     "A biased estimator (the linear one pulls towards the middle of the range) may fall below "
-                     "the bound, which holds for unbiased estimators."))
+                     "The bound holds for unbiased estimators: the linear one pulls towards the middle of the "
+                     "range, and both know the parameters' ranges, so near the ends of the range, or where a "
+                     "nuisance is poorly told within its range, an estimator may fall below it."))
+        gains = e.get("stereo_gain", [])
+        if gains:
+            fig, ax = plt.subplots(figsize=(5.5, 3.8))
+            for g, color in zip(gains, ("#4c72b0", "#c44e52")):
+                depth = np.array([b["depth"] for b in g["by_depth"]])
+                ratio = np.array([b["ratio"] if b["defined"] else np.nan for b in g["by_depth"]])
+                low = np.array([b["ci"][0] if b["ci"][0] is not None else np.nan for b in g["by_depth"]])
+                high = np.array([b["ci"][1] if b["ci"][1] is not None else np.nan for b in g["by_depth"]])
+                ax.errorbar(depth, ratio, yerr=[ratio - low, high - ratio], fmt="o-", color=color,
+                            label=f"stereo / {g['eye']}", capsize=3)
+            ax.axhline(1.0, color="#888", lw=0.8)
+            ax.set_xlabel("reference depth, voxels")
+            ax.set_ylabel("bound ratio (others unknown)")
+            ax.set_ylim(bottom=0)
+            ax.legend(fontsize=7)
+            path = f"figures/stereo_gain_{tag}.png"
+            save(fig, os.path.join(directory, path))
+            confidence = gains[0]["by_depth"][0]["confidence"]
+            made.append(("Stereo against one eye, depth by depth" + (f" ({p['label']})" if p["label"] else ""), path,
+                         "The stereo pair's bound on depth over one eye's, both with the other parameters unknown: "
+                         "below 1, stereo tells depth better. Whiskers: a joint "
+                         f"{100 * confidence:.3g} % interval (each bound's own interval at half the error rate), "
+                         "conservative. The gain is not one number: it changes with depth."))
+            for g in gains:
+                for b, bound in zip(g["by_depth"],
+                                    next(i for i in inputs if i["input"] == g["eye"])["bound"]):
+                    ratio = "n/a" if not b["defined"] else (
+                        f"{b['ratio']:.3f} [{b['ci'][0]:.3f}, " +
+                        ("inf" if b["ci"][1] is None else f"{b['ci'][1]:.3f}") + "]")
+                    gain_rows.append("<tr><td>{}</td><td>{}</td><td>{:.4g}</td><td>{}</td></tr>".format(
+                        html.escape(p["label"] or "-"), g["eye"], b["depth"], ratio))
+        for inp in inputs:
+            for b in inp["bound"]:
+                ml = b["ml"]
+                eff_rows.append("<tr><td>{}</td><td>{}</td><td>{:.4g}</td><td>{}</td><td>{}</td><td>{}</td></tr>".format(
+                    html.escape(p["label"] or "-"), inp["input"], b["depth"], bound_text(b["others_unknown"]),
+                    "-" if ml["n"] < 2 else f"{ml['rmse']:.3f}, {ml['bias']:+.3f} &plusmn; {ml['bias_se']:.3f} (n = {ml['n']})",
+                    "-" if not ml["efficiency"] else f"{ml['efficiency']:.3f}"))
         mid = len(e["reference_depths"]) // 2
         for inp in inputs:
             b = inp["bound"][mid]
             rows.append("<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.3g}</td><td>{}</td><td>{}</td><td>{:.3f} ({:+.3f})</td><td>{:.3f} ({:+.3f})</td></tr>".format(
                 html.escape(p["label"] or "-"), inp["input"], inp["dimension"], b["depth"], bound_text(b["alone"]),
                 bound_text(b["others_unknown"]), inp["linear"]["rmse"], inp["linear"]["bias"],
-                inp["scanning"]["rmse"], inp["scanning"]["bias"]))
+                inp["ml"]["rmse"], inp["ml"]["bias"]))
     for sweep in results.get("sweep", []):
         key = sweep["key"]
         fig, ax = plt.subplots(figsize=(5.5, 3.8))
@@ -426,8 +465,15 @@ table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 8px}}<
 {results['seconds']:.1f} s on {results['threads']} threads, stereobs {html.escape(results['software']['version'])}.</p>
 <table><tr><th>point</th><th>input</th><th>dim</th><th>reference depth</th>
 <th>bound on depth alone [95 % CI], voxels</th><th>bound with the other parameters unknown [95 % CI]</th>
-<th>RMSE (bias), linear estimator</th><th>RMSE (bias), scanning ML estimator</th></tr>
+<th>RMSE (bias), linear estimator</th><th>RMSE (bias), maximum-likelihood estimator</th></tr>
 {''.join(rows)}</table>
+<h2>Stereo against one eye, by reference depth</h2>
+<table><tr><th>point</th><th>eye</th><th>reference depth</th><th>bound ratio stereo / eye [joint interval]</th></tr>
+{''.join(gain_rows)}</table>
+<h2>The maximum-likelihood estimator by reference depth</h2>
+<p>Test images nearest each reference depth; efficiency is the bound (others unknown) squared over the mean squared error.</p>
+<table><tr><th>point</th><th>input</th><th>reference depth</th><th>bound, others unknown</th><th>RMSE, bias</th><th>efficiency</th></tr>
+{''.join(eff_rows)}</table>
 {sections}
 <h2>Configuration</h2><pre>{html.escape(results['config_toml'])}</pre>
 </body></html>

@@ -346,7 +346,8 @@ set_tests_properties(cli.example_readers_runs_with_efficiencies PROPERTIES TIMEO
 add_test(NAME cli.estimation_task_runs_on_the_default_scene
          COMMAND bash -c "set -e; rm -rf ${TMP}/est; \
                           ${STEREOBS_BIN} run --out ${TMP}/est --threads 2 --set study.task=estimation \
-                            --set signal.amplitude=40 --set estimation.points=3 \
+                            --set signal.amplitude=40 --set signal.sampling=partial_volume \
+                            --set estimation.points=3 \
                             --set estimation.images_per_point=600 --set estimation.train_images=1100 \
                             --set estimation.test_images=300 \
                             --set 'sweep.display.noise_stddev=[0.0, 0.02]' > ${TMP}/est.log; \
@@ -360,13 +361,48 @@ add_test(NAME cli.estimation_task_runs_on_the_default_scene
                             assert all(len(i['bound']) == 3 for i in ins.values()); \
                             b = ins['stereo']['bound'][1]; \
                             assert b['others_unknown']['bounded'] and b['others_unknown']['std_dev'] >= b['alone']['std_dev'] * 0.999; \
-                            assert ins['stereo']['linear']['n'] == 300; \
+                            assert ins['stereo']['linear']['n'] == 300 and ins['stereo']['ml']['n'] == 300; \
+                            assert ins['stereo']['ml_covariance_dof'] == 1099 + 599; \
+                            assert all('efficiency' in b['ml'] for b in ins['left']['bound']); \
+                            g = {x['eye']: x['by_depth'] for x in e['stereo_gain']}; \
+                            assert sorted(g) == ['left', 'right'] and len(g['left']) == 3, g; \
+                            assert all(x['defined'] and x['ci'][0] <= x['ratio'] <= x['ci'][1] for x in g['left']), g; \
+                            assert ins['left']['bound'][1]['stereo_gain']['ratio'] == g['left'][1]['ratio']; \
                             c = d['comparisons']; \
                             assert len(c['within_points']) == 8 and all(x['paired'] for x in c['within_points']); \
                             assert len(c['between_points']) == 8 and all(x['paired'] for x in c['between_points']), c\"; \
-                          test -s ${TMP}/est/points/000/estimates_stereo_scanning.npy; \
+                          grep -q 'stereo / eye' ${TMP}/est.log; \
+                          test -s ${TMP}/est/points/000/estimates_stereo_ml.npy; \
+                          test -s ${TMP}/est/figures/stereo_gain_points_000.png; \
                           test -s ${TMP}/est/points/000/truth_depth.npy; test -s ${TMP}/est/estimation.csv; \
                           test -s ${TMP}/est/figures/estimation_points_000.png")
 set_tests_properties(cli.estimation_task_runs_on_the_default_scene PROPERTIES TIMEOUT 300)
+# The bound does not depend on the finite-difference step: at h and h / 4 on the default
+# scene (the estimation example, fewer images), every input's bound at each reference depth lies
+# inside the other step's interval. (A sphere sampled at voxel centres fails this: its bound
+# halves from h = 1 to 0.25, docs/estimation.md.)
+add_test(NAME cli.estimation_bound_is_the_same_at_step_h_and_h_over_4
+         COMMAND bash -c "set -e; rm -rf ${TMP}/step; \
+                          for h in 0.25 0.0625; do \
+                            ${STEREOBS_BIN} run --out ${TMP}/step/$h --threads 2 \
+                              --config ${PROJECT_SOURCE_DIR}/examples/estimation.toml \
+                              --set estimation.step=$h --set estimation.points=2 \
+                              --set estimation.images_per_point=600 --set estimation.train_images=600 \
+                              --set estimation.test_images=2 > /dev/null; \
+                          done; \
+                          /usr/bin/python3 -c \"import json; \
+                            a, b = [{i['input']: i['bound'] for i in json.load(open('${TMP}/step/' + h + '/results.json'))['points'][0]['estimation']['inputs']} for h in ('0.25', '0.0625')]; \
+                            assert sorted(a) == ['left', 'right', 'stereo', 'volume'], a.keys(); \
+                            pairs = [(x[k], y[k], n) for n in a for x, y in zip(a[n], b[n]) for k in ('alone', 'others_unknown')]; \
+                            bad = [(n, p['std_dev'], q['std_dev'], p['ci'], q['ci']) for p, q, n in pairs \
+                                   if not (p['ci'][0] <= q['std_dev'] <= p['ci'][1] and q['ci'][0] <= p['std_dev'] <= q['ci'][1])]; \
+                            assert not bad, bad; print(len(pairs), 'bounds agree')\"")
+set_tests_properties(cli.estimation_bound_is_the_same_at_step_h_and_h_over_4 PROPERTIES TIMEOUT 300)
+cli_test(estimation_refuses_a_signal_with_no_derivative 1
+         "signal.sampling = \"centre\" \\(the default\\): a sphere sampled at voxel centres has no derivative in depth"
+         ${STEREOBS_BIN} run --out ${TMP}/x --set study.task=estimation)
+cli_test(estimation_refuses_an_input_named_twice 1 "names 'stereo' twice"
+         ${STEREOBS_BIN} run --out ${TMP}/x --set study.task=estimation
+         --set signal.sampling=partial_volume "--set" "estimation.views=[\"stereo\", \"stereo\"]")
 cli_test(estimation_refuses_shards 1 "runs in one process"
          ${STEREOBS_BIN} run --out ${TMP}/x --set study.task=estimation --shard 1/2)

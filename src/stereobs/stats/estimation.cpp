@@ -4,6 +4,7 @@
 #include <boost/math/distributions/normal.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -150,48 +151,197 @@ LinearEstimator TrainLinearEstimator(const Eigen::VectorXd& mean, const Eigen::M
   return e;
 }
 
-ScanningEstimator::ScanningEstimator(std::vector<double> grid,
-                                     const std::vector<Eigen::VectorXd>& means,
-                                     const Eigen::MatrixXd& covariance)
-    : ScanningEstimator(std::move(grid), std::vector<std::vector<Eigen::VectorXd>>{means},
-                        covariance) {}
+BoundRatio MarginalBoundRatio(const FisherInformation& a, const FisherInformation& b, int k,
+                              double confidence) {
+  BoundRatio r;
+  r.confidence = confidence;
+  const CramerRaoBound ba = a.Marginal(k), bb = b.Marginal(k);
+  if (!ba.bounded || !bb.bounded) return r;
+  r.defined = true;
+  r.ratio = ba.std_dev / bb.std_dev;
+  const double each = 1 - (1 - confidence) / 2;
+  const CramerRaoBound wa = a.WithConfidence(each).Marginal(k),
+                       wb = b.WithConfidence(each).Marginal(k);
+  r.ci_low = wb.ci_high_unbounded ? 0.0 : wa.ci_low / wb.ci_high;
+  r.ci_high_unbounded = wa.ci_high_unbounded || !(wb.ci_low > 0);
+  r.ci_high = r.ci_high_unbounded ? 0.0 : wa.ci_high / wb.ci_low;
+  return r;
+}
 
-ScanningEstimator::ScanningEstimator(std::vector<double> grid,
-                                     const std::vector<std::vector<Eigen::VectorXd>>& rows,
-                                     const Eigen::MatrixXd& covariance)
-    : grid_(std::move(grid)), rows_(static_cast<Eigen::Index>(rows.size())) {
-  STEREOBS_CHECK(grid_.size() >= 2 && !rows.empty());
-  for (size_t j = 1; j < grid_.size(); ++j) STEREOBS_CHECK(grid_[j] > grid_[j - 1]);
-  const Eigen::LDLT<Eigen::MatrixXd> k = Factor(covariance, "the images");
-  const auto n = static_cast<Eigen::Index>(grid_.size());
-  templates_.resize(covariance.rows(), rows_ * n);
-  offsets_.resize(rows_ * n);
-  for (Eigen::Index r = 0; r < rows_; ++r) {
-    STEREOBS_CHECK_EQ(rows[static_cast<size_t>(r)].size(), grid_.size());
-    for (Eigen::Index j = 0; j < n; ++j) {
-      const Eigen::VectorXd& mu = rows[static_cast<size_t>(r)][static_cast<size_t>(j)];
-      templates_.col(r * n + j) = k.solve(mu);
-      offsets_[r * n + j] = -0.5 * mu.dot(templates_.col(r * n + j));
+namespace {
+
+// The cubic Hermite basis on [0, 1] and its derivatives.
+struct Hermite {
+  double h00, h10, h01, h11, d00, d10, d01, d11;
+  explicit Hermite(double t)
+      : h00(2 * t * t * t - 3 * t * t + 1),
+        h10(t * t * t - 2 * t * t + t),
+        h01(-2 * t * t * t + 3 * t * t),
+        h11(t * t * t - t * t),
+        d00(6 * t * t - 6 * t),
+        d10(3 * t * t - 4 * t + 1),
+        d01(-6 * t * t + 6 * t),
+        d11(3 * t * t - 2 * t) {}
+};
+
+}  // namespace
+
+SmoothMeanModel::SmoothMeanModel(std::vector<double> depths, std::vector<Reference> references,
+                                 std::vector<double> centres)
+    : depths_(std::move(depths)), centres_(std::move(centres)) {
+  STEREOBS_CHECK(depths_.size() >= 2 && references.size() == depths_.size());
+  for (size_t j = 1; j < depths_.size(); ++j) STEREOBS_CHECK(depths_[j] > depths_[j - 1]);
+  m_ = static_cast<int>(references[0].slope.cols());
+  STEREOBS_CHECK(m_ >= 1 && static_cast<int>(centres_.size()) == m_);
+  const Eigen::Index p = references[0].mean.size(), block = 3 * m_ - 1;
+  basis_.resize(p, block * static_cast<Eigen::Index>(depths_.size()));
+  for (size_t j = 0; j < references.size(); ++j) {
+    const Reference& r = references[j];
+    STEREOBS_CHECK(r.mean.size() == p && r.slope.rows() == p && r.slope.cols() == m_ &&
+                   r.curvature.rows() == p && r.curvature.cols() == m_ && r.third.rows() == p &&
+                   r.third.cols() == m_);
+    const Eigen::Index at = block * static_cast<Eigen::Index>(j);
+    basis_.col(at) = r.mean;
+    basis_.middleCols(at + 1, m_) = r.slope;
+    if (m_ > 1) {
+      basis_.middleCols(at + 1 + m_, m_ - 1) = r.curvature.rightCols(m_ - 1);
+      basis_.middleCols(at + 2 * m_, m_ - 1) = r.third.rightCols(m_ - 1);
     }
   }
 }
 
-double ScanningEstimator::operator()(const Eigen::VectorXd& g) const {
-  const Eigen::VectorXd all = templates_.transpose() * g + offsets_;
-  Eigen::Index at = 0;
-  all.maxCoeff(&at);
-  const auto n = static_cast<Eigen::Index>(grid_.size());
-  const Eigen::VectorXd l = all.segment((at / n) * n, n);
-  const Eigen::Index best = at % n;
-  if (best == 0 || best == n - 1) return grid_[static_cast<size_t>(best)];
-  // The vertex of the parabola through the three points (unequal spacing allowed).
-  const double x0 = grid_[static_cast<size_t>(best - 1)], x1 = grid_[static_cast<size_t>(best)],
-               x2 = grid_[static_cast<size_t>(best + 1)];
-  const double y0 = l[best - 1], y1 = l[best], y2 = l[best + 1];
-  const double a = (x1 - x0) * (y1 - y2), b = (x1 - x2) * (y1 - y0);
-  if (!(a - b != 0)) return x1;
-  const double vertex = x1 - 0.5 * ((x1 - x0) * a - (x1 - x2) * b) / (a - b);
-  return std::clamp(vertex, x0, x2);
+SmoothMeanModel::Coefficients SmoothMeanModel::CoefficientsAt(const Eigen::VectorXd& theta) const {
+  STEREOBS_CHECK_EQ(theta.size(), m_);
+  const size_t last = depths_.size() - 1;
+  const double d = std::clamp(theta[0], depths_.front(), depths_.back());
+  size_t j = 0;
+  while (j + 1 < last && d >= depths_[j + 1]) ++j;
+  const double span = depths_[j + 1] - depths_[j], t = (d - depths_[j]) / span;
+  // Beyond the ends the model is held at the end: no slope in depth there.
+  const bool inside = theta[0] >= depths_.front() && theta[0] <= depths_.back();
+  const Hermite h(t);
+  const Eigen::Index block = 3 * m_ - 1;
+  Coefficients out;
+  out.first = block * static_cast<Eigen::Index>(j);
+  out.c = Eigen::VectorXd::Zero(2 * block);
+  out.dc = Eigen::MatrixXd::Zero(2 * block, m_);
+  // Block a (0: j, 1: j + 1): [mean, slope 0..m-1, second 1..m-1, third 1..m-1].
+  const std::array<double, 2> value = {h.h00, h.h01}, slope = {span * h.h10, span * h.h11},
+                              dvalue = {h.d00 / span, h.d01 / span}, dslope = {h.d10, h.d11},
+                              w = {1 - t, t}, dw = {-1 / span, 1 / span};
+  for (int a = 0; a < 2; ++a) {
+    const Eigen::Index at = block * a;
+    out.c[at] = value[static_cast<size_t>(a)];
+    out.c[at + 1] = slope[static_cast<size_t>(a)];
+    if (inside) {
+      out.dc(at, 0) = dvalue[static_cast<size_t>(a)];
+      out.dc(at + 1, 0) = dslope[static_cast<size_t>(a)];
+    }
+    for (int k = 1; k < m_; ++k) {
+      const double u = theta[k] - centres_[static_cast<size_t>(k)];
+      const double wa = w[static_cast<size_t>(a)];
+      const double da = dw[static_cast<size_t>(a)];
+      const Eigen::Index first = at + 1 + k, second = at + m_ + k, third = at + 2 * m_ - 1 + k;
+      out.c[first] = wa * u;
+      out.c[second] = wa * u * u / 2;
+      out.c[third] = wa * u * u * u / 6;
+      out.dc(first, k) = wa;
+      out.dc(second, k) = wa * u;
+      out.dc(third, k) = wa * u * u / 2;
+      if (inside) {
+        out.dc(first, 0) = da * u;
+        out.dc(second, 0) = da * u * u / 2;
+        out.dc(third, 0) = da * u * u * u / 6;
+      }
+    }
+  }
+  return out;
+}
+
+Eigen::VectorXd SmoothMeanModel::Mean(const Eigen::VectorXd& theta) const {
+  const Coefficients c = CoefficientsAt(theta);
+  return basis_.middleCols(c.first, c.c.size()) * c.c;
+}
+
+MaximumLikelihoodEstimator::MaximumLikelihoodEstimator(
+    SmoothMeanModel model, std::vector<std::pair<double, double>> ranges,
+    const Eigen::MatrixXd& covariance)
+    : model_(std::move(model)), ranges_(std::move(ranges)) {
+  const int m = model_.parameters();
+  STEREOBS_CHECK(static_cast<int>(ranges_.size()) == m);
+  STEREOBS_CHECK_EQ(covariance.rows(), model_.dimension());
+  weights_ = Factor(covariance, "the images").solve(model_.basis());
+  gram_ = model_.basis().transpose() * weights_;
+  gram_ = (gram_ + gram_.transpose()) / 2;
+  // The starting grid: depth at an eighth of the reference spacing, 5 values per nuisance.
+  std::vector<std::vector<double>> axes(static_cast<size_t>(m));
+  const std::vector<double>& depths = model_.depths();
+  for (size_t j = 0; j + 1 < depths.size(); ++j)
+    for (int s = 0; s < 8; ++s)
+      axes[0].push_back(depths[j] + (depths[j + 1] - depths[j]) * s / 8.0);
+  axes[0].push_back(depths.back());
+  for (int k = 1; k < m; ++k) {
+    const auto [lo, hi] = ranges_[static_cast<size_t>(k)];
+    for (int s = 0; s < 5; ++s) axes[static_cast<size_t>(k)].push_back(lo + (hi - lo) * s / 4.0);
+  }
+  std::vector<size_t> at(static_cast<size_t>(m), 0);
+  while (true) {
+    Eigen::VectorXd theta(m);
+    for (int k = 0; k < m; ++k) theta[k] = axes[static_cast<size_t>(k)][at[static_cast<size_t>(k)]];
+    grid_.push_back(theta);
+    int k = 0;
+    while (k < m && ++at[static_cast<size_t>(k)] == axes[static_cast<size_t>(k)].size())
+      at[static_cast<size_t>(k++)] = 0;
+    if (k == m) break;
+  }
+}
+
+double MaximumLikelihoodEstimator::LogLikelihood(const Eigen::VectorXd& y,
+                                                 const Eigen::VectorXd& theta) const {
+  const SmoothMeanModel::Coefficients c = model_.CoefficientsAt(theta);
+  const Eigen::Index n = c.c.size();
+  return c.c.dot(y.segment(c.first, n)) - 0.5 * c.c.dot(gram_.block(c.first, c.first, n, n) * c.c);
+}
+
+Eigen::VectorXd MaximumLikelihoodEstimator::operator()(const Eigen::VectorXd& g) const {
+  const Eigen::VectorXd y = weights_.transpose() * g;
+  const int m = model_.parameters();
+  Eigen::VectorXd theta = grid_.front();
+  double best = LogLikelihood(y, theta);
+  for (const Eigen::VectorXd& t : grid_) {
+    const double l = LogLikelihood(y, t);
+    if (l > best) best = l, theta = t;
+  }
+  auto project = [&](Eigen::VectorXd t) {
+    for (int k = 0; k < m; ++k)
+      t[k] = std::clamp(t[k], ranges_[static_cast<size_t>(k)].first,
+                        ranges_[static_cast<size_t>(k)].second);
+    return t;
+  };
+  for (int iteration = 0; iteration < 50; ++iteration) {
+    // Gauss-Newton on the linearized mean: (dmu^T K^-1 dmu) delta = dmu^T K^-1 (g - mu), all in
+    // the coefficients: dmu = B dc.
+    const SmoothMeanModel::Coefficients c = model_.CoefficientsAt(theta);
+    const Eigen::Index n = c.c.size();
+    const Eigen::MatrixXd gb = gram_.block(c.first, c.first, n, n);
+    const Eigen::MatrixXd normal = c.dc.transpose() * gb * c.dc;
+    const Eigen::VectorXd gradient = c.dc.transpose() * (y.segment(c.first, n) - gb * c.c);
+    const Eigen::VectorXd delta = normal.ldlt().solve(gradient);
+    if (!delta.allFinite()) break;
+    bool moved = false;
+    for (double scale = 1; scale > 1e-6; scale /= 2) {
+      const Eigen::VectorXd next = project(theta + scale * delta);
+      const double l = LogLikelihood(y, next);
+      if (l > best) {
+        moved = (next - theta).cwiseAbs().maxCoeff() > 1e-9;
+        best = l;
+        theta = next;
+        break;
+      }
+    }
+    if (!moved) break;
+  }
+  return theta;
 }
 
 EstimationError ErrorOf(const std::vector<double>& estimates, const std::vector<double>& truths) {

@@ -20,6 +20,7 @@
 
 #include <Eigen/Dense>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 namespace stereobs::stats {
@@ -43,6 +44,10 @@ class FisherInformation {
   // covariance's degrees of freedom and dimension (for the intervals).
   FisherInformation(Eigen::MatrixXd plug_in, Eigen::MatrixXd corrected, int64_t nu, int64_t p,
                     double confidence);
+  // The same information, its intervals at another confidence.
+  FisherInformation WithConfidence(double confidence) const {
+    return FisherInformation(plug_in_, corrected_, nu_, p_, confidence);
+  }
 
   const Eigen::MatrixXd& plug_in() const { return plug_in_; }
   const Eigen::MatrixXd& corrected() const { return corrected_; }
@@ -60,6 +65,20 @@ class FisherInformation {
   int64_t nu_, p_;
   double confidence_;
 };
+
+// The ratio of two bounds' standard deviations on parameter k with the others unknown, a / b
+// (the stereo pair against one eye: below 1, stereo knows the depth better). Its interval holds
+// at `confidence` whatever the dependence of the two estimates (they come from the same images):
+// it joins the two bounds' own intervals at 1 - (1 - confidence) / 2 each (Bonferroni), so it
+// is conservative.
+struct BoundRatio {
+  bool defined = false;  // both bounds bounded
+  double ratio = 0, ci_low = 0, ci_high = 0;
+  bool ci_high_unbounded = false;
+  double confidence = 0.95;
+};
+BoundRatio MarginalBoundRatio(const FisherInformation& a, const FisherInformation& b, int k,
+                              double confidence);
 
 // The Fisher information from images.
 //   d_mean:       p x m, the mean over N images of the paired finite differences
@@ -92,29 +111,78 @@ struct LinearEstimator {
 LinearEstimator TrainLinearEstimator(const Eigen::VectorXd& mean, const Eigen::MatrixXd& covariance,
                                      int m);
 
-// The scanning maximum-likelihood estimator of one parameter: the Gaussian log-likelihood
-// l = -1/2 (g - mu)^T K^-1 (g - mu) over a grid of candidates, maximized on the grid and refined
-// by the vertex of the parabola through the best point and its neighbours (clamped to the
-// neighbours' interval; at the grid's ends, the end). With nuisance parameters the grid has
-// rows, one per nuisance value: the best row's parabola gives the estimate.
-class ScanningEstimator {
+// A smooth model of the mean image mu(theta) over the depth range, from what the reference
+// depths d_0 < ... < d_{P-1} measured: the mean mu_j at the nuisances' centres c, its
+// derivatives D_jk = d mu / d theta_k and, for each nuisance, its second and third derivatives
+// C_jk, E_jk. On [d_j, d_j+1], with t the fraction of the way and u_k = theta_k - c_k:
+//
+//   mu(theta) = Hermite cubic through (mu_j, D_j0), (mu_j+1, D_j+1,0) in depth
+//             + sum_k over nuisances [(1 - t) n_jk(u_k) + t n_j+1,k(u_k)],
+//   n_jk(u) = u D_jk + u^2 / 2 C_jk + u^3 / 6 E_jk
+//
+// a linear combination B c(theta) of the P (3m - 1) measured vectors, whose coefficients
+// c(theta) and their derivatives are known in closed form. Depth outside [d_0, d_P-1] is held at
+// the nearest end. (The estimation task fits each n_jk through the means at the nuisance's
+// range ends and the slope at its centre.)
+class SmoothMeanModel {
  public:
-  // `grid` rising; `means[j]` = mu(grid[j]); `covariance` K. An Error when K is singular.
-  ScanningEstimator(std::vector<double> grid, const std::vector<Eigen::VectorXd>& means,
-                    const Eigen::MatrixXd& covariance);
-  // `rows[r][j]` = mu(grid[j], nuisance value r).
-  ScanningEstimator(std::vector<double> grid, const std::vector<std::vector<Eigen::VectorXd>>& rows,
-                    const Eigen::MatrixXd& covariance);
-  double operator()(const Eigen::VectorXd& g) const;
-  const std::vector<double>& grid() const { return grid_; }
+  struct Reference {
+    Eigen::VectorXd mean;       // mu_j (p)
+    Eigen::MatrixXd slope;      // p x m: D_jk, depth first
+    Eigen::MatrixXd curvature;  // p x m: C_jk; column 0 (depth) is not used
+    Eigen::MatrixXd third;      // p x m: E_jk; column 0 (depth) is not used
+  };
+  // `depths` rising (at least two), one reference each; `centres` the m parameters' centres
+  // (the depth's is not used).
+  SmoothMeanModel(std::vector<double> depths, std::vector<Reference> references,
+                  std::vector<double> centres);
+
+  Eigen::Index dimension() const { return basis_.rows(); }
+  int parameters() const { return m_; }
+  const std::vector<double>& depths() const { return depths_; }
+  // All P (3m - 1) measured vectors, block j = [mu_j, D_j0..D_j,m-1, C_j1..C_j,m-1,
+  // E_j1..E_j,m-1].
+  const Eigen::MatrixXd& basis() const { return basis_; }
+  // The interval j of theta's depth, its blocks' coefficients (blocks j and j + 1) and their
+  // derivatives in theta (one column per parameter).
+  struct Coefficients {
+    Eigen::Index first = 0;  // column of basis() where they start
+    Eigen::VectorXd c;
+    Eigen::MatrixXd dc;
+  };
+  Coefficients CoefficientsAt(const Eigen::VectorXd& theta) const;
+  Eigen::VectorXd Mean(const Eigen::VectorXd& theta) const;
 
  private:
-  std::vector<double> grid_;
-  Eigen::Index rows_ = 1;
-  // l(theta_j) = w_j^T g + c_j, w_j = K^-1 mu_j, c_j = -1/2 mu_j^T K^-1 mu_j (the g^T K^-1 g
-  // term is the same for every candidate); column r J + j for row r.
-  Eigen::MatrixXd templates_;  // p x (rows J)
-  Eigen::VectorXd offsets_;
+  std::vector<double> depths_, centres_;
+  int m_ = 1;
+  Eigen::MatrixXd basis_;
+};
+
+// The maximum-likelihood estimator of all parameters jointly, on the Gaussian log-likelihood
+// l(theta) = -1/2 (g - mu(theta))^T K^-1 (g - mu(theta)) with mu(theta) a SmoothMeanModel and
+// theta in a box (the parameters' ranges). With W = K^-1 B and G = B^T K^-1 B, l(theta) =
+// c^T W^T g - 1/2 c^T G c + const: one projection of the image (P (3m - 1) dot products), then
+// everything in the coefficients. It starts at the best point of a grid (depth at an eighth of
+// the reference spacing, each nuisance at 5 values across its range) and climbs by projected
+// Gauss-Newton steps on the linearized mean, halving a step that does not raise l.
+class MaximumLikelihoodEstimator {
+ public:
+  // `ranges[k]` = [lo, hi] of parameter k (depth first; its range is the model's depths').
+  // An Error when K is singular.
+  MaximumLikelihoodEstimator(SmoothMeanModel model, std::vector<std::pair<double, double>> ranges,
+                             const Eigen::MatrixXd& covariance);
+  // The estimate of every parameter, depth first.
+  Eigen::VectorXd operator()(const Eigen::VectorXd& g) const;
+
+ private:
+  double LogLikelihood(const Eigen::VectorXd& projection, const Eigen::VectorXd& theta) const;
+
+  SmoothMeanModel model_;
+  std::vector<std::pair<double, double>> ranges_;
+  Eigen::MatrixXd weights_;  // W = K^-1 B
+  Eigen::MatrixXd gram_;     // G = B^T K^-1 B
+  std::vector<Eigen::VectorXd> grid_;
 };
 
 // Bias, RMSE and their standard errors of estimates against true values.

@@ -146,37 +146,126 @@ TEST(Estimation, the_linear_estimator_reaches_the_linear_minimum_mean_squared_er
   EXPECT_NEAR(err.bias, 0, 4 * err.bias_se);
 }
 
-TEST(Estimation, the_scanning_estimator_is_the_maximum_likelihood_and_attains_the_bound) {
-  // Linear Gaussian: the log-likelihood is a parabola in theta, so the vertex through three
-  // grid points is the maximum-likelihood estimate d^T K^-1 g / d^T K^-1 d, which is unbiased
-  // with variance 1 / J: the bound is attained, and not beaten.
-  const int64_t p = 6, test = 6000;
-  const Eigen::VectorXd d = Signal(p, 2.5, 0.4);
-  std::vector<double> grid;
-  std::vector<Eigen::VectorXd> means;
-  for (int j = 0; j <= 16; ++j) {
-    grid.push_back(-2.0 + 0.25 * j);
-    means.push_back(grid.back() * d);
+// A mean image with a cubic dependence on depth d and on a nuisance u:
+// mu(d, u) = d a + d^3 b / 8 + u e + u^2 f / 2 + u^3 z / 6 + d u q (the last term is what the
+// model's linear interpolation of the nuisance's slope between depths reproduces exactly).
+struct CubicScene {
+  Eigen::VectorXd a, b, e, f, z, q;
+  explicit CubicScene(int64_t p)
+      : a(Signal(p, 2.0, 0.4)),
+        b(Signal(p, 0.3, 1.3)),
+        e(Signal(p, 1.5, 2.1)),
+        f(Signal(p, 0.4, 0.2)),
+        z(Signal(p, 0.5, 1.7)),
+        q(Signal(p, 0.2, 2.9)) {}
+  Eigen::VectorXd Mean(double d, double u) const {
+    return d * a + d * d * d / 8 * b + u * e + u * u / 2 * f + u * u * u / 6 * z + d * u * q;
   }
-  const ScanningEstimator scan(grid, means, Eigen::MatrixXd::Identity(p, p));
-  CounterRng rng(RandomStream{25, Stream::kImagingNoise, 0, 0});
-  std::vector<double> estimates, truths;
-  for (int64_t i = 0; i < test; ++i) {
-    const double theta = 2 * rng.Uniform() - 1;
-    Eigen::VectorXd g(p);
-    for (Eigen::Index k = 0; k < p; ++k) g[k] = theta * d[k] + rng.Normal();
-    const double ml = d.dot(g) / d.squaredNorm();
-    if (std::abs(ml) < 1.7) {
-      EXPECT_NEAR(scan(g), ml, 1e-9);
+  SmoothMeanModel Model(const std::vector<double>& depths) const {
+    std::vector<SmoothMeanModel::Reference> refs;
+    for (double d : depths) {
+      SmoothMeanModel::Reference r;
+      r.mean = Mean(d, 0);
+      r.slope.resize(a.size(), 2);
+      r.slope.col(0) = a + 3 * d * d / 8 * b;
+      r.slope.col(1) = e + d * q;
+      r.curvature = Eigen::MatrixXd::Zero(a.size(), 2);
+      r.curvature.col(1) = f;
+      r.third = Eigen::MatrixXd::Zero(a.size(), 2);
+      r.third.col(1) = z;
+      refs.push_back(r);
     }
-    estimates.push_back(scan(g));
-    truths.push_back(theta);
+    return SmoothMeanModel(depths, refs, {0.0, 0.0});
   }
-  const EstimationError err = ErrorOf(estimates, truths);
-  const double bound = 1 / d.norm();
-  EXPECT_NEAR(err.rmse, bound, 4 * err.rmse_se);
-  EXPECT_GT(err.rmse, bound - 4 * err.rmse_se);
-  EXPECT_NEAR(err.bias, 0, 4 * err.bias_se);
+  // The Fisher information at (d, u) for unit white noise.
+  Eigen::Matrix2d Information(double d, double u) const {
+    Eigen::MatrixXd dm(a.size(), 2);
+    dm.col(0) = a + 3 * d * d / 8 * b + u * q;
+    dm.col(1) = e + u * f + u * u / 2 * z + d * q;
+    return dm.transpose() * dm;
+  }
+};
+
+TEST(Estimation, the_smooth_mean_model_is_exact_for_cubics_in_depth_and_in_nuisances) {
+  const CubicScene scene(7);
+  const SmoothMeanModel model = scene.Model({-2.0, -0.5, 1.0, 2.0});
+  for (double d : {-2.0, -1.7, -0.5, 0.3, 1.0, 1.99, 2.0})
+    for (double u : {-1.0, 0.0, 0.6}) {
+      Eigen::VectorXd theta(2);
+      theta << d, u;
+      EXPECT_LT((model.Mean(theta) - scene.Mean(d, u)).norm(), 1e-12 * scene.Mean(d, u).norm())
+          << d << " " << u;
+      // Its derivatives, against central differences of the exact mean.
+      const SmoothMeanModel::Coefficients c = model.CoefficientsAt(theta);
+      const Eigen::MatrixXd dmu = model.basis().middleCols(c.first, c.c.size()) * c.dc;
+      const double h = 1e-5;
+      if (d > -2 + h && d < 2 - h) {
+        const Eigen::VectorXd dd = (scene.Mean(d + h, u) - scene.Mean(d - h, u)) / (2 * h);
+        EXPECT_LT((dmu.col(0) - dd).norm(), 1e-6 * dd.norm()) << d;
+      }
+      const Eigen::VectorXd du = (scene.Mean(d, u + h) - scene.Mean(d, u - h)) / (2 * h);
+      EXPECT_LT((dmu.col(1) - du).norm(), 1e-6 * du.norm()) << d;
+    }
+}
+
+TEST(Estimation, the_maximum_likelihood_estimator_is_unbiased_and_attains_the_bound) {
+  // Unit white noise around a mean that is nonlinear in depth and in the nuisance: away from
+  // the range's ends the estimator is the maximum-likelihood estimate, unbiased, with the
+  // variance [J^-1]_00 of the depth with the nuisance unknown, and never better.
+  const int64_t p = 16, test = 4000;
+  const CubicScene scene(p);
+  const MaximumLikelihoodEstimator ml(scene.Model({-2.0, -1.0, 0.0, 1.0, 2.0}),
+                                      {{-2.0, 2.0}, {-1.0, 1.0}}, Eigen::MatrixXd::Identity(p, p));
+  CounterRng rng(RandomStream{25, Stream::kImagingNoise, 0, 0});
+  for (const double depth : {-0.6, 0.5}) {
+    const double u = 0.3;
+    std::vector<double> estimates, truths;
+    double nuisance = 0;
+    for (int64_t i = 0; i < test; ++i) {
+      Eigen::VectorXd g = scene.Mean(depth, u);
+      for (Eigen::Index k = 0; k < p; ++k) g[k] += rng.Normal();
+      const Eigen::VectorXd theta = ml(g);
+      estimates.push_back(theta[0]);
+      truths.push_back(depth);
+      nuisance += theta[1] / test;
+    }
+    const EstimationError err = ErrorOf(estimates, truths);
+    const double bound = std::sqrt(scene.Information(depth, u).inverse()(0, 0));
+    ASSERT_LT(bound, 0.25);  // well inside the range: clamping does not help
+    EXPECT_NEAR(err.rmse / bound, 1.0, 0.06) << depth;
+    EXPECT_GT(err.rmse, bound - 4 * err.rmse_se) << depth;
+    EXPECT_NEAR(err.bias, 0, 4 * err.bias_se) << depth;
+    EXPECT_NEAR(nuisance, u, 0.02) << depth;
+  }
+  // Noiseless images give their parameters back.
+  for (const auto& [d, u] : {std::pair{-1.3, 0.7}, {0.2, -0.4}, {1.8, 0.0}}) {
+    const Eigen::VectorXd theta = ml(scene.Mean(d, u));
+    EXPECT_NEAR(theta[0], d, 1e-6);
+    EXPECT_NEAR(theta[1], u, 1e-6);
+  }
+}
+
+TEST(Estimation, the_bound_ratio_interval_covers_at_its_confidence) {
+  // Two inputs from the same images, one inside the other (as one eye's pixels are inside the
+  // stereo pair's): the ratio of their bounds has a joint interval that covers the truth in at
+  // least 95 % of trials, whatever the dependence.
+  const int64_t p = 8, n = 50, trials = 400;
+  const Eigen::VectorXd d = Signal(p, 0.5, 0.3);
+  const double truth = std::sqrt(1 / d.squaredNorm()) / std::sqrt(1 / d.head(4).squaredNorm());
+  int covered = 0;
+  CounterRng rng(RandomStream{27, Stream::kImagingNoise, 0, 0});
+  for (int64_t t = 0; t < trials; ++t) {
+    const Eigen::MatrixXd k = SampleCovariance(p, n, rng);
+    const FisherInformation all = FisherFromImages(d, {}, 1, k, n - 1, 0.95);
+    const FisherInformation half =
+        FisherFromImages(d.head(4), {}, 1, k.topLeftCorner(4, 4), n - 1, 0.95);
+    const BoundRatio r = MarginalBoundRatio(all, half, 0, 0.95);
+    ASSERT_TRUE(r.defined);
+    EXPECT_LE(r.ci_low, r.ratio);
+    EXPECT_GE(r.ci_high, r.ratio);
+    covered += r.ci_low <= truth && truth <= r.ci_high;
+  }
+  EXPECT_GE(covered, 0.95 * trials - 2 * std::sqrt(0.05 * 0.95 * trials));
 }
 
 TEST(Estimation, paired_mse_differences_use_the_per_image_differences) {

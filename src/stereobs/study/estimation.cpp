@@ -76,9 +76,9 @@ void AddEstimationKeys(Schema& s) {
         "Estimation: held-out images with random parameters that test both estimators")
       .AtLeast(2)
       .AtMost(10000000);
-  s.Float("estimation.step", 1.0,
+  s.Float("estimation.step", 0.25,
           "Estimation: step h of the finite differences (voxels for depth and offset, gray "
-          "levels for amplitude)")
+          "levels for amplitude); the bound is the same at h and h / 4 (docs/estimation.md)")
       .Above(0);
   s.StringList("estimation.views", {"stereo", "left", "right", "volume"},
                "Estimation: the inputs whose information and estimators are computed")
@@ -113,10 +113,23 @@ EstimationSettings ReadEstimationSettings(const Config& c) {
     c.Fail("estimation.offset_x_range", "offsets +- h must lie inside the volume");
   range("amplitude", "signal.amplitude", "estimation.amplitude_range",
         c.GetFloat("signal.amplitude"), false);
-  if (c.GetString("signal.type") == "none")
+  const std::string& type = c.GetString("signal.type");
+  if (type == "none")
     c.Fail("signal.type", "the estimation task estimates a signal's parameters: give one");
+  // The bound is a derivative of the mean image: a signal whose voxels switch on and off as it
+  // moves has none, and its finite differences depend on the step.
+  if ((type == "sphere" || type == "cube") && c.GetString("signal.sampling") == "centre")
+    c.Fail("signal.sampling",
+           "a " + type +
+               " sampled at voxel centres has no derivative in depth (its voxels switch on and "
+               "off as it moves, so the Fisher information would depend on estimation.step); "
+               "set signal.sampling = \"partial_volume\", or signal.type = \"gaussian\"");
   s.views = c.GetStringList("estimation.views");
   if (s.views.empty()) c.Fail("estimation.views", "name at least one input");
+  for (size_t a = 0; a < s.views.size(); ++a)
+    for (size_t b = 0; b < a; ++b)
+      if (s.views[a] == s.views[b])
+        c.Fail("estimation.views", "names '" + s.views[a] + "' twice: name each input once");
   s.points = c.GetInt("estimation.points");
   s.images_per_point = c.GetInt("estimation.images_per_point");
   s.train = c.GetInt("estimation.train_images");
@@ -125,10 +138,32 @@ EstimationSettings ReadEstimationSettings(const Config& c) {
   return s;
 }
 
+std::vector<size_t> EndModels(const EstimationSettings& s) {
+  std::vector<size_t> at(s.parameters.size(), 0);
+  size_t next = 1 + 2 * s.parameters.size();
+  for (size_t k = 1; k < s.parameters.size(); ++k) {
+    // Within a part in 1e9 of h, the ends are the finite differences' images.
+    if (std::fabs(s.parameters[k].half_width() - s.step) <= 1e-9 * s.step) {
+      at[k] = 1 + 2 * k;
+    } else {
+      at[k] = next;
+      next += 2;
+    }
+  }
+  return at;
+}
+
+size_t ModelsPerReferenceImage(const EstimationSettings& s) {
+  size_t n = 1 + 2 * s.parameters.size();
+  const std::vector<size_t> ends = EndModels(s);
+  for (size_t k = 1; k < s.parameters.size(); ++k) n += ends[k] != 1 + 2 * k ? 2 : 0;
+  return n;
+}
+
 int64_t EstimationImages(const Config& c) {
   const EstimationSettings s = ReadEstimationSettings(c);
-  const auto m = static_cast<int64_t>(s.parameters.size());
-  return s.points * s.images_per_point * (1 + 2 * m) + s.train + s.test;
+  return s.points * s.images_per_point * static_cast<int64_t>(ModelsPerReferenceImage(s)) +
+         s.train + s.test;
 }
 
 EstimationResult RunEstimation(const Config& config, ProgressReporter* progress,
@@ -155,6 +190,7 @@ EstimationResult RunEstimation(const Config& config, ProgressReporter* progress,
   EstimationResult result;
   for (const EstimationParameter& p : s.parameters) result.parameters.push_back(p.name);
   result.views.resize(views);
+  result.confidence = s.confidence;
   for (size_t v = 0; v < views; ++v) result.views[v].view = s.views[v];
 
   // Renders images [begin, end) of the models models(i), in parallel, and hands each image's
@@ -186,14 +222,14 @@ EstimationResult RunEstimation(const Config& config, ProgressReporter* progress,
     return true;
   };
 
-  // 1. The bound at each reference depth, the grid's means and the pooled covariance.
+  // 1. The bound at each reference depth, and what the maximum-likelihood estimator's mean
+  // model needs there: the mean, its derivatives and the nuisances' second derivatives. Every
+  // reference depth uses the same backgrounds (images 0..N-1): each bound has its own N
+  // independent images, and the means' common background noise cancels in their differences.
   const double h = s.step;
-  const bool offset = m > 1 && s.parameters[1].name == "offset_x";
-  std::vector<Eigen::MatrixXd> pooled_scatter(views);
-  int64_t pooled_dof = 0;
-  // rows[view][offset row][depth j]
-  std::vector<std::vector<std::vector<Eigen::VectorXd>>> rows(views);
-  for (size_t v = 0; v < views; ++v) rows[v].resize(offset ? 3 : 1);
+  std::vector<Eigen::MatrixXd> reference_scatter(views);  // summed over the depths
+  std::vector<std::vector<stats::SmoothMeanModel::Reference>> references(views);
+  std::vector<std::vector<stats::FisherInformation>> fisher(views);
   for (int64_t j = 0; j < s.points; ++j) {
     std::vector<double> theta = centre;
     theta[0] = s.parameters[0].lo + (s.parameters[0].hi - s.parameters[0].lo) *
@@ -206,8 +242,22 @@ EstimationResult RunEstimation(const Config& config, ProgressReporter* progress,
         t[k] += sign * h;
         models.push_back(model_at(t));
       }
+    // The mean model needs each nuisance across its range: the images at its ends too, unless
+    // they are the +- h ones already.
+    const std::vector<size_t> ends = EndModels(s);
+    for (size_t k = 1; k < m; ++k)
+      if (ends[k] != 1 + 2 * k)
+        for (double sign : {1.0, -1.0}) {
+          std::vector<double> t = theta;
+          t[k] += sign * s.parameters[k].half_width();
+          models.push_back(model_at(t));
+        }
+    STEREOBS_CHECK_EQ(models.size(), ModelsPerReferenceImage(s));
     std::vector<stats::ClassMoments> images, derivatives;
-    std::vector<std::array<Eigen::VectorXd, 2>> offset_sums(views);
+    // [view][k]: the sums of the images at nuisance k's range ends, (+ end) - (- end) and
+    // (+ end) + (- end).
+    std::vector<std::vector<std::array<Eigen::VectorXd, 2>>> sides(
+        views, std::vector<std::array<Eigen::VectorXd, 2>>(m));
     for (size_t v = 0; v < views; ++v) {
       images.emplace_back(0);
       derivatives.emplace_back(0);
@@ -220,18 +270,20 @@ EstimationResult RunEstimation(const Config& config, ProgressReporter* progress,
             if (images[v].dimension() == 0) {
               images[v] = stats::ClassMoments(p);
               derivatives[v] = stats::ClassMoments(p * static_cast<Eigen::Index>(m));
-              offset_sums[v] = {Eigen::VectorXd::Zero(p), Eigen::VectorXd::Zero(p)};
+              for (auto& side : sides[v])
+                side = {Eigen::VectorXd::Zero(p), Eigen::VectorXd::Zero(p)};
             }
             images[v].Add(x[0][v]);
             Eigen::VectorXd d(p * static_cast<Eigen::Index>(m));
-            for (size_t k = 0; k < m; ++k)
+            for (size_t k = 0; k < m; ++k) {
               d.segment(static_cast<Eigen::Index>(k) * p, p) =
                   (x[1 + 2 * k][v] - x[2 + 2 * k][v]) / (2 * h);
-            derivatives[v].Add(d);
-            if (offset) {
-              offset_sums[v][0] += x[3][v];  // offset + h
-              offset_sums[v][1] += x[4][v];  // offset - h
+              if (k > 0) {
+                sides[v][k][0] += x[ends[k]][v] - x[ends[k] + 1][v];
+                sides[v][k][1] += x[ends[k]][v] + x[ends[k] + 1][v];
+              }
             }
+            derivatives[v].Add(d);
           }
         });
     if (!done) {
@@ -257,23 +309,48 @@ EstimationResult RunEstimation(const Config& config, ProgressReporter* progress,
         out.depth_alone.push_back(f.Alone(0));
         out.depth_marginal.push_back(f.Marginal(0));
         out.information.push_back(f.corrected());
+        fisher[v].push_back(f);
       } catch (const Error& e) {
         throw Error("estimation, input '" + s.views[v] + "' at depth " +
                     FormatConfigValue(theta[0]) + ": " + e.what() +
                     "; raise estimation.images_per_point or shrink observer.roi_size");
       }
-      if (pooled_scatter[v].size() == 0) pooled_scatter[v] = Eigen::MatrixXd::Zero(p, p);
-      pooled_scatter[v] += images[v].scatter();
-      rows[v][0].push_back(images[v].mean());
-      if (offset) {
-        rows[v][1].push_back(offset_sums[v][0] / n);
-        rows[v][2].push_back(offset_sums[v][1] / n);
+      if (reference_scatter[v].size() == 0) reference_scatter[v] = Eigen::MatrixXd::Zero(p, p);
+      reference_scatter[v] += images[v].scatter();
+      stats::SmoothMeanModel::Reference ref;
+      ref.mean = images[v].mean();
+      ref.slope = d_mean;
+      // The cubic through the means at the range ends u = +- w with the slope D at the centre:
+      // C = (mu(w) + mu(-w) - 2 mu) / w^2, E = 3 (mu(w) - mu(-w) - 2 w D) / w^3.
+      ref.curvature = Eigen::MatrixXd::Zero(p, static_cast<Eigen::Index>(m));
+      ref.third = Eigen::MatrixXd::Zero(p, static_cast<Eigen::Index>(m));
+      for (size_t k = 1; k < m; ++k) {
+        const auto col = static_cast<Eigen::Index>(k);
+        const double w = s.parameters[k].half_width();
+        ref.curvature.col(col) = (sides[v][k][1] / n - 2 * ref.mean) / (w * w);
+        ref.third.col(col) = 3 * (sides[v][k][0] / n - 2 * w * d_mean.col(col)) / (w * w * w);
       }
+      references[v].push_back(std::move(ref));
     }
-    pooled_dof += s.images_per_point - 1;
   }
+  // The stereo pair's bound against each eye's, depth by depth.
+  for (size_t e = 0; e < views; ++e)
+    for (size_t st = 0; st < views; ++st)
+      if (s.views[st] == "stereo" && (s.views[e] == "left" || s.views[e] == "right")) {
+        StereoGain gain;
+        gain.eye = s.views[e];
+        for (size_t j = 0; j < fisher[st].size(); ++j)
+          gain.by_depth.push_back(
+              stats::MarginalBoundRatio(fisher[st][j], fisher[e][j], 0, s.confidence));
+        result.stereo_gain.push_back(std::move(gain));
+      }
+  std::vector<stats::SmoothMeanModel> mean_models;
+  for (size_t v = 0; v < views; ++v)
+    mean_models.emplace_back(result.reference_depths, references[v], centre);
 
-  // 2. The linear estimator, trained on images with random parameters.
+  // 2. The linear estimator, trained on images with random parameters; the same images'
+  // residuals from the mean model give the maximum-likelihood estimator its covariance, from
+  // backgrounds independent of each other and of the reference images.
   auto draw = [&](int64_t index) {
     const RandomStream stream{seed, Stream::kEstimationDraws, 0, static_cast<uint32_t>(index)};
     std::vector<double> theta(m);
@@ -283,19 +360,25 @@ EstimationResult RunEstimation(const Config& config, ProgressReporter* progress,
     return theta;
   };
   const int64_t first_train = s.images_per_point, first_test = first_train + s.train;
-  std::vector<stats::ClassMoments> joint;
+  std::vector<stats::ClassMoments> joint, residuals;
   const bool trained = render(
       first_train, first_test,
       [&](int64_t i) { return std::vector<object::ObjectModel>{model_at(draw(i))}; },
       [&](int64_t i, const std::vector<std::vector<Eigen::VectorXd>>& x) {
         const std::vector<double> theta = draw(i);
+        const Eigen::VectorXd t = Eigen::Map<const Eigen::VectorXd>(
+            theta.data(), static_cast<Eigen::Index>(theta.size()));
         for (size_t v = 0; v < views; ++v) {
           const Eigen::Index p = x[0][v].size();
-          if (joint.size() <= v) joint.emplace_back(static_cast<Eigen::Index>(m) + p);
+          if (joint.size() <= v) {
+            joint.emplace_back(static_cast<Eigen::Index>(m) + p);
+            residuals.emplace_back(p);
+          }
           Eigen::VectorXd z(static_cast<Eigen::Index>(m) + p);
           for (size_t k = 0; k < m; ++k) z[static_cast<Eigen::Index>(k)] = theta[k];
           z.tail(p) = x[0][v];
           joint[v].Add(z);
+          residuals[v].Add(x[0][v] - mean_models[v].Mean(t));
         }
       });
   if (!trained) {
@@ -303,13 +386,21 @@ EstimationResult RunEstimation(const Config& config, ProgressReporter* progress,
     return result;
   }
   std::vector<stats::LinearEstimator> wiener;
-  std::vector<stats::ScanningEstimator> scanning;
+  std::vector<stats::MaximumLikelihoodEstimator> ml;
+  std::vector<std::pair<double, double>> ranges;
+  for (const EstimationParameter& p : s.parameters) ranges.emplace_back(p.lo, p.hi);
   for (size_t v = 0; v < views; ++v) {
     try {
       wiener.push_back(
           stats::TrainLinearEstimator(joint[v].mean(), joint[v].Covariance(), static_cast<int>(m)));
-      scanning.emplace_back(result.reference_depths, rows[v],
-                            pooled_scatter[v] / static_cast<double>(pooled_dof));
+      // The reference depths' scatters, averaged: they share their backgrounds, so together
+      // they count as the N - 1 degrees of freedom of one depth.
+      const int64_t dof = (s.train - 1) + (s.images_per_point - 1);
+      result.views[v].ml_dof = dof;
+      ml.emplace_back(
+          mean_models[v], ranges,
+          (residuals[v].scatter() + reference_scatter[v] / static_cast<double>(s.points)) /
+              static_cast<double>(dof));
     } catch (const Error& e) {
       throw Error("estimation, input '" + s.views[v] + "': " + e.what() +
                   "; raise estimation.train_images or shrink observer.roi_size");
@@ -326,7 +417,7 @@ EstimationResult RunEstimation(const Config& config, ProgressReporter* progress,
         for (size_t k = 0; k < m; ++k) result.truths[k].push_back(theta[k]);
         for (size_t v = 0; v < views; ++v) {
           result.views[v].wiener_estimates.push_back(wiener[v](x[0][v])[0]);
-          result.views[v].scanning_estimates.push_back(scanning[v](x[0][v]));
+          result.views[v].ml_estimates.push_back(ml[v](x[0][v])[0]);
         }
       });
   if (!tested) {
@@ -336,7 +427,7 @@ EstimationResult RunEstimation(const Config& config, ProgressReporter* progress,
   const std::vector<double>& depth = result.truths[0];
   for (ViewEstimation& out : result.views) {
     out.wiener = stats::ErrorOf(out.wiener_estimates, depth);
-    out.scanning = stats::ErrorOf(out.scanning_estimates, depth);
+    out.ml = stats::ErrorOf(out.ml_estimates, depth);
     // By the reference depth nearest each image's true depth.
     const size_t points = result.reference_depths.size();
     std::vector<std::vector<double>> we(points), se(points), truth(points);
@@ -347,20 +438,59 @@ EstimationResult RunEstimation(const Config& config, ProgressReporter* progress,
             std::fabs(depth[i] - result.reference_depths[nearest]))
           nearest = j;
       we[nearest].push_back(out.wiener_estimates[i]);
-      se[nearest].push_back(out.scanning_estimates[i]);
+      se[nearest].push_back(out.ml_estimates[i]);
       truth[nearest].push_back(depth[i]);
     }
     for (size_t j = 0; j < points; ++j) {
       out.wiener_by_depth.push_back(stats::ErrorOf(we[j], truth[j]));
-      out.scanning_by_depth.push_back(stats::ErrorOf(se[j], truth[j]));
+      out.ml_by_depth.push_back(stats::ErrorOf(se[j], truth[j]));
     }
   }
   return result;
 }
 
+double Efficiency(const ViewEstimation& v, size_t j) {
+  const stats::CramerRaoBound& b = v.depth_marginal[j];
+  const stats::EstimationError& e = v.ml_by_depth[j];
+  if (!b.bounded || e.n < 2 || !(e.rmse > 0)) return 0;
+  return b.variance / (e.rmse * e.rmse);
+}
+
+namespace {
+
+std::string BoundText(const stats::CramerRaoBound& b) {
+  char text[64];
+  if (!b.bounded)
+    std::snprintf(text, sizeof text, "unbounded");
+  else if (b.ci_high_unbounded)
+    std::snprintf(text, sizeof text, "%.3f [%.3f, inf]", b.std_dev, b.ci_low);
+  else
+    std::snprintf(text, sizeof text, "%.3f [%.3f, %.3f]", b.std_dev, b.ci_low, b.ci_high);
+  return text;
+}
+
+std::string DepthText(double depth) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4g", depth);
+  return text;
+}
+
+std::string RatioText(const stats::BoundRatio& g) {
+  char text[64];
+  if (!g.defined)
+    std::snprintf(text, sizeof text, "n/a (unbounded)");
+  else if (g.ci_high_unbounded)
+    std::snprintf(text, sizeof text, "%.3f [%.3f, inf]", g.ratio, g.ci_low);
+  else
+    std::snprintf(text, sizeof text, "%.3f [%.3f, %.3f]", g.ratio, g.ci_low, g.ci_high);
+  return text;
+}
+
+}  // namespace
+
 std::string FormatEstimationTable(const EstimationResult& r) {
   std::string out;
-  char line[320];
+  char line[512];
   const size_t mid = r.reference_depths.size() / 2;
   std::string nuisance;
   for (size_t k = 1; k < r.parameters.size(); ++k) {
@@ -368,37 +498,53 @@ std::string FormatEstimationTable(const EstimationResult& r) {
     nuisance += r.parameters[k];
   }
   std::snprintf(line, sizeof line,
-                "\nestimation of depth (voxels), bound at depth %.3g; nuisance: %s\n%-8s %5s  "
+                "\nestimation of depth (voxels), bound at depth %s; nuisance: %s\n%-8s %5s  "
                 "%-26s %-26s %-22s %-22s\n",
-                r.reference_depths[mid], nuisance.empty() ? "none" : nuisance.c_str(), "input",
-                "dim", "bound, depth alone", "bound, others unknown", "RMSE linear",
-                "RMSE scanning");
+                DepthText(r.reference_depths[mid]).c_str(),
+                nuisance.empty() ? "none" : nuisance.c_str(), "input", "dim", "bound, depth alone",
+                "bound, others unknown", "RMSE linear", "RMSE ML");
   out += line;
-  auto bound = [](const stats::CramerRaoBound& b) {
-    char text[64];
-    if (!b.bounded)
-      std::snprintf(text, sizeof text, "unbounded");
-    else if (b.ci_high_unbounded)
-      std::snprintf(text, sizeof text, "%.3f [%.3f, inf]", b.std_dev, b.ci_low);
-    else
-      std::snprintf(text, sizeof text, "%.3f [%.3f, %.3f]", b.std_dev, b.ci_low, b.ci_high);
-    return std::string(text);
-  };
   for (const ViewEstimation& v : r.views) {
-    char wiener[48], scan[48];
+    char wiener[48], ml[48];
     std::snprintf(wiener, sizeof wiener, "%.3f (bias %+.3f)", v.wiener.rmse, v.wiener.bias);
-    std::snprintf(scan, sizeof scan, "%.3f (bias %+.3f)", v.scanning.rmse, v.scanning.bias);
+    std::snprintf(ml, sizeof ml, "%.3f (bias %+.3f)", v.ml.rmse, v.ml.bias);
     std::snprintf(line, sizeof line, "%-8s %5lld  %-26s %-26s %-22s %-22s\n", v.view.c_str(),
-                  static_cast<long long>(v.dimension), bound(v.depth_alone[mid]).c_str(),
-                  bound(v.depth_marginal[mid]).c_str(), wiener, scan);
+                  static_cast<long long>(v.dimension), BoundText(v.depth_alone[mid]).c_str(),
+                  BoundText(v.depth_marginal[mid]).c_str(), wiener, ml);
     out += line;
   }
-  for (const EstimationComparison& c : CompareWithinPoint(r, 0.95)) {
+  // Depth by depth: the gain of stereo is not one number.
+  std::snprintf(line, sizeof line,
+                "by reference depth: bound with the others unknown, the ML estimator's bias and "
+                "efficiency (bound^2 / MSE, test images nearest the depth),\nand stereo's bound "
+                "over the eye's (%.3g %% joint interval; below 1: stereo tells depth better)\n"
+                "%-6s %-8s %-26s %-18s %-10s %s\n",
+                100 * r.confidence, "depth", "input", "bound, others unknown", "ML bias",
+                "efficiency", "stereo / eye");
+  out += line;
+  for (size_t j = 0; j < r.reference_depths.size(); ++j)
+    for (const ViewEstimation& v : r.views) {
+      std::string gain;
+      for (const StereoGain& g : r.stereo_gain)
+        if (g.eye == v.view) gain = RatioText(g.by_depth[j]);
+      const stats::EstimationError& e = v.ml_by_depth[j];
+      char bias[48] = "-", efficiency[24] = "-";
+      if (e.n >= 2) {
+        std::snprintf(bias, sizeof bias, "%+.3f +- %.3f", e.bias, e.bias_se);
+        if (const double eff = Efficiency(v, j); eff > 0)
+          std::snprintf(efficiency, sizeof efficiency, "%.3f", eff);
+      }
+      std::snprintf(line, sizeof line, "%-6s %-8s %-26s %-18s %-10s %s\n",
+                    DepthText(r.reference_depths[j]).c_str(), v.view.c_str(),
+                    BoundText(v.depth_marginal[j]).c_str(), bias, efficiency, gain.c_str());
+      out += line;
+    }
+  for (const EstimationComparison& c : CompareWithinPoint(r, r.confidence)) {
     std::snprintf(line, sizeof line,
                   "  %s vs %s, %s estimator: MSE difference %+.4f [%+.4f, %+.4f] voxels^2 "
-                  "(paired)\n",
+                  "(paired, p = %.3g)\n",
                   c.a.c_str(), c.b.c_str(), c.estimator.c_str(), c.difference.estimate,
-                  c.difference.ci_low, c.difference.ci_high);
+                  c.difference.ci_low, c.difference.ci_high, c.difference.p_value);
     out += line;
   }
   return out;
@@ -416,6 +562,24 @@ nlohmann::json BoundJson(const stats::CramerRaoBound& b) {
        {b.ci_high_unbounded && b.ci_low == 0 ? nlohmann::json(nullptr) : nlohmann::json(b.ci_low),
         b.ci_high_unbounded ? nlohmann::json(nullptr) : nlohmann::json(b.ci_high)}},
       {"confidence", b.confidence}};
+}
+
+nlohmann::json RatioJson(const stats::BoundRatio& g) {
+  return {
+      {"defined", g.defined},
+      {"ratio", g.defined ? nlohmann::json(g.ratio) : nlohmann::json(nullptr)},
+      {"ci",
+       {g.defined ? nlohmann::json(g.ci_low) : nlohmann::json(nullptr),
+        g.defined && !g.ci_high_unbounded ? nlohmann::json(g.ci_high) : nlohmann::json(nullptr)}},
+      {"confidence", g.confidence},
+      {"interval", "joint (Bonferroni), conservative"}};
+}
+
+// Stereo's bound over this eye's at reference depth j, when both are inputs.
+const stats::BoundRatio* GainOf(const EstimationResult& r, const std::string& eye, size_t j) {
+  for (const StereoGain& g : r.stereo_gain)
+    if (g.eye == eye) return &g.by_depth[j];
+  return nullptr;
 }
 
 nlohmann::json ErrorJson(const stats::EstimationError& e) {
@@ -454,9 +618,9 @@ std::vector<EstimationComparison> CompareWithinPoint(const EstimationResult& r, 
       out.push_back({"stereo", eye, "linear",
                      stats::CompareMse(stereo->wiener_estimates, truth, v->wiener_estimates, truth,
                                        true, confidence)});
-      out.push_back({"stereo", eye, "scanning",
-                     stats::CompareMse(stereo->scanning_estimates, truth, v->scanning_estimates,
-                                       truth, true, confidence)});
+      out.push_back({"stereo", eye, "ml",
+                     stats::CompareMse(stereo->ml_estimates, truth, v->ml_estimates, truth, true,
+                                       confidence)});
     }
   return out;
 }
@@ -473,7 +637,9 @@ bool RunEstimationStudy(const Config& config, const std::string& dir, int thread
   csv +=
       "parameters,input,dimension,reference_depth,bound_alone,bound_alone_ci_low,"
       "bound_alone_ci_high,bound_others_unknown,bound_others_unknown_ci_low,"
-      "bound_others_unknown_ci_high,rmse_linear,bias_linear,rmse_scanning,bias_scanning\n";
+      "bound_others_unknown_ci_high,rmse_linear,bias_linear,rmse_ml,bias_ml,efficiency_ml,stereo_"
+      "ratio,"
+      "stereo_ratio_ci_low,stereo_ratio_ci_high\n";
   int64_t images = 0;
   std::vector<EstimationResult> finished;
   nlohmann::json within = nlohmann::json::array(), between = nlohmann::json::array();
@@ -534,12 +700,17 @@ bool RunEstimationStudy(const Config& config, const std::string& dir, int thread
             row.push_back(v.information[j](a, b));
           info.push_back(row);
         }
+        nlohmann::json ml = ErrorJson(v.ml_by_depth[j]);
+        ml["efficiency"] = Efficiency(v, j);
+        const stats::BoundRatio* g = GainOf(r, v.view, j);
+        const nlohmann::json gain = g ? RatioJson(*g) : nlohmann::json(nullptr);
         bounds.push_back({{"depth", r.reference_depths[j]},
                           {"alone", BoundJson(v.depth_alone[j])},
                           {"others_unknown", BoundJson(v.depth_marginal[j])},
                           {"information", info},
                           {"linear", ErrorJson(v.wiener_by_depth[j])},
-                          {"scanning", ErrorJson(v.scanning_by_depth[j])}});
+                          {"ml", ml},
+                          {"stereo_gain", gain}});
         std::string row = std::to_string(index);
         auto field = [&row](const std::string& text) {
           row += ',';
@@ -557,8 +728,18 @@ bool RunEstimationStudy(const Config& config, const std::string& dir, int thread
         }
         field(CsvNumber(v.wiener_by_depth[j].rmse));
         field(CsvNumber(v.wiener_by_depth[j].bias));
-        field(CsvNumber(v.scanning_by_depth[j].rmse));
-        field(CsvNumber(v.scanning_by_depth[j].bias));
+        field(CsvNumber(v.ml_by_depth[j].rmse));
+        field(CsvNumber(v.ml_by_depth[j].bias));
+        field(CsvNumber(Efficiency(v, j)));
+        if (g && g->defined) {
+          field(CsvNumber(g->ratio));
+          field(CsvNumber(g->ci_low));
+          field(g->ci_high_unbounded ? std::string("inf") : CsvNumber(g->ci_high));
+        } else {
+          field("");
+          field("");
+          field("");
+        }
         row += '\n';
         csv += row;
       }
@@ -567,12 +748,13 @@ bool RunEstimationStudy(const Config& config, const std::string& dir, int thread
            {"dimension", v.dimension},
            {"bound", bounds},
            {"linear", ErrorJson(v.wiener)},
-           {"scanning", ErrorJson(v.scanning)},
+           {"ml", ErrorJson(v.ml)},
+           {"ml_covariance_dof", v.ml_dof},
            {"estimates",
             {{"linear", npy(std::string("estimates_").append(v.view).append("_linear.npy"),
                             v.wiener_estimates)},
-             {"scanning", npy(std::string("estimates_").append(v.view).append("_scanning.npy"),
-                              v.scanning_estimates)}}}});
+             {"ml",
+              npy(std::string("estimates_").append(v.view).append("_ml.npy"), v.ml_estimates)}}}});
     }
     done.push_back({{"index", index},
                     {"parameters", Parameters(point)},
@@ -584,6 +766,17 @@ bool RunEstimationStudy(const Config& config, const std::string& dir, int thread
                       {"reference_depths", r.reference_depths},
                       {"truths", truths},
                       {"inputs", inputs}}}});
+    nlohmann::json gains = nlohmann::json::array();
+    for (const StereoGain& g : r.stereo_gain) {
+      nlohmann::json by_depth = nlohmann::json::array();
+      for (size_t j = 0; j < g.by_depth.size(); ++j) {
+        nlohmann::json one = RatioJson(g.by_depth[j]);
+        one["depth"] = r.reference_depths[j];
+        by_depth.push_back(one);
+      }
+      gains.push_back({{"eye", g.eye}, {"by_depth", by_depth}});
+    }
+    done.back()["estimation"]["stereo_gain"] = gains;
     for (const EstimationComparison& c : CompareWithinPoint(r, confidence)) {
       nlohmann::json j = DifferenceJson(c.difference);
       j["point"] = index;
@@ -599,12 +792,11 @@ bool RunEstimationStudy(const Config& config, const std::string& dir, int thread
       const bool paired = ref.truths == r.truths;
       for (const ViewEstimation& v : r.views)
         if (const ViewEstimation* w = FindView(ref, v.view))
-          for (const char* estimator : {"linear", "scanning"}) {
+          for (const char* estimator : {"linear", "ml"}) {
             const bool linear = std::string(estimator) == "linear";
-            nlohmann::json j = DifferenceJson(
-                stats::CompareMse(linear ? v.wiener_estimates : v.scanning_estimates, r.truths[0],
-                                  linear ? w->wiener_estimates : w->scanning_estimates,
-                                  ref.truths[0], paired, confidence));
+            nlohmann::json j = DifferenceJson(stats::CompareMse(
+                linear ? v.wiener_estimates : v.ml_estimates, r.truths[0],
+                linear ? w->wiener_estimates : w->ml_estimates, ref.truths[0], paired, confidence));
             j["point"] = index;
             j["reference_point"] = 0;
             j["input"] = v.view;

@@ -10,9 +10,12 @@
 //     there and the paired finite differences (g(theta + h e_k) - g(theta - h e_k)) / 2h on the
 //     same backgrounds (stats/estimation.h): the bound on depth alone and with the other
 //     parameters unknown;
+//   - the stereo pair's bound against each eye's, depth by depth, with a joint interval;
 //   - the linear (Wiener) estimator trained on images with known, random parameters, and the
-//     scanning maximum-likelihood estimator over the reference depths (and the offsets
-//     centre +- h), tested on held-out images: bias and RMSE overall and by true depth.
+//     maximum-likelihood estimator of all parameters jointly on a smooth model of the mean
+//     (stats::SmoothMeanModel from the reference depths), its covariance from the training
+//     images' residuals; both tested on held-out images: bias and RMSE overall and by true
+//     depth.
 //
 //   EstimationResult r = RunEstimation(config, &progress, stop);
 #pragma once
@@ -38,6 +41,7 @@ struct EstimationParameter {
   std::string key;   // "signal.depth", ...
   double lo = 0, hi = 0;
   double centre() const { return (lo + hi) / 2; }
+  double half_width() const { return (hi - lo) / 2; }
 };
 
 struct EstimationSettings {
@@ -46,7 +50,7 @@ struct EstimationSettings {
   int64_t points = 5;                           // reference depths
   int64_t images_per_point = 1000;
   int64_t train = 2000, test = 1000;
-  double step = 1.0;  // h of the finite differences, in each parameter's units
+  double step = 0.25;  // h of the finite differences, in each parameter's units
   double confidence = 0.95;
 };
 EstimationSettings ReadEstimationSettings(const Config& config);
@@ -55,11 +59,18 @@ EstimationSettings ReadEstimationSettings(const Config& config);
 struct ViewEstimation {
   std::string view;
   int64_t dimension = 0;
-  std::vector<stats::CramerRaoBound> depth_alone, depth_marginal;          // per reference depth
-  std::vector<Eigen::MatrixXd> information;                                // corrected J, per depth
-  stats::EstimationError wiener, scanning;                                 // depth, all test images
-  std::vector<stats::EstimationError> wiener_by_depth, scanning_by_depth;  // nearest reference
-  std::vector<double> wiener_estimates, scanning_estimates;  // depth of each test image
+  std::vector<stats::CramerRaoBound> depth_alone, depth_marginal;    // per reference depth
+  std::vector<Eigen::MatrixXd> information;                          // corrected J, per depth
+  stats::EstimationError wiener, ml;                                 // depth, all test images
+  std::vector<stats::EstimationError> wiener_by_depth, ml_by_depth;  // nearest reference depth
+  std::vector<double> wiener_estimates, ml_estimates;                // depth of each test image
+  int64_t ml_dof = 0;  // degrees of freedom of the maximum-likelihood estimator's covariance
+};
+
+// The stereo pair's bound on depth (others unknown) over one eye's, per reference depth.
+struct StereoGain {
+  std::string eye;
+  std::vector<stats::BoundRatio> by_depth;
 };
 
 struct EstimationResult {
@@ -67,7 +78,9 @@ struct EstimationResult {
   std::vector<double> reference_depths;
   std::vector<std::vector<double>> truths;  // [parameter][test image]
   std::vector<ViewEstimation> views;
-  int64_t images = 0;  // rendered
+  std::vector<StereoGain> stereo_gain;  // one per eye, when the stereo pair is an input too
+  double confidence = 0.95;             // observer.confidence
+  int64_t images = 0;                   // rendered
   bool complete = true;
 };
 
@@ -76,6 +89,11 @@ EstimationResult RunEstimation(const Config& config, ProgressReporter* progress 
                                const std::atomic<bool>* stop = nullptr);
 // The images RunEstimation renders.
 int64_t EstimationImages(const Config& config);
+// Each reference image is rendered at the reference parameters, at +- h in each parameter, and
+// at each nuisance's range ends where they are not the +- h ones: EndModels(s)[k] is the index
+// of nuisance k's + end among those renders (the - end follows it).
+std::vector<size_t> EndModels(const EstimationSettings& settings);
+size_t ModelsPerReferenceImage(const EstimationSettings& settings);
 
 // A paired comparison of two inputs' estimators within a point: stereo against each eye.
 struct EstimationComparison {
@@ -84,6 +102,10 @@ struct EstimationComparison {
 };
 std::vector<EstimationComparison> CompareWithinPoint(const EstimationResult& result,
                                                      double confidence);
+
+// An estimator's efficiency at reference depth j: the bound (others unknown) over its mean
+// squared error there; 0 when either is not available.
+double Efficiency(const ViewEstimation& view, size_t j);
 
 // The console table of one point.
 std::string FormatEstimationTable(const EstimationResult& result);

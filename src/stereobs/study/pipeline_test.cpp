@@ -264,14 +264,91 @@ TEST(Estimation, xray_fisher_information_matches_the_render_operator) {
   EXPECT_NEAR(mean_ratio[1], 1.0, 0.08);
   // Stereo sees the depth through disparity as well: a tighter bound than one eye's.
   EXPECT_LT(r.views[0].depth_alone[4].ci_high, r.views[1].depth_alone[4].ci_low);
-  // No estimator beats the bound beyond Monte Carlo error where it is unbiased (away from the
-  // range's ends, where clamping to the range helps).
-  for (const ViewEstimation& v : r.views)
-    for (size_t j = 2; j + 2 < r.reference_depths.size(); ++j) {
-      const stats::EstimationError& err = v.scanning_by_depth[j];
-      EXPECT_GT(err.rmse, v.depth_alone[j].ci_low - 3 * err.rmse_se) << v.view << " at " << j;
-      EXPECT_LT(std::abs(err.bias), 3 * err.bias_se + 0.05) << v.view << " at " << j;
+}
+
+TEST(Estimation, xray_maximum_likelihood_reaches_the_bound_with_the_offset_unknown) {
+  // The linear Gaussian chain with the lateral offset a nuisance: the maximum-likelihood
+  // estimator, depth and offset jointly, reaches the closed-form bound [J^-1]_00 (J from the
+  // render operator) within 20 % at interior depths, unbiased, on the pair and on each eye; and
+  // stereo's bound ratio covers the closed form's. 7 x 7 ROIs, so that one eye tells depth
+  // from offset well enough for its bound to lie far inside the range; 1000 reference images,
+  // so that their common background noise, which every mean of the model carries, moves the
+  // estimates by a few hundredths of their error; 2000 training images, so that the
+  // covariance costs the 98-input pair about 3 % of its information.
+  const std::vector<std::string> sets = EstimationScene(
+      {"estimation.offset_x_range=[-0.5, 0.5]",
+       "estimation.views=[\"stereo\", \"left\", \"right\"]", "observer.roi_size=7",
+       "signal.amplitude=2500", "estimation.step=0.25", "estimation.images_per_point=1000",
+       "estimation.train_images=2000", "estimation.test_images=1500"});
+  const Config config = LoadConfig(std::nullopt, sets);
+  const Config centre = config.AtPoint({{"signal.depth", 7.0}});
+  const StudyPipeline pipeline(centre);
+  const Eigen::MatrixXd a = RenderOperator(centre, pipeline.roi());
+  const Extent3 e = pipeline.model().extent();
+  const Eigen::MatrixXd k = 32.0 * 32.0 * a * a.transpose();
+  const EstimationResult r = RunEstimation(config);
+  ASSERT_TRUE(r.complete);
+  ASSERT_EQ(r.parameters, (std::vector<std::string>{"depth", "offset_x"}));
+  const double h = 0.5;
+  auto derivative = [&](double depth, const char* key) {
+    const Config at = config.AtPoint({{"signal.depth", depth}});
+    const double base = std::string(key) == "signal.depth" ? depth : 0.0;
+    return Eigen::VectorXd(a *
+                           (SignalVoxels(at.AtPoint({{key, base + h}}), e) -
+                            SignalVoxels(at.AtPoint({{key, base - h}}), e)) /
+                           (2 * h));
+  };
+  const std::vector<double>& truth = r.truths[0];
+  const Eigen::Index eye_size = pipeline.roi()[0].size * pipeline.roi()[0].size;
+  for (size_t v = 0; v < r.views.size(); ++v) {
+    const ViewEstimation& view = r.views[v];
+    const Eigen::Index first = view.view == "right" ? eye_size : 0,
+                       p = view.view == "stereo" ? 2 * eye_size : eye_size;
+    // The mean bound variance over the interior reference depths (6 to 8 voxels).
+    double bound2 = 0;
+    int count = 0;
+    for (size_t j = 0; j < r.reference_depths.size(); ++j) {
+      if (r.reference_depths[j] < 6 || r.reference_depths[j] > 8) continue;
+      Eigen::MatrixXd d(p, 2);
+      d.col(0) = derivative(r.reference_depths[j], "signal.depth").segment(first, p);
+      d.col(1) = derivative(r.reference_depths[j], "signal.offset_x").segment(first, p);
+      const Eigen::MatrixXd j_exact = d.transpose() * k.block(first, first, p, p).ldlt().solve(d);
+      bound2 += j_exact.inverse()(0, 0);
+      ++count;
     }
+    bound2 /= count;
+    std::vector<double> estimates, truths;
+    for (size_t i = 0; i < truth.size(); ++i)
+      if (truth[i] >= 6 && truth[i] <= 8) {
+        estimates.push_back(view.ml_estimates[i]);
+        truths.push_back(truth[i]);
+      }
+    const stats::EstimationError err = stats::ErrorOf(estimates, truths);
+    ASSERT_GT(err.n, 500);
+    ASSERT_LT(std::sqrt(bound2), 0.5) << view.view;  // far from the range's ends
+    EXPECT_LT(err.rmse * err.rmse, 1.2 * bound2) << view.view;
+    EXPECT_GT(err.rmse, std::sqrt(bound2) - 3 * err.rmse_se) << view.view;
+    EXPECT_LT(std::abs(err.bias), 3 * err.bias_se) << view.view;
+  }
+  // Stereo's bound over each eye's, depth by depth: the interval covers the closed form.
+  ASSERT_EQ(r.stereo_gain.size(), 2u);
+  for (const StereoGain& g : r.stereo_gain) {
+    const Eigen::Index first = g.eye == "right" ? eye_size : 0;
+    for (size_t j = 0; j < r.reference_depths.size(); ++j) {
+      Eigen::MatrixXd d(2 * eye_size, 2);
+      d.col(0) = derivative(r.reference_depths[j], "signal.depth");
+      d.col(1) = derivative(r.reference_depths[j], "signal.offset_x");
+      const Eigen::MatrixXd de = d.middleRows(first, eye_size);
+      const double stereo = (d.transpose() * k.ldlt().solve(d)).inverse()(0, 0),
+                   eye =
+                       (de.transpose() * k.block(first, first, eye_size, eye_size).ldlt().solve(de))
+                           .inverse()(0, 0);
+      const stats::BoundRatio& b = g.by_depth[j];
+      ASSERT_TRUE(b.defined);
+      EXPECT_LE(b.ci_low, std::sqrt(stereo / eye)) << g.eye << " at " << j;
+      EXPECT_GE(b.ci_high, std::sqrt(stereo / eye)) << g.eye << " at " << j;
+    }
+  }
 }
 
 TEST(Estimation, no_depth_cue_is_an_unbounded_bound) {
