@@ -10,10 +10,12 @@
 #include "commands.h"
 #include "mpi_session.h"
 #include "stereobs/core/error.h"
+#include "stereobs/core/files.h"
 #include "stereobs/core/interrupt.h"
 #include "stereobs/core/memory.h"
 #include "stereobs/core/parallel.h"
 #include "stereobs/core/process.h"
+#include "stereobs/io/config_json.h"
 #include "stereobs/io/output_directory.h"
 #include "stereobs/study/checkpoint.h"
 #include "stereobs/study/comparisons.h"
@@ -53,13 +55,15 @@ nlohmann::json ReadResults(const std::string& dir, const std::string& missing) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw Error("'" + dir + "' is not a directory");
   const fs::path results = fs::path(dir) / "results.json";
-  if (!fs::is_regular_file(results, ec)) throw Error("'" + dir + "' holds no " + missing);
+  if (!fs::exists(fs::symlink_status(results, ec)))
+    throw Error("'" + dir + "' holds no " + missing);
   nlohmann::json doc;
   try {
-    std::ifstream in(results);
-    doc = nlohmann::json::parse(in);
+    doc =
+        nlohmann::json::parse(ReadRegularFile(results.string(), "results file", kMaxTextFileBytes));
   } catch (const nlohmann::json::exception& e) {
-    throw Error("'" + results.string() + "' is not valid JSON: " + e.what());
+    throw Error("'" + results.string() + "' cannot be read as a study's results: " +
+                io::JsonErrorInWords(e) + "; run the study again with --force");
   }
   if (!doc.is_object() || !doc.contains("points") || !doc["points"].is_array() ||
       !doc.contains("config_toml") || !doc["config_toml"].is_string())
@@ -364,15 +368,21 @@ void AddRunCommand(CLI::App& app) {
       ->add_option("--checkpoint-every", o->checkpoint_every,
                    "Save the point in progress at least this often, in seconds (default 300)")
       ->check(CLI::PositiveNumber);
-  command
-      ->add_option("--shard", o->shard,
-                   "Run shard K of N (K/N) of the study for an array job; see --pass")
-      ->excludes("--resume");
+  CLI::Option* shard =
+      command
+          ->add_option("--shard", o->shard,
+                       "Run shard K of N (K/N) of the study for an array job; see --pass")
+          ->excludes("--resume")
+          ->check([](const std::string& v) {
+            return v.empty() ? std::string("--shard needs K/N with 1 <= K <= N, e.g. 3/8")
+                             : std::string();
+          });
   command
       ->add_option("--pass", o->pass,
                    "With --shard: points (whole sweep points, default), or train then test "
                    "(each point's images in two passes)")
-      ->check(CLI::IsMember({"points", "train", "test"}));
+      ->check(CLI::IsMember({"points", "train", "test"}))
+      ->needs(shard);
   command
       ->add_option("--training", o->training, "With --pass test: every training shard's directory")
       ->take_all();

@@ -270,7 +270,8 @@ endforeach()
 # resumed equal one uninterrupted run; with MPI, so do 1, 2 and 3 ranks, and a failing or
 # killed rank ends the whole job.
 set(CLUSTER_CASES shards_by_points_merge_to_one_run shards_by_images_merge_to_one_run
-                  bad_shard_sets_are_refused resume_after_stops_at_several_moments)
+                  bad_shard_sets_are_refused damaged_shard_files_are_refused
+                  resume_after_stops_at_several_moments)
 if(STEREOBS_HAVE_MPI)
   list(APPEND CLUSTER_CASES mpi_is_identical_on_any_ranks_and_threads
        mpi_rank_error_ends_the_job_with_its_message

@@ -276,6 +276,68 @@ def case_bad_shard_sets_are_refused():
     assert r["complete"] and r["finished_points"] == [0] and len(r["failed_points"]) == 1
 
 
+def flipped_copies(directory, name, prefix, count=12):
+    """Copies of shard `directory`, each with one byte of file `name` flipped, at offsets spread
+    over the whole file (its seal included)."""
+    size = os.path.getsize(os.path.join(directory, name))
+    offsets = sorted({min(size - 1, size * i // (count - 1)) for i in range(count)} | {size - 20})
+    for n, at in enumerate(offsets):
+        copy = fresh("%s-%d" % (prefix, n))
+        shutil.copytree(directory, copy)
+        with open(os.path.join(copy, name), "r+b") as f:
+            f.seek(at)
+            byte = f.read(1)
+            f.seek(at)
+            f.write(bytes([byte[0] ^ 0x04]))
+        yield at, copy
+
+
+def case_damaged_shard_files_are_refused():
+    # One flipped byte anywhere in a shard's point file (state or training moments) is an error
+    # naming the file: the point fails, never merges to another result.
+    dirs = shard_dirs("dmg", 2)
+    for k, d in enumerate(dirs, 1):
+        run(["run", "--shard", "%d/2" % k, "--out", d] + STUDY)
+    out = fresh("dmg-merge")
+    for at, copy in flipped_copies(dirs[1], "point-001.state", "dmg-state"):
+        p = run(["merge", "--force", out, dirs[0], copy], status=4)
+        assert "point-001.state' is damaged" in p.stdout, (at, p.stdout[-2000:])
+        r = results(out)
+        assert r["finished_points"] == [0] and len(r["failed_points"]) == 1, (at, r["failed_points"])
+    train = shard_dirs("dmg-train", 2)
+    for k, d in enumerate(train, 1):
+        run(["run", "--shard", "%d/2" % k, "--pass", "train", "--out", d] + STUDY)
+    for at, copy in flipped_copies(train[1], "point-000.train", "dmg-train-copy"):
+        # The test shard records the point as failed, with the file named (docs/cluster.md).
+        test = fresh("dmg-test")
+        run(["run", "--shard", "1/2", "--pass", "test", "--training", train[0], copy,
+             "--out", test] + STUDY)
+        m = json.load(open(os.path.join(test, "shard.json")))
+        assert [f["index"] for f in m["failed_points"]] == [0], (at, m["failed_points"])
+        assert "point-000.train' is damaged" in m["failed_points"][0]["error"], (at, m)
+    # A damaged manifest is named, in words, with no library text or configuration dump.
+    bad = fresh("dmg-manifest")
+    shutil.copytree(dirs[1], bad)
+    manifest = os.path.join(bad, "shard.json")
+    text = open(manifest).read()
+    for content, words in ((text[: len(text) // 2], "cut short or damaged near byte"),
+                           ("", "it is empty or not JSON"),
+                           (text.replace('"finished_points": [', '"finished_points": [0, 1, 2, ', 1),
+                            "a field has the wrong type"),
+                           (text.replace('"pass": "points"', '"pass": "sideways"'),
+                            'pass "sideways"')):
+        with open(manifest, "w") as f:
+            f.write(content)
+        p = run(["merge", "--force", out, dirs[0], bad], status=1)
+        assert words in p.stderr, (words, p.stderr)
+        assert "json.exception" not in p.stderr and "[volume]" not in p.stderr, p.stderr
+        assert len(p.stderr) < 600, p.stderr
+    os.remove(manifest)
+    os.mkfifo(manifest)
+    p = run(["merge", "--force", out, dirs[0], bad], status=1, timeout=60)
+    assert "is a FIFO" in p.stderr, p.stderr
+
+
 def case_resume_after_stops_at_several_moments():
     ref = reference(LONG, "reference-long")
     for delay in (0.3, 2.5, 4.0):

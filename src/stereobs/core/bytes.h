@@ -7,6 +7,12 @@
 //   w.PutArray(v.data(), v.size());
 //   ByteReader r(w.bytes(), "the checkpoint of point 3");
 //   const int64_t n = r.Get<int64_t>();
+//
+// What goes to a file is sealed: the payload, then its length, a checksum of it and a tag.
+// Unseal refuses a file that was truncated, extended or changed in any byte.
+//
+//   std::string file_bytes = Seal(w.Take());
+//   ByteReader r(Unseal(file_bytes, "the checkpoint 'x/point-000.state'"), ...);
 #pragma once
 
 #include <Eigen/Core>
@@ -125,5 +131,61 @@ class ByteReader {
   std::string_view rest_;
   std::string what_;
 };
+
+// A 64-bit checksum of `bytes`. Each step is a bijection of the state for a given word, so
+// buffers of the same length that differ in one word (one byte, say) always differ; other
+// damage goes unnoticed with probability about 2^-64.
+inline uint64_t Checksum64(std::string_view bytes) {
+  uint64_t h = 0x9e3779b97f4a7c15ull ^ static_cast<uint64_t>(bytes.size());
+  auto mix = [&h](uint64_t word) {
+    h = (h ^ word) * 0xff51afd7ed558ccdull;
+    h ^= h >> 32;
+  };
+  size_t i = 0;
+  for (; i + 8 <= bytes.size(); i += 8) {
+    uint64_t word;
+    std::memcpy(&word, bytes.data() + i, 8);
+    mix(word);
+  }
+  if (i < bytes.size()) {
+    uint64_t word = 0;
+    std::memcpy(&word, bytes.data() + i, bytes.size() - i);
+    mix(word);
+  }
+  mix(0x5bd1e9955bd1e995ull);
+  return h;
+}
+
+inline constexpr char kSealTag[8] = {'S', 'T', 'B', 'S', 'E', 'A', 'L', '1'};
+inline constexpr size_t kSealBytes = 24;  // length, checksum, tag
+
+// `payload` followed by its length, its checksum and the tag.
+inline std::string Seal(std::string payload) {
+  const uint64_t n = payload.size(), sum = Checksum64(payload);
+  payload.append(reinterpret_cast<const char*>(&n), 8);
+  payload.append(reinterpret_cast<const char*>(&sum), 8);
+  payload.append(kSealTag, 8);
+  return payload;
+}
+
+// The payload of a sealed buffer; an Error naming `what` when the buffer is not one, or its
+// length or checksum does not match.
+inline std::string_view Unseal(std::string_view sealed, const std::string& what) {
+  auto fail = [&](const std::string& why) {
+    return Error(what + " is damaged or from another version of stereobs: " + why);
+  };
+  if (sealed.size() < kSealBytes ||
+      std::memcmp(sealed.data() + sealed.size() - 8, kSealTag, 8) != 0)
+    throw fail("it does not end with stereobs's seal (truncated, or not a stereobs file)");
+  uint64_t n = 0, sum = 0;
+  std::memcpy(&n, sealed.data() + sealed.size() - 24, 8);
+  std::memcpy(&sum, sealed.data() + sealed.size() - 16, 8);
+  if (n != sealed.size() - kSealBytes)
+    throw fail("it holds " + std::to_string(sealed.size() - kSealBytes) +
+               " bytes where its seal says " + std::to_string(n));
+  const std::string_view payload = sealed.substr(0, n);
+  if (Checksum64(payload) != sum) throw fail("its checksum does not match its contents");
+  return payload;
+}
 
 }  // namespace stereobs

@@ -10,6 +10,8 @@
 #include <sstream>
 
 #include "stereobs/core/check.h"
+#include "stereobs/core/error.h"
+#include "stereobs/core/files.h"
 
 namespace stereobs {
 namespace {
@@ -506,11 +508,7 @@ Config::Config(const Schema& schema) : schema_(&schema) {
 }
 
 void Config::MergeFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("cannot open configuration file '" + path + "'");
-  std::ostringstream text;
-  text << in.rdbuf();
-  MergeString(text.str(), path);
+  MergeString(ReadRegularFile(path, "configuration file", kMaxTextFileBytes), path);
 }
 
 void Config::MergeString(std::string_view text, const std::string& source_name) {

@@ -175,7 +175,7 @@ TEST(Config, missing_file_is_an_error) {
   const Schema schema = TestSchema();
   Config c(schema);
   const std::string m = ErrorOf([&] { c.MergeFile("/nonexistent/study.toml"); });
-  EXPECT_NE(m.find("cannot open configuration file '/nonexistent/study.toml'"), std::string::npos)
+  EXPECT_NE(m.find("configuration file '/nonexistent/study.toml': no such file"), std::string::npos)
       << m;
 }
 

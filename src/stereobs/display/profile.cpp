@@ -11,6 +11,7 @@
 
 #include "stereobs/core/check.h"
 #include "stereobs/core/error.h"
+#include "stereobs/core/files.h"
 
 namespace stereobs::display {
 namespace {
@@ -228,20 +229,18 @@ DisplayProfile ReadDisplayProfile(const std::string& path_or_name) {
   const bool is_name =
       path_or_name.find('/') == std::string::npos && fs::path(path_or_name).extension() != ".toml";
   if (is_name) path = ShippedDisplayProfileDirectory() + "/" + path_or_name + ".toml";
-  std::ifstream in(path);
-  if (!in) {
+  std::error_code ec;
+  if (is_name && !fs::exists(path, ec)) {
     std::string shipped;
     for (const std::string& n : ShippedDisplayProfiles())
       shipped += (shipped.empty() ? "" : ", ") + n;
-    throw Error(
-        "cannot open display profile '" + path_or_name + "'" +
-        (is_name ? " (shipped profiles: " + shipped + "; or give a path to a .toml file)" : ""));
+    throw Error("cannot open display profile '" + path_or_name + "' (shipped profiles: " + shipped +
+                "; or give a path to a .toml file)");
   }
-  std::ostringstream text;
-  text << in.rdbuf();
-  DisplayProfile p = ParseDisplayProfile(text.str(), path);
+  std::string text = ReadRegularFile(path, "display profile", kMaxTextFileBytes);
+  DisplayProfile p = ParseDisplayProfile(text, path);
   p.path = path;
-  p.text = text.str();
+  p.text = std::move(text);
   return p;
 }
 

@@ -21,4 +21,16 @@ void WriteJson(const std::string& path, const nlohmann::json& doc) {
   WriteTextFile(path, doc.dump(2) + "\n");
 }
 
+std::string JsonErrorInWords(const nlohmann::json::exception& e) {
+  if (const auto* parse = dynamic_cast<const nlohmann::json::parse_error*>(&e)) {
+    if (parse->byte <= 1) return "it is empty or not JSON";
+    return "it is not valid JSON (cut short or damaged near byte " + std::to_string(parse->byte) +
+           ")";
+  }
+  if (dynamic_cast<const nlohmann::json::type_error*>(&e))
+    return "a field has the wrong type (a number where a list or a table belongs, say)";
+  if (dynamic_cast<const nlohmann::json::out_of_range*>(&e)) return "a field it needs is missing";
+  return "it does not hold what stereobs writes there";
+}
+
 }  // namespace stereobs::io

@@ -28,7 +28,10 @@ void AddObserverKeys(Schema& s) {
       .Below(1);
   s.Bool("observer.resubstitution", false,
          "Test on the training images themselves (optimistic) instead of held-out ones");
-  s.Float("observer.confidence", 0.95, "Confidence level of the intervals").Above(0).Below(1);
+  // Beyond 1 - 1e-9 the normal and chi-square quantiles of the intervals overflow.
+  s.Float("observer.confidence", 0.95, "Confidence level of the intervals")
+      .Above(0)
+      .AtMost(0.999999999);
   s.String("observer.channels", "lg",
            "CHO channels: Laguerre-Gauss, Gabor, or difference of Gaussians")
       .OneOf({"lg", "gabor", "dog"});

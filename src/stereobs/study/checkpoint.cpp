@@ -1,10 +1,10 @@
 #include "stereobs/study/checkpoint.h"
 
 #include <cstdio>
-#include <fstream>
-#include <sstream>
+#include <limits>
 
 #include "stereobs/core/error.h"
+#include "stereobs/core/files.h"
 #include "stereobs/io/atomic_file.h"
 
 namespace stereobs::study {
@@ -17,12 +17,8 @@ constexpr const char* kMagic = "stereobs checkpoint 1\n";
 }  // namespace
 
 std::string ReadBinaryFile(const fs::path& path, const std::string& what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error("cannot read " + what + " '" + path.string() + "'");
-  std::ostringstream bytes;
-  bytes << in.rdbuf();
-  if (in.bad()) throw Error("reading " + what + " '" + path.string() + "' failed");
-  return bytes.str();
+  // A state is as large as the memory allows: ReadRegularFile checks that before reading.
+  return ReadRegularFile(path.string(), what, std::numeric_limits<uint64_t>::max());
 }
 
 CheckpointStore::CheckpointStore(fs::path study_dir, const Config& config)
@@ -45,7 +41,7 @@ void CheckpointStore::Save(size_t point, const PointState& state, double seconds
   w.Put<double>(seconds);
   state.Write(w);
   io::AtomicFile file(PathOf(point).string());
-  file.Write(w.bytes());
+  file.Write(Seal(w.Take()));
   file.Commit();
 }
 
@@ -53,9 +49,10 @@ std::optional<CheckpointStore::Saved> CheckpointStore::Load(size_t point,
                                                             const StudyPipeline& pipeline) const {
   const fs::path path = PathOf(point);
   std::error_code ec;
-  if (!fs::exists(path, ec)) return std::nullopt;
-  const std::string bytes = ReadBinaryFile(path, "the checkpoint");
-  ByteReader r(bytes, "the checkpoint '" + path.string() + "'");
+  if (!fs::exists(fs::symlink_status(path, ec))) return std::nullopt;
+  const std::string bytes = ReadBinaryFile(path, "checkpoint");
+  const std::string what = "the checkpoint '" + path.string() + "'";
+  ByteReader r(Unseal(bytes, what), what);
   if (r.GetString() != identity_)
     r.Fail("it was saved by another version of stereobs or for another configuration");
   if (r.Get<uint64_t>() != point) r.Fail("it is another point's");

@@ -43,7 +43,8 @@ class CheckpointStore {
   std::string identity_;  // the version and the configuration
 };
 
-// The bytes of a whole file, or an Error naming it.
+// The bytes of a whole regular file, as large as memory allows, or an Error naming `what` and
+// the path (a FIFO, a device, a directory, too large).
 std::string ReadBinaryFile(const std::filesystem::path& path, const std::string& what);
 
 }  // namespace stereobs::study

@@ -1,6 +1,9 @@
 #include "stereobs/study/run.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <fstream>
+#include <iterator>
 
 #include <condition_variable>
 #include <filesystem>
@@ -216,6 +219,75 @@ TEST(CheckpointStore, refuses_another_configuration_and_damage) {
   EXPECT_NE(ErrorOf([&] { store.Load(0, pipeline); }).find("is damaged"), std::string::npos);
   store.RemoveAll();
   EXPECT_FALSE(std::filesystem::exists(store.dir()));
+}
+
+TEST(CheckpointStore, every_damaged_byte_truncation_or_extension_is_refused) {
+  // A state midway through training, saved; then each of many single-byte changes (spread
+  // over the whole file, the seal included), truncations and extensions: each an Error naming
+  // the file, never a state read back.
+  const std::filesystem::path dir = std::filesystem::path(STEREOBS_TEST_TMP) / "checkpoint_damage";
+  std::filesystem::remove_all(dir);
+  const Config config = LoadConfig(std::nullopt, Small());
+  const StudyPipeline pipeline(config);
+  CheckpointStore store(dir, config);
+  PointState state = PointState::Fresh(pipeline);
+  store.Save(0, state, 2.0);
+  const std::filesystem::path file = store.dir() / "point-000.state";
+  std::string good;
+  {
+    std::ifstream in(file, std::ios::binary);
+    good.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  ASSERT_GT(good.size(), 100u);
+  auto write = [&](const std::string& bytes) {
+    std::ofstream out(file, std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  };
+  auto refused = [&](const std::string& bytes, const std::string& what) {
+    write(bytes);
+    const std::string m = ErrorOf([&] { store.Load(0, pipeline); });
+    EXPECT_NE(m.find(file.string()), std::string::npos) << what << ": " << m;
+    EXPECT_NE(m.find("damaged"), std::string::npos) << what << ": " << m;
+  };
+  const size_t step = std::max<size_t>(1, good.size() / 200);
+  for (size_t at = 0; at < good.size(); at += step) {
+    for (const unsigned char flip : {0x01, 0x80}) {
+      std::string bad = good;
+      bad[at] = static_cast<char>(static_cast<unsigned char>(bad[at]) ^ flip);
+      refused(bad, "byte " + std::to_string(at));
+    }
+  }
+  for (size_t at = good.size() - 24; at < good.size(); ++at) {  // every byte of the seal
+    std::string bad = good;
+    bad[at] = static_cast<char>(bad[at] ^ 0x10);
+    refused(bad, "seal byte " + std::to_string(at));
+  }
+  for (size_t cut : {size_t{0}, size_t{1}, size_t{23}, good.size() / 2, good.size() - 1})
+    refused(good.substr(0, cut), "cut to " + std::to_string(cut));
+  refused(good + std::string(1, '\0'), "one byte more");
+  refused(good + good, "twice");
+  write(good);
+  ASSERT_TRUE(store.Load(0, pipeline));  // the undamaged file reads back
+  store.RemoveAll();
+}
+
+TEST(CheckpointStore, a_checkpoint_that_is_not_a_regular_file_is_an_error_not_a_hang) {
+  const std::filesystem::path dir = std::filesystem::path(STEREOBS_TEST_TMP) / "checkpoint_kinds";
+  std::filesystem::remove_all(dir);
+  const Config config = LoadConfig(std::nullopt, Small());
+  const StudyPipeline pipeline(config);
+  CheckpointStore store(dir, config);
+  std::filesystem::create_directories(store.dir());
+  const std::filesystem::path file = store.dir() / "point-000.state";
+  ASSERT_EQ(::mkfifo(file.c_str(), 0600), 0);
+  EXPECT_NE(ErrorOf([&] { store.Load(0, pipeline); }).find("is a FIFO"), std::string::npos);
+  std::filesystem::remove(file);
+  std::filesystem::create_symlink("/dev/zero", file);
+  EXPECT_NE(ErrorOf([&] { store.Load(0, pipeline); }).find("is a device"), std::string::npos);
+  std::filesystem::remove(file);
+  std::filesystem::create_directory(file);
+  EXPECT_NE(ErrorOf([&] { store.Load(0, pipeline); }).find("is a directory"), std::string::npos);
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

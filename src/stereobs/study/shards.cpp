@@ -11,7 +11,9 @@
 #include <optional>
 
 #include "stereobs/core/error.h"
+#include "stereobs/core/files.h"
 #include "stereobs/io/atomic_file.h"
+#include "stereobs/io/config_json.h"
 #include "stereobs/study/checkpoint.h"
 #include "stereobs/study/study_config.h"
 
@@ -77,19 +79,27 @@ Manifest ReadManifest(const std::string& dir) {
   const fs::path path = fs::path(dir) / kManifest;
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) throw Error("shard '" + dir + "' is not a directory");
-  if (!fs::is_regular_file(path, ec))
+  if (!fs::exists(fs::symlink_status(path, ec)))
     throw Error("'" + dir + "' is not a shard (it has no " + kManifest +
                 "); run 'stereobs run --shard K/N --out " + dir + "' first");
   Manifest m;
   m.dir = dir;
   try {
-    const nlohmann::json doc = nlohmann::json::parse(ReadBinaryFile(path, "the shard manifest"));
+    const nlohmann::json doc =
+        nlohmann::json::parse(ReadRegularFile(path.string(), "shard manifest", kMaxTextFileBytes));
     if (doc.value("kind", "") != "stereobs shard")
       throw Error("'" + path.string() + "' is not a stereobs shard manifest");
     m.version = doc.at("software").at("version").get<std::string>();
-    m.spec = ParseShard(std::to_string(doc.at("shard").get<int>()) + "/" +
-                            std::to_string(doc.at("shards").get<int>()),
-                        doc.at("pass").get<std::string>());
+    const std::string shard = std::to_string(doc.at("shard").get<int>()) + "/" +
+                              std::to_string(doc.at("shards").get<int>()),
+                      pass = doc.at("pass").get<std::string>();
+    try {
+      m.spec = ParseShard(shard, pass);
+    } catch (const Error&) {
+      throw Error("'" + path.string() + "' is not a valid shard manifest: its shard " + shard +
+                  " (pass \"" + pass + "\") is not K/N with 1 <= K <= N and a pass of points, " +
+                  "train or test; run the shard again");
+    }
     m.complete = doc.at("complete").get<bool>();
     m.config_toml = doc.at("config_toml").get<std::string>();
     for (const auto& f : doc.at("failed_points"))
@@ -97,7 +107,8 @@ Manifest ReadManifest(const std::string& dir) {
     for (const auto& f : doc.at("finished_points"))
       m.seconds[f.at("index").get<size_t>()] = f.at("seconds").get<double>();
   } catch (const nlohmann::json::exception& e) {
-    throw Error("'" + path.string() + "' is not a valid shard manifest: " + e.what());
+    throw Error("'" + path.string() + "' is not a valid shard manifest: " +
+                io::JsonErrorInWords(e) + "; run the shard again");
   }
   return m;
 }
@@ -150,10 +161,10 @@ std::vector<Manifest> CheckShardSet(std::vector<Manifest> shards, const std::vec
 std::string ReadPointFile(const Manifest& m, size_t k, const char* extension, bool read = true) {
   const fs::path path = m.dir / PointFile(k, extension);
   std::error_code ec;
-  if (!fs::is_regular_file(path, ec))
+  if (!fs::exists(fs::symlink_status(path, ec)))
     throw Error(Describe(m) + " lacks '" + path.filename().string() + "' of point " +
                 std::to_string(k));
-  return read ? ReadBinaryFile(path, "the shard file") : std::string();
+  return read ? ReadBinaryFile(path, "shard file") : std::string();
 }
 
 // A point's training groups from every training shard, folded in index order.
@@ -162,16 +173,20 @@ std::string ReadPointFile(const Manifest& m, size_t k, const char* extension, bo
 class PieceReader {
  public:
   PieceReader(const fs::path& path, std::string what)
-      : in_(path, std::ios::binary), what_(std::move(what)) {
+      : left_(RequireRegularFile(path.string(), "shard file")),
+        in_(path, std::ios::binary),
+        what_(std::move(what)) {
     if (!in_) throw Error("cannot read " + what_);
   }
-  // The next length-prefixed piece, valid until the next call.
+  // The next piece, checked against its checksum, valid until the next call.
   std::string_view Next() {
-    uint64_t n = 0;
+    uint64_t n = 0, sum = 0;
     Read(&n, sizeof n);
-    if (n > (uint64_t{1} << 36)) Fail("a piece longer than any stereobs writes");
+    if (n > left_) Fail("a piece longer than the bytes left");
     buffer_.resize(n);
     Read(buffer_.data(), n);
+    Read(&sum, sizeof sum);
+    if (Checksum64(buffer_) != sum) Fail("a piece's checksum does not match its contents");
     return buffer_;
   }
   void ExpectEnd() {
@@ -184,19 +199,23 @@ class PieceReader {
 
  private:
   void Read(void* to, uint64_t n) {
+    if (n > left_) Fail("it ends early");
     in_.read(static_cast<char*>(to), static_cast<std::streamsize>(n));
     if (static_cast<uint64_t>(in_.gcount()) != n) Fail("it ends early");
+    left_ -= n;
   }
+  uint64_t left_;  // the file's bytes not yet read
   std::ifstream in_;
   std::string what_;
   std::string buffer_;
 };
 
-// Writes `w`'s bytes as one length-prefixed piece.
+// Writes `w`'s bytes as one piece: its length, the bytes and their checksum.
 void WritePiece(io::AtomicFile& file, const ByteWriter& w) {
-  const uint64_t n = w.bytes().size();
+  const uint64_t n = w.bytes().size(), sum = Checksum64(w.bytes());
   file.Write(&n, sizeof n);
   file.Write(w.bytes());
+  file.Write(&sum, sizeof sum);
 }
 
 // A point's training groups from every training shard, folded in index order.
@@ -239,7 +258,7 @@ void WriteState(const fs::path& dir, const std::string& identity, size_t k,
   training.Write(w);
   WriteStatistics(w, statistics, t0, t1);
   io::AtomicFile file((dir / PointFile(k, "state")).string());
-  file.Write(w.bytes());
+  file.Write(Seal(w.Take()));
   file.Commit();
 }
 
@@ -411,7 +430,8 @@ void MergeShards(const std::vector<std::string>& dirs, const Config& config, Stu
           throw Error(Describe(*m) + " did not finish point " + std::to_string(k));
         seconds += m->seconds.at(k);
         const std::string bytes = ReadPointFile(*m, k, "state");
-        ByteReader r(bytes, QuotedPath(m->dir / PointFile(k, "state")));
+        const std::string what = QuotedPath(m->dir / PointFile(k, "state"));
+        ByteReader r(Unseal(bytes, what), what);
         if (r.GetString() != Identity(m->config_toml) || r.Get<uint64_t>() != k)
           r.Fail("it is not this shard's point " + std::to_string(k));
         const int64_t t0 = r.Get<int64_t>(), t1 = r.Get<int64_t>();
