@@ -27,6 +27,16 @@ namespace {
 
 using RenderOptions = ImageOptions;
 
+// Nothing that is not a finite number is written: an Error naming the image instead.
+void RequireFinite(const Image<float>& image, const std::string& what) {
+  for (int64_t n = 0; n < image.size(); ++n)
+    if (!std::isfinite(image.data()[n]))
+      throw Error(what + " holds a value that is not a finite number (pixel (" +
+                  std::to_string(n % image.width()) + ", " + std::to_string(n / image.width()) +
+                  ")): the volume's values or the display's luminance are too large to render; "
+                  "lower them");
+}
+
 void RunRender(const RenderOptions& o) {
   const Config config = o.common.Load();
   ThreadLimit threads(o.common.threads);
@@ -53,6 +63,8 @@ void RunRender(const RenderOptions& o) {
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
+  RequireFinite(pair.left, "the rendered left image");
+  RequireFinite(pair.right, "the rendered right image");
   float scale = 1.0f;
   if (setup.caster.settings().mode == render::CompositeMode::kXray) {
     float peak = 0;
@@ -70,6 +82,8 @@ void RunRender(const RenderOptions& o) {
     // What reaches each eye. PNGs show luminance over the pair's own range, or gray levels as
     // they are.
     const render::StereoPair shown = display.Apply(pair, key);
+    RequireFinite(shown.left, "the displayed left image");
+    RequireFinite(shown.right, "the displayed right image");
     if (display.params().luminance || display.params().profile)
       displayed_png = io::OwnRange(shown.left, shown.right);
     io::WriteStereoPngs((dir / "displayed_").string(), shown.left, shown.right, displayed_png.scale,

@@ -1,4 +1,5 @@
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -41,6 +42,10 @@ void RunVolume(const VolumeOptions& o) {
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const object::VolumeStats stats = object::ComputeStats(volume);
+  if (!std::isfinite(stats.mean) || !std::isfinite(stats.variance))
+    throw Error(
+        "the volume holds values that are not finite numbers: its gray levels are too "
+        "large for float32 voxels; lower them");
 
   const std::filesystem::path& dir = out.path();
   std::visit(

@@ -94,10 +94,13 @@ object::Volume VolumeFromArray(const py::array& array) {
   if (py::isinstance<py::array_t<float>>(array) || py::isinstance<py::array_t<double>>(array)) {
     object::Volume v = copy(float{});
     for (int64_t n = 0; n < e.Count(); ++n)
-      if (!std::isfinite(std::get<Grid3<float>>(v)[n]))
-        throw Error("the volume holds NaN or infinity at voxel (" + std::to_string(n % e.nx) +
-                    ", " + std::to_string(n / e.nx % e.ny) + ", " +
-                    std::to_string(n / (e.nx * e.ny)) + ")");
+      if (!std::isfinite(std::get<Grid3<float>>(v)[n]) ||
+          std::fabs(std::get<Grid3<float>>(v)[n]) > kMaxGrayLevel)
+        throw Error(
+            "the volume holds NaN, infinity or a value beyond 1e15 in magnitude (which "
+            "a render cannot keep finite) at voxel (" +
+            std::to_string(n % e.nx) + ", " + std::to_string(n / e.nx % e.ny) + ", " +
+            std::to_string(n / (e.nx * e.ny)) + ")");
     return v;
   }
   throw Error("a volume's voxels are uint8 or float32 (float64 is converted to float32)");
@@ -105,15 +108,23 @@ object::Volume VolumeFromArray(const py::array& array) {
 
 Image<float> ImageFromArray(const py::array& array, const char* name) {
   if (array.ndim() != 2) throw Error(std::string(name) + " is a 2-D array (height, width)");
+  if (array.size() == 0) throw Error(std::string(name) + " has no pixels");
   const auto a = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(array);
   Image<float> image(a.shape(1), a.shape(0));
   std::copy(a.data(), a.data() + image.size(), image.data());
+  for (int64_t n = 0; n < image.size(); ++n)
+    if (!std::isfinite(image.data()[n]))
+      throw Error(std::string(name) + " holds NaN or infinity at pixel (" +
+                  std::to_string(n % image.width()) + ", " + std::to_string(n / image.width()) +
+                  ")");
   return image;
 }
 
 // Rows of a 2-D (or higher, flattened per row) float64 array, one image per row.
 Eigen::MatrixXd RowsOf(const py::array& array, const char* name) {
   if (array.ndim() < 2) throw Error(std::string(name) + " needs one row per image: (images, ...)");
+  if (array.shape(0) == 0 || array.size() == 0)
+    throw Error(std::string(name) + " is empty: it needs at least one image of at least one pixel");
   const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(array);
   const int64_t rows = a.shape(0), cols = a.size() / std::max<int64_t>(rows, 1);
   Eigen::MatrixXd m(rows, cols);
@@ -194,6 +205,8 @@ std::string Run(const Config& config, const std::string& out, bool force, int th
     throw Error(
         "stereobs.run() runs detection studies; run study.task = \"estimation\" with "
         "'stereobs run' (docs/estimation.md)");
+  if (threads < 0)
+    throw Error("threads must be 0 (every core) or more, got " + std::to_string(threads));
   std::optional<ThreadLimit> limit;
   limit.emplace(threads);
   int64_t images = 0;

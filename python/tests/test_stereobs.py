@@ -231,3 +231,25 @@ def test_run_refuses_the_estimation_task_it_does_not_run(tmp_path):
     with pytest.raises(ValueError, match="detection studies"):
         stereobs.run(config, out=str(tmp_path / "never"))
     assert not (tmp_path / "never").exists()
+
+
+def test_stage_calls_refuse_empty_and_non_finite_arrays_with_value_errors(tmp_path):
+    # Arrays with no images or no pixels, NaN pixels, volumes beyond what a render keeps finite
+    # and a negative thread count are ValueErrors that say what was wrong, never a crash.
+    config = stereobs.Config(overrides=SMALL)
+    empty = np.zeros((10, 0))
+    some = np.random.default_rng(1).normal(size=(10, 4))
+    cases = [
+        (lambda: stereobs.hotelling(empty, empty, empty, empty), "is empty"),
+        (lambda: stereobs.hotelling(np.zeros((0, 4)), some, some, some), "is empty"),
+        (lambda: stereobs.display(config, np.full((4, 4), np.nan, np.float32),
+                                  np.zeros((4, 4), np.float32)), "NaN or infinity at pixel"),
+        (lambda: stereobs.display(config, np.zeros((0, 4), np.float32),
+                                  np.zeros((0, 4), np.float32)), "has no pixels"),
+        (lambda: stereobs.render(config, np.full((64, 64, 64), 3e38, np.float32)),
+         "beyond 1e15"),
+        (lambda: stereobs.run(config, str(tmp_path / "out"), threads=-1), "threads must be"),
+    ]
+    for call, words in cases:
+        with pytest.raises(ValueError, match=words):
+            call()

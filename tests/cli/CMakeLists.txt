@@ -325,6 +325,37 @@ file(WRITE ${TMP}/bad_profile.toml "name = \"x\"\nsource = \"y\"\n[luminance]\ng
 cli_test(bad_display_profile_names_file_and_line 1
          "bad_profile.toml:5: display profile: luminance.left must rise with the gray level"
          ${STEREOBS_BIN} run --out ${TMP}/x --set display.profile=${TMP}/bad_profile.toml)
+# Values whose results would overflow are refused naming the key or the file: nothing that is
+# not a finite number is ever written with status 0 (docs/reliability.md).
+file(WRITE ${TMP}/bright_profile.toml "name = \"x\"\nsource = \"y\"\n[luminance]\ngray = [0.0, 1.0]\nleft = [1.0, 1e308]\n")
+cli_test(display_profile_beyond_any_display_is_refused 1
+         "bright_profile.toml:5: display profile: luminance.left reaches .* cd/m\\^2, beyond the 1000000"
+         ${STEREOBS_BIN} display-profile ${TMP}/bright_profile.toml)
+file(WRITE ${TMP}/ambient_profile.toml "name = \"x\"\nsource = \"y\"\nambient = 1e308\n[luminance]\nmodel = \"gamma\"\nl_min = 0.5\nl_max = 300.0\n")
+cli_test(display_profile_ambient_beyond_any_display_is_refused 1
+         "display profile: ambient must be at most 1000000 cd/m\\^2"
+         ${STEREOBS_BIN} render --out ${TMP}/x --set display.profile=${TMP}/ambient_profile.toml)
+foreach(key background.white.mean signal.amplitude imaging.noise_stddev)
+  cli_test(volume_with_${key}_that_would_overflow_is_refused 1
+           "${key} must be a number in \\[.*1e\\+15\\], got 1e\\+300"
+           ${STEREOBS_BIN} volume --out ${TMP}/x --set volume.voxel_type=float32 --set ${key}=1e300)
+endforeach()
+cli_test(render_that_overflows_the_display_is_refused 1
+         "the displayed left image holds a value that is not a finite number"
+         ${STEREOBS_BIN} render --out ${TMP}/overflow --set volume.size=32 --set volume.voxel_type=float32
+         --set background.white.mean=1e15 --set display.luminance=gamma --set display.gamma=10)
+add_test(NAME cli.volume_file_beyond_what_renders_keep_finite_is_refused
+         COMMAND bash -c "/usr/bin/python3 -c \"import numpy as np; np.save('${TMP}/huge.npy', np.full((8, 8, 8), 3e38, np.float32))\"; \
+                          ! ${STEREOBS_BIN} render --out ${TMP}/huge --set background.type=file \
+                            --set background.file.path=${TMP}/huge.npy --set signal.depth=4 \
+                            --set signal.size=1 2> ${TMP}/huge.err; \
+                          grep -q 'voxel (0, 0, 0) is 3e+38, beyond the 1e15' ${TMP}/huge.err; \
+                          test ! -e ${TMP}/huge/left.npy")
+cli_test(pass_without_shard_is_a_usage_error 2 "--pass requires --shard"
+         ${STEREOBS_BIN} run --out ${TMP}/x --pass train)
+add_test(NAME cli.empty_shard_is_a_usage_error
+         COMMAND bash -c "${STEREOBS_BIN} run --out ${TMP}/x --shard '' 2> ${TMP}/shard.err; \
+                          test $? -eq 2 && grep -q 'shard needs K/N' ${TMP}/shard.err")
 cli_test(display_profile_conflicting_key_is_an_error 1 "display.crosstalk.*is given by display.profile"
          ${STEREOBS_BIN} run --out ${TMP}/x --set display.profile=passive_polarized --set display.crosstalk=0.1)
 # The readers example: every observer has its efficiency, none beats the Hotelling observer of

@@ -19,6 +19,11 @@
 
 namespace stereobs {
 
+// The largest magnitude a voxel (a gray level, or a volume file's value) may have: far beyond
+// any image, and small enough that a render's sums of thousands of voxels and a display's
+// gamma stay finite in single precision.
+inline constexpr double kMaxGrayLevel = 1e15;
+
 struct Extent3 {
   int64_t nx = 0, ny = 0, nz = 0;
 

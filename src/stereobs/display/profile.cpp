@@ -16,6 +16,10 @@
 namespace stereobs::display {
 namespace {
 
+// The brightest luminance a profile may give, cd/m^2: far beyond any display (HDR monitors reach
+// a few thousand), and small enough that the display chain stays finite.
+constexpr double kMaxLuminance = 1e6;
+
 namespace fs = std::filesystem;
 
 // Reads one profile's tables, each value checked where it stands.
@@ -179,6 +183,10 @@ LuminanceResponse ReadLuminance(ProfileReader& r, int eye) {
     r.Fail(key, "has " + std::to_string(l->size()) + " values for " + std::to_string(gray->size()) +
                     " gray levels");
   if (l->front() < 0) r.Fail(key, "must not be negative");
+  if (l->back() > kMaxLuminance)
+    r.Fail(key, "reaches " + std::to_string(l->back()) + " cd/m^2, beyond the " +
+                    std::to_string(static_cast<int64_t>(kMaxLuminance)) +
+                    " cd/m^2 stereobs takes (a display gives at most a few thousand)");
   for (size_t i = 1; i < l->size(); ++i)
     if (!((*l)[i] > (*l)[i - 1]))
       r.Fail(key, "must rise with the gray level: " + std::to_string((*l)[i]) + " cd/m^2 at gray " +
@@ -314,6 +322,9 @@ DisplayProfile ParseDisplayProfile(const std::string& text, const std::string& s
 
   p.ambient = r.OptionalNumber("ambient").value_or(0);
   if (p.ambient < 0) r.Fail("ambient", "must not be negative (cd/m^2)");
+  if (p.ambient > kMaxLuminance)
+    r.Fail("ambient",
+           "must be at most " + std::to_string(static_cast<int64_t>(kMaxLuminance)) + " cd/m^2");
   for (int e = 0; e < 2; ++e) {
     const std::string key = std::string("glasses.transmission_") + kEye[e];
     const double t = r.OptionalNumber(key).value_or(1);

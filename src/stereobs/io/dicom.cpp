@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "stereobs/core/error.h"
+#include "stereobs/core/grid.h"
 
 namespace stereobs::io {
 namespace {
@@ -94,8 +95,11 @@ Slice ReadSlice(const std::string& path) {
   if (s.values.size() != static_cast<size_t>(s.columns) * s.rows)
     throw Error(path + ": " + std::to_string(s.values.size()) + " pixels where " +
                 std::to_string(s.columns) + " x " + std::to_string(s.rows) + " are promised");
-  for (double v : s.values)
+  for (double v : s.values) {
     if (!std::isfinite(v)) throw Error(path + ": a pixel is NaN or infinite");
+    if (std::fabs(v) > kMaxGrayLevel)
+      throw Error(path + ": a pixel is beyond the 1e15 in magnitude that a render keeps finite");
+  }
   return s;
 }
 

@@ -2,6 +2,7 @@
 
 #include <bit>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -132,6 +133,15 @@ Grid3<double> ReadVolumeFile(const std::string& path, VolumeFormat format, const
       throw Error(path + ": voxel (" + std::to_string(i) + ", " + std::to_string(j) + ", " +
                   std::to_string(k) + ") is " + (std::isnan(volume[n]) ? "NaN" : "infinite") +
                   "; every voxel must be a finite number");
+    }
+  for (int64_t n = 0; n < volume.size(); ++n)
+    if (std::fabs(volume[n]) > kMaxGrayLevel) {
+      const int64_t i = n % e.nx, j = (n / e.nx) % e.ny, k = n / (e.nx * e.ny);
+      char value[32];
+      std::snprintf(value, sizeof value, "%.3g", volume[n]);
+      throw Error(path + ": voxel (" + std::to_string(i) + ", " + std::to_string(j) + ", " +
+                  std::to_string(k) + ") is " + value +
+                  ", beyond the 1e15 in magnitude that a render keeps finite; rescale the volume");
     }
   return volume;
 }

@@ -24,12 +24,19 @@ void AddObjectKeys(Schema& s) {
 
   s.String("background.type", "white", "The background b")
       .OneOf({"white", "lumpy", "clustered_lumpy", "file", "collection"});
-  s.Float("background.white.mean", 128.0, "Mean gray level of the white Gaussian noise");
+  // Gray levels are bounded by kMaxGrayLevel: beyond it a float volume's renders and luminance
+  // would overflow to infinity (the render sums thousands of voxels, a gamma raises to 10).
+  s.Float("background.white.mean", 128.0, "Mean gray level of the white Gaussian noise")
+      .AtLeast(-kMaxGrayLevel)
+      .AtMost(kMaxGrayLevel);
   s.Float("background.white.stddev", 32.0, "Standard deviation of the white Gaussian noise")
-      .AtLeast(0);
+      .AtLeast(0)
+      .AtMost(kMaxGrayLevel);
 
   const LumpyParams lumpy;
-  s.Float("background.lumpy.dc", lumpy.dc, "Constant level DC of the lumpy background");
+  s.Float("background.lumpy.dc", lumpy.dc, "Constant level DC of the lumpy background")
+      .AtLeast(-kMaxGrayLevel)
+      .AtMost(kMaxGrayLevel);
   s.Float("background.lumpy.density", lumpy.density,
           "Mean number of lumps per 256^3 voxels; a volume of N voxels has Kbar = density N / "
           "256^3 (Poisson)")
@@ -38,14 +45,20 @@ void AddObjectKeys(Schema& s) {
   s.Renamed("background.lumpy.mean_count",
             "use background.lumpy.density, the mean number of lumps per 256^3 voxels (the same "
             "number for a 256^3 volume), so that the statistics do not change with volume.size");
-  s.Float("background.lumpy.amplitude", lumpy.amplitude, "Lump amplitude a");
+  s.Float("background.lumpy.amplitude", lumpy.amplitude, "Lump amplitude a")
+      .AtLeast(-kMaxGrayLevel)
+      .AtMost(kMaxGrayLevel);
   s.Float("background.lumpy.width", lumpy.width, "Lump width s in voxels (Gaussian sigma)")
       .Above(0)
       .AtMost(1000);
 
   const ClusteredLumpyParams clustered;
-  s.Float("background.clustered_lumpy.dc", clustered.dc, "Constant level DC");
-  s.Float("background.clustered_lumpy.amplitude", clustered.amplitude, "Blob amplitude a");
+  s.Float("background.clustered_lumpy.dc", clustered.dc, "Constant level DC")
+      .AtLeast(-kMaxGrayLevel)
+      .AtMost(kMaxGrayLevel);
+  s.Float("background.clustered_lumpy.amplitude", clustered.amplitude, "Blob amplitude a")
+      .AtLeast(-kMaxGrayLevel)
+      .AtMost(kMaxGrayLevel);
   s.Float("background.clustered_lumpy.cluster_density", clustered.cluster_density,
           "Mean number of clusters per 256^3 voxels; a volume of N voxels has Kbar = density N / "
           "256^3 (Poisson)")
@@ -110,7 +123,9 @@ void AddObjectKeys(Schema& s) {
 
   s.String("signal.type", "sphere", "The signal s added under H1")
       .OneOf({"sphere", "gaussian", "cube", "none"});
-  s.Float("signal.amplitude", 8.0, "Signal amplitude A in gray levels");
+  s.Float("signal.amplitude", 8.0, "Signal amplitude A in gray levels")
+      .AtLeast(-kMaxGrayLevel)
+      .AtMost(kMaxGrayLevel);
   s.Float("signal.size", 4.0, "Sphere radius, Gaussian sigma, or half the cube's edge, voxels")
       .Above(0)
       .AtMost(4096);
@@ -129,7 +144,9 @@ void AddObjectKeys(Schema& s) {
           "Gaussian PSF of the imaging system H, sigma in voxels; 0: none")
       .AtLeast(0)
       .AtMost(100);
-  s.Float("imaging.noise_stddev", 0.0, "Additive Gaussian noise n after H; 0: none").AtLeast(0);
+  s.Float("imaging.noise_stddev", 0.0, "Additive Gaussian noise n after H; 0: none")
+      .AtLeast(0)
+      .AtMost(kMaxGrayLevel);
 }
 
 std::shared_ptr<const Signal> CreateSignal(const Config& c, const Extent3& e) {
@@ -259,6 +276,9 @@ ObjectModel CreateObjectModel(const Config& c, const Randomness& randomness) {
 
   ImagingSystem imaging;
   imaging.blur_sigma = c.GetFloat("imaging.blur_sigma");
+  // A kernel narrower than this is a delta that 1 / sigma^2 would overflow.
+  if (imaging.blur_sigma > 0 && imaging.blur_sigma < 1e-3)
+    c.Fail("imaging.blur_sigma", "must be 0 (no blur) or at least 0.001 voxels");
   imaging.noise_stddev = c.GetFloat("imaging.noise_stddev");
 
   ObjectModel model(extent, voxel_type, seed, std::move(background), CreateSignal(c, extent),

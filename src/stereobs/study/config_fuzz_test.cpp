@@ -5,14 +5,18 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <future>
 #include <random>
+#include <stdexcept>
 #include <thread>
 
 #include "stereobs/core/check.h"
 #include "stereobs/core/error.h"
+#include "stereobs/display/display_config.h"
 #include "stereobs/object/object_config.h"
+#include "stereobs/render/render_config.h"
 #include "stereobs/study/pipeline.h"
 #include "stereobs/study/results.h"
 #include "stereobs/study/study_config.h"
@@ -134,6 +138,8 @@ std::string Plausible(std::mt19937& rng, const KeySpec& spec) {
 Mutation Mutate(std::mt19937& rng, const std::vector<std::string>& keys) {
   Mutation m;
   auto pick = [&](size_t n) { return static_cast<size_t>(rng() % n); };
+  // Float voxels keep what 8-bit ones would clip: a quarter of the cases start from them.
+  if (pick(4) == 0) m.sets.push_back("volume.voxel_type=\"float32\"");
   const int edits = 1 + static_cast<int>(pick(2));
   for (int e = 0; e < edits; ++e) {
     const std::string& key = keys[pick(keys.size())];
@@ -179,6 +185,25 @@ Outcome Try(const Mutation& m) {
     for (const std::string& set : m.sets) config.Set(set);
     CheckConfig(config);
     if (!SmallEnough(config)) return Outcome::kTooLarge;
+    // What `stereobs volume` and `stereobs render` write, checked first (a study that then
+    // fails cleanly must not hide them): one whole volume, its stereo pair and the pair as
+    // displayed, every value finite, or the configuration refused.
+    const Config first = config.AtPoint(config.SweepPoints().front());
+    const object::Randomness randomness = ReadRandomness(first);
+    const object::ObjectModel model = object::CreateObjectModel(first, randomness);
+    const object::ImageKey key{object::Hypothesis::kPresent, 0};
+    const object::Volume volume = model.Generate(key);
+    const object::VolumeStats stats = object::ComputeStats(volume);
+    if (!std::isfinite(stats.mean) || !std::isfinite(stats.variance))
+      throw std::runtime_error("the volume holds values that are not finite numbers");
+    const render::RenderSetup setup = render::CreateRenderSetup(first, model.extent());
+    const display::DisplayModel display = display::CreateDisplayModel(first, randomness.seed);
+    const render::StereoPair pair =
+        display.Apply(setup.caster.RenderStereo(volume, setup.rig), key);
+    for (const Image<float>* image : {&pair.left, &pair.right})
+      for (int64_t n = 0; n < image->size(); ++n)
+        if (!std::isfinite(image->data()[n]))
+          throw std::runtime_error("a displayed pixel is " + std::to_string(image->data()[n]));
     for (const SweepPoint& point : config.SweepPoints()) {
       const StudyPipeline pipeline(config.AtPoint(point));
       const StudyResult result = pipeline.Run();
@@ -198,7 +223,7 @@ TEST(ConfigFuzz, every_mutation_is_a_clean_error_or_a_finite_result) {
   std::mt19937 rng(20261214);
   const std::vector<std::string> keys = Keys();
   int errors = 0, ran = 0, large = 0;
-  constexpr int kCases = 400;
+  constexpr int kCases = 1500;
   for (int n = 0; n < kCases; ++n) {
     const Mutation m = Mutate(rng, keys);
     std::string text = m.text;
