@@ -258,7 +258,8 @@ add_test(NAME cli.run_warns_once_when_the_backgrounds_clip
 
 # Collection backgrounds (NIfTI, NPY, DICOM series written by the tests) and NIfTI in nibabel.
 foreach(case reads_nifti_npy_and_dicom study_records_draws_and_masks
-             bad_series_are_errors_naming_the_file nifti_loads_in_nibabel_with_the_documented_affine
+             bad_series_are_errors_naming_the_file damaged_members_are_errors_never_crashes
+             nifti_loads_in_nibabel_with_the_documented_affine
              example_runs_on_a_made_collection)
   add_test(NAME cli.collection.${case}
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/collection.py ${STEREOBS_BIN}

@@ -203,6 +203,93 @@ def case_bad_series_are_errors_naming_the_file():
           "collections, and the memory budget are errors naming the file or key")
 
 
+def case_damaged_members_are_errors_never_crashes():
+    # One slice of a series cut at many lengths (inside the preamble, the file meta
+    # information, the dataset and the pixel data), a byte flipped at many offsets, and bad
+    # rescale and spacing values; NIfTI pixdim of 0 and NaN. Each is status 1 naming the file,
+    # or (a flipped byte that leaves a valid file) a volume read: never a crash, never zeros
+    # read in for missing pixels.
+    import pydicom
+    import re
+    d = fresh("damaged")
+    SMALL8 = ["--set", "volume.size=8", "--set", "signal.depth=4", "--set", "signal.size=1",
+              "--set", "camera.width=16", "--set", "camera.height=16"]
+    rng = np.random.default_rng(4)
+    hu = rng.normal(0, 50, (12, 16, 16)).astype(np.float32)
+    good = os.path.join(d, "good", "s")
+    write_series(good, hu)
+    victim = "slice_005.dcm"
+    size = os.path.getsize(os.path.join(good, victim))
+    crashes, cases = [], 0
+
+    def attempt(directory, must_fail, label):
+        nonlocal cases
+        cases += 1
+        done = subprocess.run([stereobs, "volume", "--out", os.path.join(work, "never"),
+                               "--force", *SMALL8,
+                               *collection_args(os.path.dirname(directory))],
+                              capture_output=True, text=True, errors="replace", check=False,
+                              timeout=120)
+        text = done.stdout + done.stderr
+        if "\ufffd" in text:
+            crashes.append(f"{label}: a message with bytes that are not text: {text[-300:]}")
+        if done.returncode not in (0, 1):
+            crashes.append(f"{label}: status {done.returncode}: {text[-500:]}")
+        elif must_fail and (done.returncode != 1 or victim not in text):
+            crashes.append(f"{label}: expected an error naming {victim}, got: {text[-300:]}")
+        elif done.returncode == 1 and ("what():" in text or "Assertion" in text):
+            crashes.append(f"{label}: a library's text: {text[-300:]}")
+
+    for cut in sorted({0, 1, 64, 127, 128, 131, 132, 140, 160, 200, 260, size // 2,
+                       size - 600, size - 1} | set(range(132, min(size, 420), 23))):
+        bad = os.path.join(d, f"cut{cut}", "s")
+        shutil.copytree(good, bad)
+        open(os.path.join(bad, victim), "r+b").truncate(cut)
+        attempt(bad, True, f"cut to {cut} bytes")
+    for at in range(0, size, max(1, size // 40)):
+        bad = os.path.join(d, f"flip{at}", "s")
+        shutil.copytree(good, bad)
+        with open(os.path.join(bad, victim), "r+b") as f:
+            f.seek(at)
+            b = f.read(1)
+            f.seek(at)
+            f.write(bytes([b[0] ^ 0xff]))
+        attempt(bad, False, f"byte {at} flipped")
+    for name, value, words in (("RescaleSlope", "NaN", "RescaleSlope is"),
+                               ("RescaleSlope", "0", "RescaleSlope must be"),
+                               ("RescaleIntercept", "inf", "RescaleIntercept is"),
+                               ("PixelSpacing", ["0", "0"], "PixelSpacing must be"),
+                               ("PixelSpacing", ["NaN", "1"], "PixelSpacing is")):
+        bad = os.path.join(d, f"{name}{value}", "s")
+        shutil.copytree(good, bad)
+        f = os.path.join(bad, victim)
+        ds = pydicom.dcmread(f)
+        setattr(ds, name, value)
+        ds.save_as(f)
+        text = run("volume", "--out", os.path.join(work, "never"), "--force", *SMALL8,
+                   *collection_args(os.path.dirname(bad)), status=1)
+        if words not in text or victim not in text:
+            crashes.append(f"{name} = {value}: expected '{words}', got: {text[-300:]}")
+    import nibabel as nib
+    for pixdim in (0.0, float("nan")):
+        nd = fresh(f"pixdim{pixdim}")
+        image = nib.Nifti1Image(rng.normal(0, 1, (16, 16, 16)).astype(np.float32), np.eye(4))
+        path = os.path.join(nd, "v.nii")
+        nib.save(image, path)
+        # nibabel writes pixdim from the affine: the header's bytes are patched (pixdim[2] is
+        # the float32 at offset 84).
+        with open(path, "r+b") as f:
+            f.seek(84)
+            f.write(np.float32(pixdim).tobytes())
+        text = run("volume", "--out", os.path.join(work, "never"), "--force", *SMALL8,
+                   *collection_args(nd), status=1)
+        if not re.search(r"v\.nii: pixdim\[2\] is .*positive number of mm", text):
+            crashes.append(f"pixdim {pixdim}: {text[-300:]}")
+    if crashes:
+        sys.exit("\n".join(crashes))
+    print(f"{cases} damaged slices and 7 bad values: errors naming the file, no crash")
+
+
 def case_nifti_loads_in_nibabel_with_the_documented_affine():
     import nibabel as nib
     d = fresh("nibabel")

@@ -1,16 +1,29 @@
 #include "stereobs/io/dicom.h"
 
+#include <fcntl.h>
 #include <gdcmImageReader.h>
 #include <gdcmStringFilter.h>
+#include <gdcmTrace.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <csignal>
+#include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <optional>
+#include <string>
 #include <vector>
 
+#include "stereobs/core/bytes.h"
 #include "stereobs/core/error.h"
+#include "stereobs/core/files.h"
 #include "stereobs/core/grid.h"
+#include "stereobs/core/memory.h"
 
 namespace stereobs::io {
 namespace {
@@ -40,7 +53,98 @@ void Rescale(const std::vector<char>& buffer, double slope, double intercept,
   }
 }
 
-Slice ReadSlice(const std::string& path) {
+// A DICOM Part 10 file's preamble, magic and file meta information (group 0002, explicit VR
+// little endian), walked element by element: each must fit in the file. GDCM asserts, and so
+// aborts the process, on a file cut short inside its meta information; this is checked first.
+void CheckFileMeta(const std::string& path) {
+  const std::string head = ReadRegularFile(path, "DICOM file", uint64_t{1} << 31);
+  auto fail = [&](const std::string& why) { return Error(path + ": " + why); };
+  if (head.size() < 132 || head.compare(128, 4, "DICM") != 0)
+    throw fail("not a DICOM file (no DICM magic after the 128-byte preamble)");
+  size_t at = 132;
+  bool any = false;
+  while (at + 8 <= head.size()) {
+    uint16_t group = 0;
+    std::memcpy(&group, head.data() + at, 2);
+    if (group != 0x0002) break;
+    const std::string vr = head.substr(at + 4, 2);
+    uint64_t length = 0, header = 8;
+    if (vr == "OB" || vr == "OW" || vr == "OF" || vr == "SQ" || vr == "UT" || vr == "UN") {
+      if (at + 12 > head.size()) throw fail("its file meta information is cut short");
+      uint32_t l = 0;
+      std::memcpy(&l, head.data() + at + 8, 4);
+      length = l;
+      header = 12;
+    } else {
+      uint16_t l = 0;
+      std::memcpy(&l, head.data() + at + 6, 2);
+      length = l;
+    }
+    if (at + header + length > head.size())
+      throw fail("its file meta information is cut short (an element runs past the end)");
+    at += header + length;
+    any = true;
+  }
+  if (!any || at + 8 > head.size()) throw fail("cut short after its file meta information");
+  // The pixel data element (7FE0,0010) of native (uncompressed) data: its value must be in the
+  // file. GDCM only warns of a short one, and hands back zeros for what is missing.
+  static constexpr char kPixelData[4] = {'\xe0', '\x7f', '\x10', '\x00'};
+  for (size_t tag = head.find(std::string_view(kPixelData, 4), at); tag != std::string::npos;
+       tag = head.find(std::string_view(kPixelData, 4), tag + 1)) {
+    if (tag + 8 > head.size()) break;
+    uint64_t length = 0, value = 0;
+    const std::string vr = head.substr(tag + 4, 2);
+    if ((vr == "OW" || vr == "OB") && tag + 12 <= head.size() && head[tag + 6] == 0 &&
+        head[tag + 7] == 0) {
+      uint32_t l = 0;
+      std::memcpy(&l, head.data() + tag + 8, 4);
+      length = l;
+      value = tag + 12;
+    } else {
+      uint32_t l = 0;  // implicit VR: the length follows the tag
+      std::memcpy(&l, head.data() + tag + 4, 4);
+      length = l;
+      value = tag + 8;
+    }
+    if (length == 0xffffffffu) break;  // encapsulated (compressed): its codec checks it
+    if (value + length > head.size())
+      throw fail("its pixel data is incomplete: " + std::to_string(head.size() - value) +
+                 " bytes of the " + std::to_string(length) +
+                 " it declares (the file is cut short)");
+    break;
+  }
+}
+
+// Text from a file as a message may show it: bytes outside printable ASCII become '?'.
+std::string Printable(std::string text) {
+  for (char& c : text)
+    if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) > 0x7e) c = '?';
+  return text;
+}
+
+// A number of the dataset given as text (DS), or nothing when absent; an Error when it is
+// given but not a finite number.
+std::optional<std::vector<double>> Numbers(const std::string& path, const gdcm::StringFilter& f,
+                                           const gdcm::Tag& tag, const char* name) {
+  const std::string text = f.ToString(tag);
+  if (text.find_first_not_of(" \0") == std::string::npos) return std::nullopt;
+  std::vector<double> out;
+  size_t start = 0;
+  while (start <= text.size()) {
+    const size_t end = std::min(text.find('\\', start), text.size());
+    const std::string part = text.substr(start, end - start);
+    char* stop = nullptr;
+    const double v = std::strtod(part.c_str(), &stop);
+    if (stop == part.c_str() || !std::isfinite(v))
+      throw Error(path + ": " + name + " is '" + Printable(text) + "', not a finite number");
+    out.push_back(v);
+    start = end + 1;
+  }
+  return out;
+}
+
+Slice ReadSlice(const std::string& path, size_t files) {
+  CheckFileMeta(path);
   gdcm::ImageReader reader;
   reader.SetFileName(path.c_str());
   if (!reader.Read()) throw Error(path + ": not a readable DICOM image");
@@ -49,7 +153,7 @@ Slice ReadSlice(const std::string& path) {
   s.file = path;
   gdcm::StringFilter strings;
   strings.SetFile(reader.GetFile());
-  s.series = strings.ToString(gdcm::Tag(0x0020, 0x000e));
+  s.series = Printable(strings.ToString(gdcm::Tag(0x0020, 0x000e)));
   if (image.GetNumberOfDimensions() == 3 && image.GetDimensions()[2] > 1)
     throw Error(path + ": a multi-frame image; a series here is one single-frame file per slice");
   s.columns = image.GetDimensions()[0];
@@ -61,7 +165,31 @@ Slice ReadSlice(const std::string& path) {
   for (int a = 0; a < 6; ++a) s.orientation[a] = image.GetDirectionCosines()[a];
   for (int a = 0; a < 3; ++a) s.position[a] = image.GetOrigin()[a];
   s.pixel_spacing = {image.GetSpacing()[0], image.GetSpacing()[1]};
+  // GDCM reads a spacing, slope or intercept it cannot parse as 1 (or 0): check the text.
+  if (const auto spacing = Numbers(path, strings, gdcm::Tag(0x0028, 0x0030), "PixelSpacing")) {
+    if (spacing->size() != 2 || !((*spacing)[0] > 0) || !((*spacing)[1] > 0))
+      throw Error(path + ": PixelSpacing must be two positive numbers of mm, not '" +
+                  Printable(strings.ToString(gdcm::Tag(0x0028, 0x0030))) + "'");
+  }
+  const auto slope_text = Numbers(path, strings, gdcm::Tag(0x0028, 0x1053), "RescaleSlope");
+  if (slope_text && (slope_text->size() != 1 || (*slope_text)[0] == 0))
+    throw Error(path + ": RescaleSlope must be one non-zero number");
+  Numbers(path, strings, gdcm::Tag(0x0028, 0x1052), "RescaleIntercept");
+  // The memory for the whole series, from what this header claims, before any pixel buffer.
+  const uint64_t pixels = uint64_t{s.columns} * s.rows;
+  RequireMemory(pixels * (static_cast<uint64_t>(format.GetPixelSize()) + 16) * files,
+                "the DICOM series of '" + path + "' (" + std::to_string(s.columns) + " x " +
+                    std::to_string(s.rows) + " pixels, " + std::to_string(files) + " files)",
+                "give a smaller series");
   std::vector<char> buffer(image.GetBufferLength());
+  // A file cut short in its pixel data: GDCM only warns, and would hand back zeros.
+  const gdcm::DataElement& data =
+      reader.GetFile().GetDataSet().GetDataElement(gdcm::Tag(0x7fe0, 0x0010));
+  if (const gdcm::ByteValue* bytes = data.GetByteValue();
+      !data.IsEmpty() && bytes && bytes->GetLength() < buffer.size())
+    throw Error(path + ": its pixel data is incomplete (" + std::to_string(bytes->GetLength()) +
+                " bytes of the " + std::to_string(buffer.size()) + " its header promises)");
+  if (data.IsEmpty()) throw Error(path + ": it holds no pixel data");
   if (!image.GetBuffer(buffer.data())) throw Error(path + ": its pixel data cannot be decoded");
   const double slope = image.GetSlope(), intercept = image.GetIntercept();
   switch (format.GetScalarType()) {
@@ -103,6 +231,89 @@ Slice ReadSlice(const std::string& path) {
   return s;
 }
 
+// ReadSlice in a child process. GDCM asserts, and so aborts the process, on some damaged files
+// (a dataset cut short in places); a child that dies takes only its read with it. The child
+// runs GDCM alone (no thread pool) and hands the slice, or its Error, back through a pipe.
+Slice ReadSliceIsolated(const std::string& path, size_t files) {
+  int fds[2];
+  if (::pipe2(fds, O_CLOEXEC) != 0)
+    throw Error(path + ": cannot start its reader: " + std::strerror(errno));
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    ::close(fds[0]);
+    ::close(fds[1]);
+    throw Error(path + ": cannot start its reader: " + std::strerror(errno));
+  }
+  if (pid == 0) {
+    ::close(fds[0]);
+    // The library's own messages (an assertion's text) are not the user's: the parent says
+    // what happened.
+    if (const int null = ::open("/dev/null", O_WRONLY | O_CLOEXEC); null >= 0) ::dup2(null, 2);
+    gdcm::Trace::DebugOff();
+    gdcm::Trace::WarningOff();
+    gdcm::Trace::ErrorOff();
+    ByteWriter w;
+    try {
+      const Slice s = ReadSlice(path, files);
+      w.Put<uint8_t>(1);
+      w.PutString(s.series);
+      w.Put<uint32_t>(s.columns);
+      w.Put<uint32_t>(s.rows);
+      w.PutArray(s.orientation.data(), 6);
+      w.PutArray(s.position.data(), 3);
+      w.PutArray(s.pixel_spacing.data(), 2);
+      w.PutArray(s.values.data(), s.values.size());
+    } catch (const std::exception& e) {
+      w = ByteWriter();
+      w.Put<uint8_t>(0);
+      w.PutString(e.what());
+    }
+    const std::string& bytes = w.bytes();
+    for (size_t at = 0; at < bytes.size();) {
+      const ssize_t n = ::write(fds[1], bytes.data() + at, bytes.size() - at);
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) ::_exit(3);
+      at += static_cast<size_t>(n);
+    }
+    ::_exit(0);
+  }
+  ::close(fds[1]);
+  std::string bytes;
+  char chunk[1 << 16];
+  while (true) {
+    const ssize_t n = ::read(fds[0], chunk, sizeof chunk);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    bytes.append(chunk, static_cast<size_t>(n));
+  }
+  ::close(fds[0]);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || bytes.empty())
+    throw Error(path + ": the DICOM reader stopped on it (" +
+                (WIFSIGNALED(status) ? std::string(strsignal(WTERMSIG(status)))
+                                     : "status " + std::to_string(WEXITSTATUS(status))) +
+                "): the file is damaged or cut short");
+  ByteReader r(bytes, path + " (as read)");
+  if (r.Get<uint8_t>() == 0) throw Error(r.GetString());
+  Slice s;
+  s.file = path;
+  s.series = r.GetString();
+  s.columns = r.Get<uint32_t>();
+  s.rows = r.Get<uint32_t>();
+  const std::vector<double> orientation = r.GetArray<double>(), position = r.GetArray<double>(),
+                            spacing = r.GetArray<double>();
+  if (orientation.size() != 6 || position.size() != 3 || spacing.size() != 2)
+    r.Fail("a slice's geometry of the wrong size");
+  std::copy(orientation.begin(), orientation.end(), s.orientation.begin());
+  std::copy(position.begin(), position.end(), s.position.begin());
+  std::copy(spacing.begin(), spacing.end(), s.pixel_spacing.begin());
+  s.values = r.GetArray<double>();
+  r.ExpectEnd();
+  return s;
+}
+
 std::string Mm(double v) {
   char text[32];
   std::snprintf(text, sizeof text, "%.4g mm", v);
@@ -121,7 +332,7 @@ SpacedVolume ReadDicomSeries(const std::string& directory) {
   std::sort(files.begin(), files.end());
   if (files.empty()) throw Error(directory + ": holds no DICOM files");
   std::vector<Slice> slices;
-  for (const std::string& f : files) slices.push_back(ReadSlice(f));
+  for (const std::string& f : files) slices.push_back(ReadSliceIsolated(f, files.size()));
 
   const Slice& first = slices.front();
   for (const Slice& s : slices) {

@@ -85,10 +85,20 @@ std::array<double, 3> NiftiSpacing(const std::string& path) {
   nifti_set_debug_level(0);
   NiftiPtr nim(nifti_image_read(path.c_str(), 0));
   if (!nim) throw Error(path + ": not a readable NIfTI-1 file (bad or truncated header)");
+  // niftilib reads a pixdim of 0 or NaN as 1: the header as written is checked, since such a
+  // spacing is a damaged header, not 1 mm.
+  int swapped = 0;
+  std::unique_ptr<nifti_1_header, void (*)(void*)> raw(nifti_read_header(path.c_str(), &swapped, 0),
+                                                       std::free);
+  if (!raw) throw Error(path + ": not a readable NIfTI-1 file (bad or truncated header)");
   std::array<double, 3> spacing{1, 1, 1};
-  for (int a = 0; a < 3; ++a) {
-    const double d = std::fabs(static_cast<double>(nim->pixdim[a + 1]));
-    if (a < nim->dim[0] && std::isfinite(d) && d > 0) spacing[a] = d;
+  for (int a = 0; a < 3 && a < nim->dim[0]; ++a) {
+    const double d = std::fabs(static_cast<double>(raw->pixdim[a + 1]));
+    if (!std::isfinite(d) || !(d > 0))
+      throw Error(path + ": pixdim[" + std::to_string(a + 1) + "] is " +
+                  std::to_string(raw->pixdim[a + 1]) +
+                  "; the voxel spacing must be a positive number of mm");
+    spacing[a] = d;
   }
   return spacing;
 }
