@@ -322,7 +322,11 @@ def case_memory_limits_are_checked_before_allocating():
         resource.setrlimit(resource.RLIMIT_AS, (1 << 30, 1 << 30))
     for args, key in ((["volume", "--set", "volume.size=1100"], "volume.size = 1100"),
                       (["run", "--threads", "2", "--set", "volume.size=512",
-                        "--set", "study.full_frames=true"], "the study on 2 threads needs")):
+                        "--set", "study.full_frames=true"], "the study on 2 threads needs"),
+                      # Whole frames are rendered for each point's example pair even when the
+                      # observers read regions only.
+                      (["run", "--threads", "2", "--set", "camera.width=16384",
+                        "--set", "camera.height=16384"], "the study on 2 threads needs")):
         p = subprocess.run([STEREOBS] + args + ["--out", fresh("memory")], capture_output=True,
                            text=True, preexec_fn=limit)
         assert p.returncode == 1, (p.returncode, p.stderr)

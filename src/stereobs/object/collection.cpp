@@ -52,14 +52,24 @@ io::SpacedVolume ReadEntry(const std::string& entry) {
 
 // Trilinear resampling to cubes of side `side` (mm), from voxels of `spacing`.
 Grid3<double> ResampleToCubes(const Grid3<double>& g, const std::array<double, 3>& spacing,
-                              double side) {
+                              double side, const std::string& what) {
   const Extent3 e = g.extent();
   const std::array<int64_t, 3> n{e.nx, e.ny, e.nz};
   std::array<int64_t, 3> m{};
-  for (int a = 0; a < 3; ++a)
-    m[a] =
-        static_cast<int64_t>(std::floor(static_cast<double>(n[a] - 1) * spacing[a] / side + 1e-9)) +
-        1;
+  double voxels = 1;
+  for (int a = 0; a < 3; ++a) {
+    const double along = std::floor(static_cast<double>(n[a] - 1) * spacing[a] / side + 1e-9) + 1;
+    voxels *= along;
+    m[a] = along < 1e12 ? static_cast<int64_t>(along) : int64_t{1} << 40;
+  }
+  // The cubes' count from the header's spacing, checked before anything is allocated: a
+  // spacing of 0.001 x 1 x 1000 mm asks for a million times the voxels.
+  if (!(voxels <= 1e12))
+    throw Error(what + ": resampled to cubes of " + std::to_string(side) +
+                " mm it would have more than 10^12 voxels");
+  RequireMemory(static_cast<uint64_t>(voxels) * sizeof(double),
+                what + " resampled to cubes of its finest spacing",
+                "use volumes with voxels nearer cubes, or anisotropic = \"refuse\"");
   Grid3<double> out(Extent3{m[0], m[1], m[2]});
   ParallelFor(0, m[2], [&](int64_t k) {
     for (int64_t j = 0; j < m[1]; ++j)
@@ -152,7 +162,8 @@ CollectionBackground::CollectionBackground(const CollectionParams& params, uint6
       throw Error(entry + ": its voxels are " + spacing +
                   " mm, not cubes; set background.collection.anisotropic = \"resample\" to "
                   "resample them to cubes of the finest spacing");
-    v.voxels = cubes ? std::move(read.voxels) : ResampleToCubes(read.voxels, read.spacing, finest);
+    v.voxels =
+        cubes ? std::move(read.voxels) : ResampleToCubes(read.voxels, read.spacing, finest, entry);
     if (params.window) {
       const auto [c, w] = *params.window;
       for (int64_t n = 0; n < v.voxels.size(); ++n) v.voxels[n] = WindowToGray(v.voxels[n], c, w);
@@ -166,7 +177,7 @@ CollectionBackground::CollectionBackground(const CollectionParams& params, uint6
       const auto [stem, ext] = SplitExtension(entry);
       const std::string mask_path = stem + params.mask_suffix + (ext.empty() ? ".nii.gz" : ext);
       Grid3<double> mask = io::ReadVolumeFile(mask_path, io::VolumeFormat::kAuto);
-      if (!cubes) mask = ResampleToCubes(mask, read.spacing, finest);
+      if (!cubes) mask = ResampleToCubes(mask, read.spacing, finest, mask_path);
       if (!(mask.extent() == e))
         throw Error(mask_path + ": " + ExtentText(mask.extent()) + " voxels, its volume " + entry +
                     " " + ExtentText(e));

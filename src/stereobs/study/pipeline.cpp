@@ -71,7 +71,17 @@ uint64_t StudyPipeline::MemoryNeeded(int threads) const {
   moments += (roi * roi + 4 * roi * roi + cube * cube) * 8;
   const uint64_t statistics =
       2 * static_cast<uint64_t>(images_per_class_) * observers_.size() * 8 * 2;
-  return static_cast<uint64_t>(std::max(threads, 1)) * per_image + 9 * moments + statistics;
+  // The example pair each point writes at its end: a whole volume, its padded copy, and both
+  // eyes' whole frames rendered, displayed and as PNGs (side by side, anaglyph), as `stereobs
+  // render` counts them.
+  const uint64_t frame = static_cast<uint64_t>(render_.rig.params().width) *
+                         static_cast<uint64_t>(render_.rig.params().height) * 4;
+  const uint64_t example =
+      model_.PeakBytes() +
+      render::PaddedBytes(model_.extent(), model_.voxel_type(), render_.caster.settings().simd) +
+      12 * frame;
+  return static_cast<uint64_t>(std::max(threads, 1)) * per_image + 9 * moments + statistics +
+         example;
 }
 
 void StudyPipeline::CheckMemory(int threads, uint64_t extra) const {
