@@ -30,7 +30,7 @@ Error.__module__ = "stereobs"
 __version__ = _stereobs.version
 
 
-def _toml_value(value, key):
+def _toml_value(value, key, depth=0):
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, (int, np.integer)):
@@ -41,10 +41,12 @@ def _toml_value(value, key):
         return repr(float(value))
     if isinstance(value, str):
         return json.dumps(value)  # a TOML basic string: JSON's escapes are TOML's
+    if depth >= _MAX_DEPTH:
+        raise Error(f"{key}: a value nested more than {_MAX_DEPTH} levels deep")
     if isinstance(value, (list, tuple, np.ndarray)):
-        return "[" + ", ".join(_toml_value(v, key) for v in value) + "]"
+        return "[" + ", ".join(_toml_value(v, key, depth + 1) for v in value) + "]"
     if isinstance(value, dict):
-        return "{" + ", ".join(f"{_toml_key(k)} = {_toml_value(v, key)}"
+        return "{" + ", ".join(f"{_toml_key(k)} = {_toml_value(v, key, depth + 1)}"
                                for k, v in value.items()) + "}"
     raise Error(f"{key}: a value of type {type(value).__name__} has no TOML form")
 
@@ -55,8 +57,15 @@ def _toml_key(part):
     return part if bare else json.dumps(part)
 
 
+# Deeper than any configuration: the C++ reader refuses TOML nested beyond 32 levels too.
+_MAX_DEPTH = 32
+
+
 def _dict_to_toml(d, prefix=()):
     """A nested dict as TOML lines of dotted keys; [sweep] keys may be dotted strings."""
+    if len(prefix) >= _MAX_DEPTH:
+        raise Error(f"{'.'.join(prefix[:3])}...: a configuration nested more than "
+                    f"{_MAX_DEPTH} levels deep")
     lines = []
     for k, v in d.items():
         path = prefix + (str(k),)

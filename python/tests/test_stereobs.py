@@ -253,3 +253,18 @@ def test_stage_calls_refuse_empty_and_non_finite_arrays_with_value_errors(tmp_pa
     for call, words in cases:
         with pytest.raises(ValueError, match=words):
             call()
+
+
+def test_deeply_nested_configurations_are_value_errors_not_recursion_errors():
+    deep = {}
+    node = deep
+    for _ in range(1000):
+        node["a"] = {}
+        node = node["a"]
+    with pytest.raises(ValueError, match="nested more than 32 levels"):
+        stereobs.Config(deep)
+    value = []
+    for _ in range(1000):
+        value = [value]
+    with pytest.raises(ValueError, match="nested more than 32 levels"):
+        stereobs.Config(overrides={"observer.list": value})

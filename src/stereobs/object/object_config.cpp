@@ -158,9 +158,17 @@ std::shared_ptr<const Signal> CreateSignal(const Config& c, const Extent3& e) {
   const double ox = c.GetFloat("signal.offset_x"), oy = c.GetFloat("signal.offset_y");
   const double nx = static_cast<double>(e.nx), ny = static_cast<double>(e.ny),
                nz = static_cast<double>(e.nz);
+  // With a background file, the volume is the file's: say so, since it may be the file that
+  // is wrong (a 1-voxel volume), not the depth.
+  const std::string from =
+      c.GetString("background.type") == "file"
+          ? " (the " + std::to_string(e.nx) + " x " + std::to_string(e.ny) + " x " +
+                std::to_string(e.nz) + " voxels of background.file.path '" +
+                c.GetString("background.file.path") + "')"
+          : "";
   if (!(depth > 0 && depth < nz))
-    c.Fail("signal.depth", "the signal centre must lie inside the volume: depth in (0, " +
-                               FormatConfigValue(nz) + ")");
+    c.Fail("signal.depth", "the signal centre must lie inside the volume" + from +
+                               ": depth in (0, " + FormatConfigValue(nz) + ")");
   if (!(std::fabs(ox) < nx / 2))
     c.Fail("signal.offset_x", "the signal centre must lie inside the volume: |offset_x| < " +
                                   FormatConfigValue(nx / 2));
