@@ -46,12 +46,8 @@ void RunRender(const RenderOptions& o) {
   const display::DisplayModel display = display::CreateDisplayModel(config, randomness.seed);
   const object::ImageKey key = o.Key();
   // The volume, its padded copy, and the frames: rendered, displayed, and their PNGs.
-  const uint64_t frame_bytes = static_cast<uint64_t>(setup.rig.params().width) *
-                               static_cast<uint64_t>(setup.rig.params().height) * 4;
   RequireMemory(
-      model.PeakBytes() +
-          render::PaddedBytes(model.extent(), model.voxel_type(), setup.caster.settings().simd) +
-          12 * frame_bytes,
+      model.PeakBytes() + render::WholePairBytes(setup, model.extent(), model.voxel_type()),
       "rendering one stereo pair", "lower volume.size or camera.width/height");
   io::OutputDirectory out = io::OutputDirectory::Open(o.out, o.force);
   const std::filesystem::path& dir = out.path();

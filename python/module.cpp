@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "stereobs/core/error.h"
+#include "stereobs/core/memory.h"
 #include "stereobs/core/parallel.h"
 #include "stereobs/core/progress.h"
 #include "stereobs/display/display_config.h"
@@ -293,7 +294,9 @@ PYBIND11_MODULE(_stereobs, m) {
     object::Volume v;
     {
       py::gil_scoped_release release;
-      v = object::CreateObjectModel(c, study::ReadRandomness(c)).Generate(key);
+      const object::ObjectModel model = object::CreateObjectModel(c, study::ReadRandomness(c));
+      RequireMemory(2 * model.PeakBytes(), "generating one volume", "choose a smaller volume.size");
+      v = model.Generate(key);
     }
     return VolumeArray(std::move(v));
   });
@@ -311,6 +314,13 @@ PYBIND11_MODULE(_stereobs, m) {
       if (!user) model.emplace(object::CreateObjectModel(c, study::ReadRandomness(c)));
       const Extent3 extent = user ? object::ExtentOf(*user) : model->extent();
       const render::RenderSetup setup = render::CreateRenderSetup(c, extent);
+      RequireMemory((model ? model->PeakBytes() : 0) +
+                        render::WholePairBytes(setup, extent,
+                                               !user ? model->voxel_type()
+                                               : std::holds_alternative<Grid3<uint8_t>>(*user)
+                                                   ? object::VoxelType::kUint8
+                                                   : object::VoxelType::kFloat32),
+                    "rendering one stereo pair", "lower volume.size or camera.width/height");
       render::RenderCounters counters;
       pair = setup.caster.RenderStereo(user ? *user : model->Generate(key), setup.rig, &counters);
       meta = io::RenderMetadata(setup, counters);

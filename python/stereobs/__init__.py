@@ -148,10 +148,22 @@ def _config(config):
     return Config(config)
 
 
+def _cls(cls):
+    if not isinstance(cls, str):
+        raise Error(f"cls must be \"present\" or \"absent\", got {type(cls).__name__} {cls!r}")
+    return cls
+
+
+def _index(index):
+    if isinstance(index, bool) or not isinstance(index, (int, np.integer)):
+        raise Error(f"index must be an integer image index, got {type(index).__name__} {index!r}")
+    return int(index)
+
+
 def volume(config=None, cls="present", index=0):
     """The volume g of image `index` of class `cls` ("present" or "absent"): a (z, y, x) array,
     uint8 or float32 as volume.voxel_type says, voxel (i, j, k) at [k, j, i]."""
-    return _stereobs.volume(_config(config)._c, cls, int(index))
+    return _stereobs.volume(_config(config)._c, _cls(cls), _index(index))
 
 
 def render(config=None, volume=None, cls="present", index=0):
@@ -159,7 +171,7 @@ def render(config=None, volume=None, cls="present", index=0):
     array of your own (float64 is converted to float32), or None for the configuration's image
     `index` of class `cls`. left and right are float32 (height, width) arrays, the renderer's
     values before the display; meta describes the camera, eyes, signal and ray caster."""
-    return _stereobs.render(_config(config)._c, volume, cls, int(index))
+    return _stereobs.render(_config(config)._c, volume, _cls(cls), _index(index))
 
 
 def display(config=None, left=None, right=None, cls="present", index=0):
@@ -169,7 +181,7 @@ def display(config=None, left=None, right=None, cls="present", index=0):
     if left is None or right is None:
         raise Error("display() needs the left and right images")
     shown_left, shown_right, _ = _stereobs.display(_config(config)._c, np.asarray(left),
-                                                   np.asarray(right), cls, int(index))
+                                                   np.asarray(right), _cls(cls), _index(index))
     return shown_left, shown_right
 
 
@@ -179,8 +191,8 @@ def inputs(config=None, cls="present", index=0):
     voxels) when an observer reads the volume. `index` may be a sequence (or range) of
     indices: the arrays are then stacked, one image per row, (n, roi, roi)."""
     many = not isinstance(index, (int, np.integer))
-    indices = [int(i) for i in index] if many else [int(index)]
-    stacked = _stereobs.inputs(_config(config)._c, cls, indices)
+    indices = [_index(i) for i in index] if many else [_index(index)]
+    stacked = _stereobs.inputs(_config(config)._c, _cls(cls), indices)
     return stacked if many else {k: v[0] for k, v in stacked.items()}
 
 

@@ -249,6 +249,13 @@ def test_stage_calls_refuse_empty_and_non_finite_arrays_with_value_errors(tmp_pa
         (lambda: stereobs.render(config, np.full((64, 64, 64), 3e38, np.float32)),
          "beyond 1e15"),
         (lambda: stereobs.run(config, str(tmp_path / "out"), threads=-1), "threads must be"),
+        (lambda: stereobs.volume(config, 3, 0), "cls must be"),
+        (lambda: stereobs.volume(config, "present", "x"), "index must be an integer"),
+        # More than any machine here has (a 4096^3 volume and 16384^2 frames): refused before
+        # anything is allocated, not a MemoryError.
+        (lambda: stereobs.render(stereobs.Config(overrides={
+            "volume.size": 4096, "camera.width": 16384, "camera.height": 16384})),
+         "of memory, but only"),
     ]
     for call, words in cases:
         with pytest.raises(ValueError, match=words):

@@ -1,5 +1,7 @@
 #include "stereobs/render/render_config.h"
 
+#include "stereobs/render/volume_sampler.h"
+
 #include <cmath>
 #include <sstream>
 
@@ -155,6 +157,13 @@ RenderSetup CreateRenderSetup(const Config& c, const Extent3& e) {
                               " samples per ray, more than the " +
                               std::to_string(RayCaster::kMaxSamplesPerRay) + " allowed");
   return {rig, RayCaster(r, CreateTransfer(c, r.step))};
+}
+
+uint64_t WholePairBytes(const RenderSetup& setup, const Extent3& volume_extent,
+                        object::VoxelType type) {
+  const uint64_t frame = static_cast<uint64_t>(setup.rig.params().width) *
+                         static_cast<uint64_t>(setup.rig.params().height) * 4;
+  return PaddedBytes(volume_extent, type, setup.caster.settings().simd) + 12 * frame;
 }
 
 }  // namespace stereobs::render

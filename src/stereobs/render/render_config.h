@@ -20,4 +20,9 @@ struct RenderSetup {
 // delta for parallel + trim, rays within RayCaster::kMaxSamplesPerRay, a valid table.
 RenderSetup CreateRenderSetup(const Config& config, const Extent3& volume_extent);
 
+// The memory one stereo pair of whole frames takes beside its volume: the padded copy the rays
+// read, and both eyes' frames rendered, displayed and as PNGs (side by side, anaglyph).
+uint64_t WholePairBytes(const RenderSetup& setup, const Extent3& volume_extent,
+                        object::VoxelType type);
+
 }  // namespace stereobs::render

@@ -74,12 +74,8 @@ uint64_t StudyPipeline::MemoryNeeded(int threads) const {
   // The example pair each point writes at its end: a whole volume, its padded copy, and both
   // eyes' whole frames rendered, displayed and as PNGs (side by side, anaglyph), as `stereobs
   // render` counts them.
-  const uint64_t frame = static_cast<uint64_t>(render_.rig.params().width) *
-                         static_cast<uint64_t>(render_.rig.params().height) * 4;
   const uint64_t example =
-      model_.PeakBytes() +
-      render::PaddedBytes(model_.extent(), model_.voxel_type(), render_.caster.settings().simd) +
-      12 * frame;
+      model_.PeakBytes() + render::WholePairBytes(render_, model_.extent(), model_.voxel_type());
   return static_cast<uint64_t>(std::max(threads, 1)) * per_image + 9 * moments + statistics +
          example;
 }
