@@ -251,7 +251,7 @@ TEST(CheckpointStore, every_damaged_byte_truncation_or_extension_is_refused) {
   };
   const size_t step = std::max<size_t>(1, good.size() / 200);
   for (size_t at = 0; at < good.size(); at += step) {
-    for (const unsigned char flip : {0x01, 0x80}) {
+    for (const int flip : {0x01, 0x80}) {
       std::string bad = good;
       bad[at] = static_cast<char>(static_cast<unsigned char>(bad[at]) ^ flip);
       refused(bad, "byte " + std::to_string(at));
