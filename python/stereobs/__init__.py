@@ -160,6 +160,19 @@ def _index(index):
     return int(index)
 
 
+def _numbers(array, name):
+    try:
+        return np.asarray(array, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise Error(f"{name} must be an array of numbers") from None
+
+
+def _number(value, name, kind=float):
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise Error(f"{name} must be a number, got {type(value).__name__} {value!r}")
+    return kind(value)
+
+
 def volume(config=None, cls="present", index=0):
     """The volume g of image `index` of class `cls` ("present" or "absent"): a (z, y, x) array,
     uint8 or float32 as volume.voxel_type says, voxel (i, j, k) at [k, j, i]."""
@@ -180,8 +193,9 @@ def display(config=None, left=None, right=None, cls="present", index=0):
     (left, right); their units are gray level fractions, or cd/m^2 with a luminance model."""
     if left is None or right is None:
         raise Error("display() needs the left and right images")
-    shown_left, shown_right, _ = _stereobs.display(_config(config)._c, np.asarray(left),
-                                                   np.asarray(right), _cls(cls), _index(index))
+    shown_left, shown_right, _ = _stereobs.display(_config(config)._c, _numbers(left, "left"),
+                                                   _numbers(right, "right"), _cls(cls),
+                                                   _index(index))
     return shown_left, shown_right
 
 
@@ -202,9 +216,11 @@ def hotelling(train_absent, train_present, test_absent, test_present, confidence
     results.json (snr, auc, snr_held_out, ...) with "template" and "statistics" as arrays.
     Training images are grouped as the study groups them, so the study's own inputs give the
     study's numbers exactly."""
-    return _stereobs.hotelling(np.asarray(train_absent), np.asarray(train_present),
-                               np.asarray(test_absent), np.asarray(test_present),
-                               float(confidence))
+    return _stereobs.hotelling(_numbers(train_absent, "train_absent"),
+                               _numbers(train_present, "train_present"),
+                               _numbers(test_absent, "test_absent"),
+                               _numbers(test_present, "test_present"),
+                               _number(confidence, "confidence"))
 
 
 def cho(train_absent, train_present, test_absent, test_present, confidence=0.95,
@@ -218,14 +234,16 @@ def cho(train_absent, train_present, test_absent, test_present, confidence=0.95,
     base = _config(config)
     if channels:
         base = base.with_overrides({"observer." + k: v for k, v in channels.items()})
-    ta = np.asarray(train_absent)
+    ta = _numbers(train_absent, "train_absent")
     stereo = ta.ndim == 4
     if ta.ndim not in (3, 4) or (stereo and ta.shape[1] != 2):
         raise Error("cho() needs (images, size, size) or (images, 2, size, size) arrays")
-    first = len(ta) if first_test_index is None else int(first_test_index)
-    return _stereobs.cho(base._c, ta, np.asarray(train_present), np.asarray(test_absent),
-                         np.asarray(test_present), stereo, float(confidence),
-                         float(internal_noise), int(seed), first)
+    first = len(ta) if first_test_index is None else _number(first_test_index,
+                                                               "first_test_index", int)
+    return _stereobs.cho(base._c, ta, _numbers(train_present, "train_present"),
+                         _numbers(test_absent, "test_absent"), _numbers(test_present, "test_present"),
+                         stereo, _number(confidence, "confidence"),
+                         _number(internal_noise, "internal_noise"), _number(seed, "seed", int), first)
 
 
 def report(out):

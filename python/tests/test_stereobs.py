@@ -250,6 +250,10 @@ def test_stage_calls_refuse_empty_and_non_finite_arrays_with_value_errors(tmp_pa
          "beyond 1e15"),
         (lambda: stereobs.run(config, str(tmp_path / "out"), threads=-1), "threads must be"),
         (lambda: stereobs.volume(config, 3, 0), "cls must be"),
+        (lambda: stereobs.hotelling(some, some, some, some, confidence="high"),
+         "confidence must be a number"),
+        (lambda: stereobs.hotelling([["a"] * 4] * 10, some, some, some),
+         "train_absent must be an array of numbers"),
         (lambda: stereobs.volume(config, "present", "x"), "index must be an integer"),
         # More than any machine here has (a 4096^3 volume and 16384^2 frames): refused before
         # anything is allocated, not a MemoryError.

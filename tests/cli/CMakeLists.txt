@@ -343,7 +343,7 @@ foreach(key background.white.mean signal.amplitude imaging.noise_stddev)
 endforeach()
 cli_test(render_that_overflows_the_display_is_refused 1
          "the displayed left image holds a value that is not a finite number"
-         ${STEREOBS_BIN} render --out ${TMP}/overflow --set volume.size=32 --set volume.voxel_type=float32
+         ${STEREOBS_BIN} render --out ${TMP}/overflow --force --set volume.size=32 --set volume.voxel_type=float32
          --set background.white.mean=1e15 --set display.luminance=gamma --set display.gamma=10)
 add_test(NAME cli.volume_file_beyond_what_renders_keep_finite_is_refused
          COMMAND bash -c "/usr/bin/python3 -c \"import numpy as np; np.save('${TMP}/huge.npy', np.full((8, 8, 8), 3e38, np.float32))\"; \
@@ -352,6 +352,33 @@ add_test(NAME cli.volume_file_beyond_what_renders_keep_finite_is_refused
                             --set signal.size=1 2> ${TMP}/huge.err; \
                           grep -q 'voxel (0, 0, 0) is 3e+38, beyond the 1e15' ${TMP}/huge.err; \
                           test ! -e ${TMP}/huge/left.npy")
+# Paths that are not regular files are errors naming them, never a read that blocks; damaged
+# JSON is described in words; a configuration whose quantiles overflow is refused up front.
+add_test(NAME cli.fifos_and_devices_as_inputs_are_errors_not_hangs
+         COMMAND bash -c "set -e; rm -rf ${TMP}/fifo; mkdir -p ${TMP}/fifo; mkfifo ${TMP}/fifo/p.toml; \
+                          ln -s /dev/zero ${TMP}/fifo/z.toml; \
+                          for args in 'display-profile ${TMP}/fifo/p.toml' \
+                                      'render --out ${TMP}/fifo/o --set display.profile=${TMP}/fifo/p.toml' \
+                                      'config --config ${TMP}/fifo/p.toml' 'config --config ${TMP}/fifo/z.toml'; do \
+                            if timeout 20 ${STEREOBS_BIN} $args 2> ${TMP}/fifo/err; then exit 1; fi; \
+                            grep -Eq 'is a FIFO|is a device' ${TMP}/fifo/err || { cat ${TMP}/fifo/err; exit 1; }; \
+                          done")
+add_test(NAME cli.resume_from_damaged_results_is_described_in_words
+         COMMAND bash -c "set -e; rm -rf ${TMP}/rs; mkdir -p ${TMP}/rs; \
+                          for content in '' '{\"points\": ['; do \
+                            printf '%s' \"$content\" > ${TMP}/rs/results.json; \
+                            if ${STEREOBS_BIN} run --resume ${TMP}/rs 2> ${TMP}/rs.err; then exit 1; fi; \
+                            grep -Eq 'cannot be read as a study.s results: it (is empty or not JSON|is not valid JSON \\(cut short)' ${TMP}/rs.err; \
+                            ! grep -q 'json.exception' ${TMP}/rs.err; \
+                          done")
+cli_test(confidence_whose_quantiles_overflow_is_refused 1
+         "observer.confidence must be a number in \\(0, 0.999999999\\]"
+         ${STEREOBS_BIN} run --out ${TMP}/x --set observer.confidence=0.9999999999999999)
+add_test(NAME cli.one_voxel_background_file_names_the_file
+         COMMAND bash -c "/usr/bin/python3 -c \"import numpy as np; np.save('${TMP}/one.npy', np.zeros((1, 1, 1), np.float32))\"; \
+                          ! ${STEREOBS_BIN} volume --out ${TMP}/one --set background.type=file \
+                            --set background.file.path=${TMP}/one.npy 2> ${TMP}/one.err; \
+                          grep -q 'the 1 x 1 x 1 voxels of background.file.path' ${TMP}/one.err")
 cli_test(pass_without_shard_is_a_usage_error 2 "--pass requires --shard"
          ${STEREOBS_BIN} run --out ${TMP}/x --pass train)
 add_test(NAME cli.empty_shard_is_a_usage_error

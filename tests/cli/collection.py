@@ -225,7 +225,7 @@ def case_damaged_members_are_errors_never_crashes():
     def attempt(directory, must_fail, label):
         nonlocal cases
         cases += 1
-        done = subprocess.run([stereobs, "volume", "--out", os.path.join(work, "never"),
+        done = subprocess.run([stereobs, "volume", "--out", os.path.join(d, "out"),
                                "--force", *SMALL8,
                                *collection_args(os.path.dirname(directory))],
                               capture_output=True, text=True, errors="replace", check=False,
@@ -266,10 +266,21 @@ def case_damaged_members_are_errors_never_crashes():
         ds = pydicom.dcmread(f)
         setattr(ds, name, value)
         ds.save_as(f)
-        text = run("volume", "--out", os.path.join(work, "never"), "--force", *SMALL8,
+        text = run("volume", "--out", os.path.join(d, "out"), "--force", *SMALL8,
                    *collection_args(os.path.dirname(bad)), status=1)
         if words not in text or victim not in text:
             crashes.append(f"{name} = {value}: expected '{words}', got: {text[-300:]}")
+    # A header that claims 65535 x 65535 pixels: its memory is refused before any buffer.
+    bad = os.path.join(d, "huge", "s")
+    shutil.copytree(good, bad)
+    f = os.path.join(bad, "slice_000.dcm")
+    ds = pydicom.dcmread(f)
+    ds.Rows = ds.Columns = 65535
+    ds.save_as(f)
+    text = run("volume", "--out", os.path.join(d, "out"), "--force", *SMALL8,
+               *collection_args(os.path.dirname(bad)), status=1)
+    if "of memory, but only" not in text and "pixel data is incomplete" not in text:
+        crashes.append(f"65535 x 65535 pixels: {text[-300:]}")
     import nibabel as nib
     for pixdim in (0.0, float("nan")):
         nd = fresh(f"pixdim{pixdim}")
@@ -281,13 +292,23 @@ def case_damaged_members_are_errors_never_crashes():
         with open(path, "r+b") as f:
             f.seek(84)
             f.write(np.float32(pixdim).tobytes())
-        text = run("volume", "--out", os.path.join(work, "never"), "--force", *SMALL8,
+        text = run("volume", "--out", os.path.join(d, "out"), "--force", *SMALL8,
                    *collection_args(nd), status=1)
         if not re.search(r"v\.nii: pixdim\[2\] is .*positive number of mm", text):
             crashes.append(f"pixdim {pixdim}: {text[-300:]}")
+    # Voxels of 0.001 x 1 x 1000 mm resampled to cubes: refused before the cubes are allocated.
+    nd = fresh("pixdim-resample")
+    image = nib.Nifti1Image(rng.normal(0, 1, (16, 16, 16)).astype(np.float32),
+                            np.diag([0.001, 1.0, 1000.0, 1.0]))
+    nib.save(image, os.path.join(nd, "v.nii.gz"))
+    text = run("volume", "--out", os.path.join(d, "out"), "--force", *SMALL8,
+               *collection_args(nd), "--set", "background.collection.anisotropic=resample",
+               status=1)
+    if "more than 10^12 voxels" not in text and "of memory, but only" not in text:
+        crashes.append(f"resampling 0.001 x 1 x 1000 mm: {text[-300:]}")
     if crashes:
         sys.exit("\n".join(crashes))
-    print(f"{cases} damaged slices and 7 bad values: errors naming the file, no crash")
+    print(f"{cases} damaged slices and 9 bad values: errors naming the file, no crash")
 
 
 def case_nifti_loads_in_nibabel_with_the_documented_affine():

@@ -12,6 +12,7 @@
 
 #include "stereobs/core/error.h"
 #include "stereobs/core/files.h"
+#include "stereobs/core/memory.h"
 #include "stereobs/io/atomic_file.h"
 #include "stereobs/io/config_json.h"
 #include "stereobs/study/checkpoint.h"
@@ -183,6 +184,7 @@ class PieceReader {
     uint64_t n = 0, sum = 0;
     Read(&n, sizeof n);
     if (n > left_) Fail("a piece longer than the bytes left");
+    RequireMemory(n, what_, "free memory");
     buffer_.resize(n);
     Read(buffer_.data(), n);
     Read(&sum, sizeof sum);
