@@ -266,6 +266,52 @@ TEST(Estimation, xray_fisher_information_matches_the_render_operator) {
   EXPECT_LT(r.views[0].depth_alone[4].ci_high, r.views[1].depth_alone[4].ci_low);
 }
 
+TEST(Estimation, xray_bound_of_the_partial_volume_sphere_matches_the_render_operator) {
+  // The signal the estimation task is run with on spheres: J = d^T (sigma^2 A A^T)^-1 d in the
+  // linear chain, d the render of the partial-volume sphere's finite difference. Four seeds:
+  // each estimate at nine depths within 25 % of it, their mean over seeds and depths within 8 %.
+  const std::vector<std::string> sets =
+      EstimationScene({"signal.type=sphere", "signal.sampling=partial_volume", "signal.size=2.5",
+                       "signal.amplitude=1500", "estimation.step=0.25"});
+  const Config config = LoadConfig(std::nullopt, sets);
+  const Config centre = config.AtPoint({{"signal.depth", 7.0}});
+  const StudyPipeline pipeline(centre);
+  const Eigen::MatrixXd a = RenderOperator(centre, pipeline.roi());
+  const Extent3 e = pipeline.model().extent();
+  const Eigen::MatrixXd k = 32.0 * 32.0 * a * a.transpose();
+  std::array<double, 2> mean_ratio{};
+  int count = 0;
+  for (int seed = 1; seed <= 4; ++seed) {
+    std::vector<std::string> seeded = sets;
+    seeded.push_back("study.seed=" + std::to_string(seed));
+    const EstimationResult r = RunEstimation(LoadConfig(std::nullopt, seeded));
+    ASSERT_TRUE(r.complete);
+    for (size_t j = 0; j < r.reference_depths.size(); ++j, ++count) {
+      const double depth = r.reference_depths[j], h = 0.25;
+      const Eigen::VectorXd d = a *
+                                (SignalVoxels(config.AtPoint({{"signal.depth", depth + h}}), e) -
+                                 SignalVoxels(config.AtPoint({{"signal.depth", depth - h}}), e)) /
+                                (2 * h);
+      for (size_t v = 0; v < r.views.size(); ++v) {
+        const Eigen::Index p = r.views[v].view == "stereo" ? 18 : 9;
+        const Eigen::VectorXd dv = d.head(p);
+        const double bound = 1 / std::sqrt(dv.dot(k.topLeftCorner(p, p).ldlt().solve(dv)));
+        const stats::CramerRaoBound& b = r.views[v].depth_alone[j];
+        ASSERT_TRUE(b.bounded) << r.views[v].view;
+        EXPECT_NEAR(b.std_dev / bound, 1.0, 0.25) << r.views[v].view << " at " << depth;
+        EXPECT_LT(bound, 1.0) << r.views[v].view;
+        mean_ratio[v] += b.std_dev / bound;
+      }
+    }
+  }
+  std::printf(
+      "partial-volume sphere, x-ray: estimated / closed-form bound %.3f (stereo), %.3f "
+      "(left), mean of %d depths x seeds\n",
+      mean_ratio[0] / count, mean_ratio[1] / count, count);
+  EXPECT_NEAR(mean_ratio[0] / count, 1.0, 0.08);
+  EXPECT_NEAR(mean_ratio[1] / count, 1.0, 0.08);
+}
+
 TEST(Estimation, xray_maximum_likelihood_reaches_the_bound_with_the_offset_unknown) {
   // The linear Gaussian chain with the lateral offset a nuisance: the maximum-likelihood
   // estimator, depth and offset jointly, reaches the closed-form bound [J^-1]_00 (J from the
