@@ -160,12 +160,12 @@ std::shared_ptr<const Signal> CreateSignal(const Config& c, const Extent3& e) {
                nz = static_cast<double>(e.nz);
   // With a background file, the volume is the file's: say so, since it may be the file that
   // is wrong (a 1-voxel volume), not the depth.
-  const std::string from =
-      c.GetString("background.type") == "file"
-          ? " (the " + std::to_string(e.nx) + " x " + std::to_string(e.ny) + " x " +
-                std::to_string(e.nz) + " voxels of background.file.path '" +
-                c.GetString("background.file.path") + "')"
-          : "";
+  const std::string from = c.GetString("background.type") == "file"
+                               ? " (the " + std::to_string(e.nx) + " x " + std::to_string(e.ny) +
+                                     " x " + std::to_string(e.nz) +
+                                     " voxels of background.file.path '" +
+                                     c.GetString("background.file.path") + "')"
+                               : "";
   if (!(depth > 0 && depth < nz))
     c.Fail("signal.depth", "the signal centre must lie inside the volume" + from +
                                ": depth in (0, " + FormatConfigValue(nz) + ")");

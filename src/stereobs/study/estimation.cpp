@@ -458,31 +458,31 @@ double Efficiency(const ViewEstimation& v, size_t j) {
 
 namespace {
 
-std::string BoundText(const stats::CramerRaoBound& b) {
+// "1.234 [1.100, 1.400]", with "inf" for an open upper end, or `missing` when not defined.
+std::string IntervalText(bool defined, const char* missing, double value, double low, double high,
+                         bool high_unbounded) {
   char text[64];
-  if (!b.bounded)
-    std::snprintf(text, sizeof text, "unbounded");
-  else if (b.ci_high_unbounded)
-    std::snprintf(text, sizeof text, "%.3f [%.3f, inf]", b.std_dev, b.ci_low);
+  if (!defined)
+    std::snprintf(text, sizeof text, "%s", missing);
+  else if (high_unbounded)
+    std::snprintf(text, sizeof text, "%.3f [%.3f, inf]", value, low);
   else
-    std::snprintf(text, sizeof text, "%.3f [%.3f, %.3f]", b.std_dev, b.ci_low, b.ci_high);
+    std::snprintf(text, sizeof text, "%.3f [%.3f, %.3f]", value, low, high);
   return text;
+}
+
+std::string BoundText(const stats::CramerRaoBound& b) {
+  return IntervalText(b.bounded, "unbounded", b.std_dev, b.ci_low, b.ci_high, b.ci_high_unbounded);
+}
+
+std::string RatioText(const stats::BoundRatio& g) {
+  return IntervalText(g.defined, "n/a (unbounded)", g.ratio, g.ci_low, g.ci_high,
+                      g.ci_high_unbounded);
 }
 
 std::string DepthText(double depth) {
   char text[32];
   std::snprintf(text, sizeof text, "%.4g", depth);
-  return text;
-}
-
-std::string RatioText(const stats::BoundRatio& g) {
-  char text[64];
-  if (!g.defined)
-    std::snprintf(text, sizeof text, "n/a (unbounded)");
-  else if (g.ci_high_unbounded)
-    std::snprintf(text, sizeof text, "%.3f [%.3f, inf]", g.ratio, g.ci_low);
-  else
-    std::snprintf(text, sizeof text, "%.3f [%.3f, %.3f]", g.ratio, g.ci_low, g.ci_high);
   return text;
 }
 
