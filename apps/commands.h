@@ -52,5 +52,6 @@ void AddRunCommand(CLI::App& app);
 void AddReportCommand(CLI::App& app);
 void AddMergeCommand(CLI::App& app);
 void AddDisplayProfileCommand(CLI::App& app);
+void AddPlanCommand(CLI::App& app);
 
 }  // namespace stereobs::app

@@ -77,7 +77,14 @@ void RunRender(const RenderOptions& o) {
   if (!display.IsIdentity()) {
     // What reaches each eye. PNGs show luminance over the pair's own range, or gray levels as
     // they are.
-    const render::StereoPair shown = display.Apply(pair, key);
+    int64_t clamped = 0;
+    const render::StereoPair shown = display.Apply(pair, key, &clamped);
+    if (clamped > 0)
+      std::fprintf(stderr,
+                   "stereobs: warning: %lld of %lld displayed pixels had negative luminance from "
+                   "the display profile's crosstalk and were clamped to 0 cd/m^2, as light is\n",
+                   static_cast<long long>(clamped),
+                   static_cast<long long>(shown.left.size() + shown.right.size()));
     RequireFinite(shown.left, "the displayed left image");
     RequireFinite(shown.right, "the displayed right image");
     if (display.params().luminance || display.params().profile)

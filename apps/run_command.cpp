@@ -148,8 +148,8 @@ void RunShardCommand(const RunOptions& o, StopOnSignals& stop) {
   ThreadLimit threads(o.common.threads);
   study::CheckStudy(config, threads.threads());
   io::OutputDirectory out = io::OutputDirectory::Open(o.out, o.force);
-  ProgressReporter progress(study::ShardImages(config, spec),
-                            "shard " + o.shard + " (" + o.pass + ")");
+  const int64_t images = study::ShardImages(config, spec);
+  ProgressReporter progress(images, "shard " + o.shard + " (" + o.pass + ")");
   const bool complete =
       study::RunShard(config, spec, out.path(), o.training, &progress, &stop.flag());
   progress.Done();
@@ -160,6 +160,18 @@ void RunShardCommand(const RunOptions& o, StopOnSignals& stop) {
     throw ExitStatus{128 + signal};
   }
   out.Commit();
+  if (images == 0) {
+    const size_t points = config.SweepPoints().size();
+    std::printf(
+        "shard %s (pass %s) had no work: the study splits into fewer parts than shards (%s); "
+        "its empty part is in %s, and merge takes it with the others\n",
+        o.shard.c_str(), o.pass.c_str(),
+        o.pass == "points"
+            ? (std::to_string(points) + " sweep point" + (points == 1 ? "" : "s")).c_str()
+            : "each point's training groups or test images",
+        out.final_path().c_str());
+    return;
+  }
   std::printf("shard %s (pass %s) finished in %s\n", o.shard.c_str(), o.pass.c_str(),
               out.final_path().c_str());
 }
@@ -175,7 +187,7 @@ void RunEstimationCommand(const RunOptions& o, const Config& config, StopOnSigna
   for (const SweepPoint& point : config.SweepPoints()) {
     const Config c = config.AtPoint(point);
     images += study::EstimationImages(c);
-    study::StudyPipeline check(c);  // the scene, renderer, display and observers fit
+    study::CheckEstimation(c);  // before the output directory exists: a refusal leaves nothing
   }
   io::OutputDirectory out = io::OutputDirectory::Open(o.out, o.force);
   ProgressReporter progress(images, "estimation");

@@ -85,6 +85,7 @@ int main(int argc, char** argv) {
   stereobs::app::AddReportCommand(app);
   stereobs::app::AddMergeCommand(app);
   stereobs::app::AddDisplayProfileCommand(app);
+  stereobs::app::AddPlanCommand(app);
   stereobs::ProgressReporter::SetEnabled(rank == 0);
   if (argc >= 2 && argv[1][0] != '-') {
     bool known = false;

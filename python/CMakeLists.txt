@@ -7,12 +7,17 @@ target_link_libraries(_stereobs PRIVATE stereobs stereobs_warnings)
 target_compile_definitions(_stereobs PRIVATE STEREOBS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 set_target_properties(_stereobs PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${STEREOBS_PY_DIR})
 
-add_custom_command(
-  OUTPUT ${STEREOBS_PY_DIR}/__init__.py
-  COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_SOURCE_DIR}/stereobs/__init__.py
-          ${STEREOBS_PY_DIR}/__init__.py
-  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/stereobs/__init__.py)
-add_custom_target(stereobs_python ALL DEPENDS ${STEREOBS_PY_DIR}/__init__.py _stereobs)
+# The package's Python files (its code, type stubs and their marker) beside the module.
+set(STEREOBS_PY_FILES __init__.py __init__.pyi py.typed)
+set(STEREOBS_PY_OUTPUTS)
+foreach(f ${STEREOBS_PY_FILES})
+  add_custom_command(
+    OUTPUT ${STEREOBS_PY_DIR}/${f}
+    COMMAND ${CMAKE_COMMAND} -E copy ${CMAKE_CURRENT_SOURCE_DIR}/stereobs/${f} ${STEREOBS_PY_DIR}/${f}
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/stereobs/${f})
+  list(APPEND STEREOBS_PY_OUTPUTS ${STEREOBS_PY_DIR}/${f})
+endforeach()
+add_custom_target(stereobs_python ALL DEPENDS ${STEREOBS_PY_OUTPUTS} _stereobs)
 
 if(STEREOBS_BUILD_TESTS)
   add_test(NAME python.pytest

@@ -8,6 +8,7 @@
 #include <pybind11/stl.h>
 
 #include <chrono>
+#include <cmath>
 #include <exception>
 #include <memory>
 #include <optional>
@@ -25,6 +26,8 @@
 #include "stereobs/observer/observer_config.h"
 #include "stereobs/observer/training.h"
 #include "stereobs/render/render_config.h"
+#include "stereobs/stats/comparison.h"
+#include "stereobs/stats/snr.h"
 #include "stereobs/study/estimation.h"
 #include "stereobs/study/pipeline.h"
 #include "stereobs/study/results.h"
@@ -274,7 +277,8 @@ PYBIND11_MODULE(_stereobs, m) {
   py::class_<Config>(m, "Config")
       .def(py::init([] { return Config(study::StudySchema()); }))
       .def("merge_file", &Config::MergeFile)
-      .def("merge_string", &Config::MergeString)
+      .def("merge_string", &Config::MergeString, py::arg("toml"), py::arg("source_name"),
+           py::arg("base_directory") = "")
       .def("set", [](Config& c, const std::string& a) { c.Set(a); })
       .def("to_toml", &Config::ToToml)
       .def("to_json", [](const Config& c) { return io::ConfigToJson(c).dump(); })
@@ -412,6 +416,33 @@ PYBIND11_MODULE(_stereobs, m) {
           return both;
         },
         ta, tp, sa, sp, confidence, internal_noise, seed, first_test);
+  });
+
+  // SNR and AUC, with intervals, of any decision variable: the user's own statistics or a
+  // reader's ratings, as the study computes them from its observers' test statistics.
+  m.def("score", [](const std::vector<double>& absent, const std::vector<double>& present,
+                    double confidence) {
+    if (absent.size() < 2 || present.size() < 2)
+      throw Error("score() needs at least 2 values of each class, got " +
+                  std::to_string(absent.size()) + " absent and " + std::to_string(present.size()) +
+                  " present");
+    for (const std::vector<double>* v : {&absent, &present})
+      for (double x : *v)
+        if (!std::isfinite(x)) throw Error("score(): a value is NaN or infinite");
+    if (!(confidence > 0 && confidence < 1)) throw Error("score(): confidence must lie in (0, 1)");
+    const stats::AucEstimate auc = stats::EstimateAuc(present, absent, confidence);
+    const stats::Difference snr = stats::HeldOutSnr({&present, &absent}, confidence);
+    py::dict out;
+    out["snr"] = py::dict(py::arg("value") = snr.estimate,
+                          py::arg("ci") = py::make_tuple(snr.ci_low, snr.ci_high),
+                          py::arg("standard_error") = snr.standard_error);
+    out["auc"] = py::dict(py::arg("value") = auc.auc,
+                          py::arg("ci") = py::make_tuple(auc.ci_low, auc.ci_high),
+                          py::arg("standard_error") = std::sqrt(auc.variance));
+    out["auc_from_snr"] = stats::AucFromSnr(stats::StatisticSnr(present, absent));
+    out["confidence"] = confidence;
+    out["n"] = py::dict(py::arg("absent") = absent.size(), py::arg("present") = present.size());
+    return out;
   });
 
   m.def("run", &Run);

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian packages stereobs needs, only those that are missing. The report and the
-# Python module use Debian's /usr/bin/python3 with its numpy, matplotlib, pybind11 and pytest.
+# Python module use Debian's /usr/bin/python3 with its numpy, matplotlib, pybind11 and pytest;
+# pandas for Results.table(), venv, pip, setuptools and wheel to install the module with pip,
+# and headless chromium with its driver and selenium to test the report as a browser shows it.
 # Runs as root directly, otherwise through sudo. Extra packages may be named as arguments
 # (./dev vtk-bench adds VTK and a virtual X server).
 set -euo pipefail
@@ -12,6 +14,8 @@ packages=(
   libgtest-dev libbenchmark-dev
   python3 python3-numpy python3-matplotlib
   python3-dev python3-pybind11 pybind11-dev python3-pytest python3-nibabel python3-pydicom
+  python3-pandas python3-yaml python3-venv python3-pip python3-setuptools python3-wheel
+  chromium chromium-driver python3-selenium
   libopenmpi-dev openmpi-bin
   "$@"
 )

@@ -42,8 +42,18 @@ def replace_atomically(path, write):
 
 def save(fig, path):
     fig.tight_layout()
-    replace_atomically(path, lambda temp: fig.savefig(temp, dpi=110, format="png"))
+    # bbox_inches="tight" keeps legends placed beside the axes, off the data.
+    replace_atomically(path, lambda temp: fig.savefig(temp, dpi=110, format="png",
+                                                     bbox_inches="tight"))
     plt.close(fig)
+
+
+LABEL_PT = 9  # value labels and legends: readable at the size the page shows them
+
+
+def legend_beside(ax):
+    """The legend to the right of the axes, where it hides no data."""
+    ax.legend(fontsize=LABEL_PT, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
 
 
 UNITS = {"gray level fraction": ("gray level fraction", 1.0), "cd/m^2": ("cd/m$^2$", 1.0)}
@@ -71,17 +81,17 @@ def observer_summary(directory, points, figures, made):
     obs = p0["observers"]
     names = [o["name"] for o in obs]
     x = np.arange(len(names))
-    efficient = [o for o in obs if "efficiency" in o]
+    efficient = [o for o in obs if "efficiency_held_out" in o]
     fig, axes = plt.subplots(1, 4 if efficient else 3, figsize=(17 if efficient else 13, 3.8))
     if efficient:
         xe = np.arange(len(efficient))
-        axes[3].bar(xe, [o["efficiency"] for o in efficient], color="#8172b3")
+        axes[3].bar(xe, [o["efficiency_held_out"] for o in efficient], color="#8172b3")
         axes[3].axhline(1.0, color="gray", ls=":")
-        axes[3].set_ylabel("efficiency (SNR / SNR_Hotelling)$^2$\non the same input")
+        axes[3].set_ylabel("held-out efficiency\n(SNR / SNR_Hotelling)$^2$, same input")
         axes[3].set_xticks(xe)
         axes[3].set_xticklabels([o["name"] for o in efficient], rotation=30, ha="right")
         for xi, o in zip(xe, efficient):
-            axes[3].annotate(f"{o['efficiency']:.2f}", (xi, o["efficiency"]), ha="center", va="bottom", fontsize=7)
+            axes[3].annotate(f"{o['efficiency_held_out']:.2f}", (xi, o["efficiency_held_out"]), ha="center", va="bottom", fontsize=LABEL_PT)
     for ax, values, cis, label, color in (
             (axes[0], [o["snr"]["corrected"] for o in obs], [o["snr"]["ci"] for o in obs],
              "SNR of the ideal template\n(bias-corrected)", "#4c72b0"),
@@ -95,7 +105,7 @@ def observer_summary(directory, points, figures, made):
         ax.set_xticks(x)
         ax.set_xticklabels(names, rotation=30, ha="right")
         for xi, vi in zip(x, v):
-            ax.annotate(f"{vi:.2f}", (xi, vi), ha="center", va="bottom", fontsize=7)
+            ax.annotate(f"{vi:.2f}", (xi, vi), ha="center", va="bottom", fontsize=LABEL_PT)
     axes[2].set_ylim(0.5, 1.0)
     save(fig, os.path.join(figures, "snr_auc.png"))
     made.append(("SNR and AUC per observer" + (f" ({p0['label']})" if p0["label"] else ""),
@@ -111,7 +121,8 @@ def sweep_plots(directory, results, points, made):
     """Per swept key: a line per observer and per combination of the other swept keys."""
     sweeps = [s["key"] for s in results["sweep"]]
     names = [o["name"] for o in points[0]["observers"]]
-    groups = [[n for n in names if n != "hotelling:volume"], [n for n in names if n == "hotelling:volume"]]
+    views = {o["name"]: o["view"] for o in points[0]["observers"]}
+    groups = [[n for n in names if views[n] != "volume"], [n for n in names if views[n] == "volume"]]
     for key in sweeps:
         others = [k for k in sweeps if k != key]
         combos = sorted({tuple(p["parameters"][k] for k in others) for p in points})
@@ -136,16 +147,17 @@ def sweep_plots(directory, results, points, made):
                                                 marker="o", capsize=3, label=label)
             axes[0][col].set_ylabel("SNR of the trained template, held-out images")
             axes[1][col].set_ylabel("AUC, held-out images")
-            axes[0][col].set_title("volume observer" if group == groups[1] else "observers of the displayed pair")
+            axes[0][col].set_title("volume observers (the voxels, before rendering)" if group == groups[1]
+                                   else "observers of the displayed pair")
             for row in range(2):
                 axes[row][col].set_xlabel(key)
-                axes[row][col].legend(fontsize=6)
+                legend_beside(axes[row][col])
         path = f"figures/sweep_{key.replace('.', '_')}.png"
         save(fig, os.path.join(directory, path))
         made.append((f"SNR and AUC against {key}", path,
                      "Each point is a full study; one line per observer and per value of every "
-                     "other swept key; whiskers: 95 % intervals. The volume observer, which sees "
-                     "the voxels before rendering, has its own panel."))
+                     "other swept key; whiskers: 95 % intervals. The volume observers, which see "
+                     "the voxels before rendering, have their own panel."))
 
 
 def short(label):
@@ -176,7 +188,7 @@ def comparison_section(directory, results, made):
         point = results["points"][[p["index"] for p in results["points"]].index(c["point"])]
         label = f"{point['label'] or 'study'}: {c['observer']} vs {c['against']}"
         for measure, title in (("auc_difference", "AUC difference"), ("snr_difference", "held-out SNR difference"),
-                               ("snr_ratio", "SNR ratio (stereo gain)"), ("efficiency", "efficiency (SNR / SNR_volume)^2")):
+                               ("snr_ratio", "SNR ratio (stereo gain)"), ("held_out_efficiency_vs_volume", "held-out efficiency vs hotelling:volume (SNR / SNR_volume)^2")):
             if measure in c:
                 m = c[measure]
                 rows.append((label, title, ci_text(m["estimate"], m["ci"], 4), m.get("p_value"),
@@ -192,22 +204,24 @@ def comparison_section(directory, results, made):
             ax.errorbar([est], [yi], xerr=[[est - lo], [hi - est]], fmt="o", color=color, capsize=3)
         ax.axvline(0, color="gray", ls=":")
         ax.set_yticks(y)
-        ax.set_yticklabels([f[0] for f in forest], fontsize=7)
+        ax.set_yticklabels([f[0] for f in forest], fontsize=LABEL_PT)
         ax.set_xlabel("AUC difference (95 % interval); red: unpaired")
         ax.set_title(f"reference point: {short(comp['reference']['label'])}", fontsize=9)
         save(fig, os.path.join(directory, "figures", "forest_auc.png"))
-        made.insert(0, ("Differences in AUC (forest plot)", "figures/forest_auc.png",
+        made.append(("Differences in AUC (forest plot)", "figures/forest_auc.png",
                         "Each sweep point against the reference point, and stereo against each eye "
                         "within a point: the difference with its 95 % interval; an interval that "
                         "excludes 0 is a difference the study detects."))
     fmt = lambda p: "-" if p is None else f"{p:.3g}"
     body = "".join(f"<tr><td>{html.escape(a)}</td><td>{b}</td><td>{c}</td><td>{fmt(d)}</td>"
                    f"<td>{fmt(e)}</td><td>{f}</td></tr>" for a, b, c, d, e, f in rows)
+    table = ("<table><tr><th>comparison</th><th>measure</th><th>estimate [95 % CI]</th><th>p</th>"
+             f"<th>p (Holm)</th><th>pairing</th></tr>{body}</table>")
     return (f"<h2>Comparisons</h2><p>Reference point: {html.escape(comp['reference']['label'] or 'the study')}. "
             f"{html.escape(comp['method'])}. p-values are two-sided; p (Holm) applies "
             f"{html.escape(comp['multiple_testing'])}.</p>"
-            "<table><tr><th>comparison</th><th>measure</th><th>estimate [95 % CI]</th><th>p</th>"
-            f"<th>p (Holm)</th><th>pairing</th></tr>{body}</table>")
+            f"<details{' open' if len(rows) <= 12 else ''}><summary>Every comparison ({len(rows)} rows)</summary>"
+            f"{table}</details>")
 
 
 def point_figures(directory, p, made):
@@ -223,26 +237,36 @@ def point_figures(directory, p, made):
     ax.plot([0, 1], [0, 1], ":", color="gray")
     ax.set_xlabel("false positive fraction")
     ax.set_ylabel("true positive fraction")
-    ax.legend(fontsize=7, loc="lower right")
+    legend_beside(ax)
     path = f"figures/roc_{tag}.png"
     save(fig, os.path.join(directory, path))
     made.append(("ROC curves" + suffix, path, "Empirical ROC of the test statistics on held-out images."))
 
-    # The paper's Fig. 3, each side in its own units: voxels in gray levels, displayed pixels in
-    # the display's output units.
-    fig, axes = plt.subplots(1, 2, figsize=(8, 3.5))
-    for ax, label, mean, var, unit in ((axes[0], "voxels before S_g", d["volume_mean"], d["volume_variance"], "gray levels"),
-                                       (axes[1], "displayed pixels after S_g and S_v", d["pixel_mean"], d["pixel_variance"], units)):
-        ax.bar(["mean", "standard deviation"], [mean, np.sqrt(var)], color=["#55a868", "#c44e52"])
-        for xi, v in enumerate([mean, np.sqrt(var)]):
-            ax.annotate(f"{v:.4g}", (xi, v), ha="center", va="bottom", fontsize=8)
-        ax.set_ylabel(unit)
-        ax.set_title(f"{label}\nvariance {var:.4g} ({unit})$^2$", fontsize=9)
+    # The paper's Fig. 3 in common units: displayed gray level fractions as gray levels (x 255,
+    # the voxels' units); luminance stays in cd/m^2, which has no gray-level equivalent.
+    pixel_scale, pixel_unit = (255.0, "gray levels") if units == "gray level fraction" else (1.0, units)
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    bars = [("voxels before S_g", d["volume_mean"], np.sqrt(d["volume_variance"]), "gray levels"),
+            ("displayed pixels after S_g and S_v", pixel_scale * d["pixel_mean"],
+             pixel_scale * np.sqrt(d["pixel_variance"]), pixel_unit)]
+    width = 0.38
+    for k, (label, mean, sd, unit) in enumerate(bars):
+        xs = np.array([0, 1]) + (k - 0.5) * width
+        ax.bar(xs, [mean, sd], width, label=f"{label} ({unit})", color=["#4c72b0", "#c44e52"][k])
+        for xi, v in zip(xs, (mean, sd)):
+            ax.annotate(f"{v:.4g}", (xi, v), ha="center", va="bottom", fontsize=LABEL_PT)
+    ax.set_xticks([0, 1])
+    ax.set_xticklabels(["mean", "standard deviation"])
+    ax.set_ylabel("gray levels" if pixel_unit == "gray levels" else f"gray levels / {pixel_unit}")
+    ax.set_title("Mean and standard deviation, before and after S_g", fontsize=10)
+    legend_beside(ax)
     path = f"figures/variance_{tag}.png"
     save(fig, os.path.join(directory, path))
-    made.append(("Mean and variance before and after S_g (the paper's Fig. 3)" + suffix, path,
-                 f"Signal-absent training images. Voxels in gray levels; the displayed pixels of the "
-                 f"left ROI in {units}."))
+    made.append(("Mean and standard deviation before and after S_g (the paper's Fig. 3)" + suffix, path,
+                 "Signal-absent training images: the voxels of the cube around the signal, and the "
+                 "displayed pixels of the left ROI" + (" in gray levels (255 x the displayed gray "
+                 "level fraction), the voxels' units" if pixel_unit == "gray levels" else
+                 f" in {units}") + "."))
 
     fig, axes = plt.subplots(1, 2, figsize=(9, 4.3))
     for ax, key, label in ((axes[0], "covariance_left", "K of the left ROI"), (axes[1], "covariance_stereo", "K of both ROIs (stereo)")):
@@ -250,7 +274,7 @@ def point_figures(directory, p, made):
         m = np.max(np.abs(k)) or 1.0
         im = ax.imshow(k, cmap="RdBu_r", vmin=-m, vmax=m)
         ax.set_title(label)
-        fig.colorbar(im, ax=ax, fraction=0.046).set_label(f"covariance ({units})$^2$", fontsize=8)
+        fig.colorbar(im, ax=ax, fraction=0.046).set_label(f"covariance ({units})$^2$", fontsize=LABEL_PT)
     path = f"figures/covariance_{tag}.png"
     save(fig, os.path.join(directory, path))
     made.append(("Covariance matrices (the paper's Fig. 4)" + suffix, path,
@@ -276,6 +300,39 @@ def point_figures(directory, p, made):
                  f"Image 0 of the signal-present class. Orange: the observers' region of interest "
                  f"in each eye; red cross: the signal centre's projection. Gray = 255 x {scale:.4g} "
                  f"x (value - {offset:.4g}), values in {ex.get('units', units)}."))
+    # The same pair zoomed on the lesion, beside its noise-free rendering: the mean signal
+    # through the whole chain over each eye's region of interest.
+    if "mean_signal" in d:
+        signal = load(directory, d["mean_signal"])  # (2, roi, roi): left, right
+        fig, axes = plt.subplots(2, 2, figsize=(7.5, 7.2))
+        for row, eye in enumerate(("left", "right")):
+            image = plt.imread(os.path.join(directory, ex[eye]))
+            x0, y0, size = p["roi"][eye]
+            sx, sy = p["signal_pixel"][eye]
+            half = max(size, 8)
+            cx, cy = int(round(sx)), int(round(sy))
+            ys = slice(max(0, cy - half), min(image.shape[0], cy + half))
+            xs = slice(max(0, cx - half), min(image.shape[1], cx + half))
+            ax = axes[row][0]
+            ax.imshow(image[ys, xs], cmap="gray", vmin=0, vmax=1,
+                      extent=(xs.start - 0.5, xs.stop - 0.5, ys.stop - 0.5, ys.start - 0.5))
+            ax.add_patch(plt.Rectangle((x0 - 0.5, y0 - 0.5), size, size, fill=False, color="#ffb000", lw=1.2))
+            ax.set_title(f"{eye} eye, as displayed (zoomed)", fontsize=LABEL_PT + 1)
+            ax.axis("off")
+            ax = axes[row][1]
+            m = np.max(np.abs(signal)) or 1.0
+            im = ax.imshow(signal[row], cmap="gray", vmin=-m, vmax=m,
+                           extent=(x0 - 0.5, x0 + size - 0.5, y0 + size - 0.5, y0 - 0.5))
+            ax.set_title(f"{eye} eye, the signal without noise", fontsize=LABEL_PT + 1)
+            ax.axis("off")
+            fig.colorbar(im, ax=ax, fraction=0.046).set_label(units, fontsize=LABEL_PT)
+        path = f"figures/example_zoom_{tag}.png"
+        save(fig, os.path.join(directory, path))
+        made.append(("The example pair at the lesion, and the lesion without noise" + suffix, path,
+                     "Left: the displayed example pair around the signal's projection, the observers' "
+                     "region of interest in orange. Right: the signal alone over the same region, "
+                     "without noise: the mean of the signal-present minus the signal-absent training "
+                     f"images through the whole chain ({units}; one scale for both eyes)."))
     for key, label in (("side_by_side_parallel", "parallel viewing"), ("anaglyph", "red-cyan anaglyph")):
         made.append((f"Example stereo pair, {label}" + suffix, ex[key], "As displayed, for viewing."))
 
@@ -288,14 +345,15 @@ def point_figures(directory, p, made):
     if rows:
         fig, axes = plt.subplots(len(rows), 2, figsize=(6, 2.6 * len(rows)), squeeze=False)
         for r, (title, left, right, labels) in enumerate(rows):
+            # One colour scale for both panels of a row: the eyes' weights compare directly.
+            m = max(np.max(np.abs(img)) for img in (left, right) if img is not None) or 1.0
             for c, (img, eye) in enumerate(zip((left, right), labels)):
                 ax = axes[r][c]
                 ax.axis("off")
                 if img is None:
                     continue
-                m = np.max(np.abs(img)) or 1.0
                 im = ax.imshow(img, cmap="RdBu_r", vmin=-m, vmax=m)
-                ax.set_title(f"{title}, {eye}" if right is not None else title, fontsize=8)
+                ax.set_title(f"{title}, {eye}" if right is not None else title, fontsize=LABEL_PT)
                 fig.colorbar(im, ax=ax, fraction=0.046)
         path = f"figures/signal_templates_{tag}.png"
         save(fig, os.path.join(directory, path))
@@ -304,32 +362,41 @@ def point_figures(directory, p, made):
                      f"signal-absent displayed image ({units}), and each observer's trained "
                      f"template on its input (channelized ones as the sum of their channels "
                      f"weighted by the template; volume observers: the central depth slice and "
-                     f"the central x-z plane of the voxel cube); symmetric scales about 0."))
+                     f"the central x-z plane of the voxel cube); one colour scale per row, "
+                     f"symmetric about 0."))
 
     # The channels of the channelized observers, on their inputs.
     channelized = [o for o in p["observers"] if "channels" in o]
     if channelized:
-        shown = 8
-        fig, axes = plt.subplots(len(channelized), shown, figsize=(1.6 * shown, 1.8 * len(channelized)), squeeze=False)
-        for r, o in enumerate(channelized):
+        per_row = 8
+        blocks = []  # (observer, images), each observer's channels in rows of per_row
+        for o in channelized:
             c = load(directory, o["channels"])
-            if o["kind"] == "bcho":  # (2, channels, roi, roi): left and right of each pair
+            if o["kind"] == "bcho":  # (2, J D, roi, roi): left and right of each pair, every disparity
                 images = [(f"{'LR'[e]} {j}", c[e, j]) for j in range(c.shape[1]) for e in (0, 1)]
             elif c.ndim == 4:  # 3D: (channels, z, y, x), the central depth slice
                 images = [(f"{j}", c[j, c.shape[1] // 2]) for j in range(c.shape[0])]
             else:
                 images = [(f"{j}", c[j]) for j in range(c.shape[0])]
-            for k in range(shown):
-                ax = axes[r][k]
-                ax.axis("off")
-                if k < len(images):
-                    m = np.max(np.abs(images[k][1])) or 1.0
-                    ax.imshow(images[k][1], cmap="RdBu_r", vmin=-m, vmax=m)
-                    ax.set_title(f"{o['name']} {images[k][0]}" if k == 0 else images[k][0], fontsize=7)
+            blocks.append((o, images))
+        rows_needed = sum((len(images) + per_row - 1) // per_row for _, images in blocks)
+        fig, axes = plt.subplots(rows_needed, per_row, figsize=(1.6 * per_row, 1.9 * rows_needed), squeeze=False)
+        r = 0
+        for o, images in blocks:
+            for start in range(0, len(images), per_row):
+                for k in range(per_row):
+                    ax = axes[r][k]
+                    ax.axis("off")
+                    if start + k < len(images):
+                        name, img = images[start + k]
+                        m = np.max(np.abs(img)) or 1.0
+                        ax.imshow(img, cmap="RdBu_r", vmin=-m, vmax=m)
+                        ax.set_title(f"{o['name']} {name}" if k == 0 else name, fontsize=LABEL_PT)
+                r += 1
         path = f"figures/channels_{tag}.png"
         save(fig, os.path.join(directory, path))
         made.append(("Channels of the channelized observers" + suffix, path,
-                     "Each row: one observer's channel profiles on its input (at most 8 shown): "
+                     "Each observer's channel profiles on its input, all of them, 8 to a row: "
                      "2D channels over the region of interest, 3D channels as their central depth "
                      "slice, the msCHO's channels on each depth slice, the binocular CHO's pairs "
                      "as left (L) and right (R) profiles, disparity by disparity."))
@@ -380,7 +447,7 @@ def estimation_report(directory, results):
             ax.set_ylabel("depth error (standard deviation), voxels")
             ax.set_title(inp["input"])
             ax.set_ylim(bottom=0)
-        axes[0][0].legend(fontsize=7)
+        legend_beside(axes[0][-1])
         path = f"figures/estimation_{tag}.png"
         save(fig, os.path.join(directory, path))
         made.append(("Depth: bounds and estimator errors per input" + (f" ({p['label']})" if p["label"] else ""), path,
@@ -404,7 +471,7 @@ def estimation_report(directory, results):
             ax.set_xlabel("reference depth, voxels")
             ax.set_ylabel("bound ratio (others unknown)")
             ax.set_ylim(bottom=0)
-            ax.legend(fontsize=7)
+            legend_beside(ax)
             path = f"figures/stereo_gain_{tag}.png"
             save(fig, os.path.join(directory, path))
             confidence = gains[0]["by_depth"][0]["confidence"]
@@ -449,7 +516,7 @@ def estimation_report(directory, results):
             ax.plot(xs, ys, "o-", label=n)
         ax.set_xlabel(key)
         ax.set_ylabel("depth bound (others unknown), voxels")
-        ax.legend(fontsize=7)
+        legend_beside(ax)
         path = f"figures/estimation_sweep_{key.replace('.', '_')}.png"
         save(fig, os.path.join(directory, path))
         made.append((f"Depth bound against {key}", path, "At the middle reference depth; unbounded points are left out."))
@@ -458,11 +525,9 @@ def estimation_report(directory, results):
         f"\n<p>{html.escape(cap)}</p>" for t, src, cap in made)
     page = f"""<!DOCTYPE html>
 <html><head><meta charset="utf-8"><title>stereobs estimation study</title>
-<style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto}}img{{max-width:100%}}
-table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 8px}}</style></head>
-<body><h1>stereobs estimation study: depth</h1>
-<p>{len(points)} study point(s), {'complete' if results['complete'] else 'INCOMPLETE'},
-{results['seconds']:.1f} s on {results['threads']} threads, stereobs {html.escape(results['software']['version'])}.</p>
+<style>{STYLE}</style></head>
+<body>{estimation_header(results)}
+{warnings_box(results)}
 <table><tr><th>point</th><th>input</th><th>dim</th><th>reference depth</th>
 <th>bound on depth alone [95 % CI], voxels</th><th>bound with the other parameters unknown [95 % CI]</th>
 <th>RMSE (bias), linear estimator</th><th>RMSE (bias), maximum-likelihood estimator</th></tr>
@@ -475,10 +540,131 @@ table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 8px}}<
 <table><tr><th>point</th><th>input</th><th>reference depth</th><th>bound, others unknown</th><th>RMSE, bias</th><th>efficiency</th></tr>
 {''.join(eff_rows)}</table>
 {sections}
-<h2>Configuration</h2><pre>{html.escape(results['config_toml'])}</pre>
+{folded("Configuration", "<pre>" + html.escape(results['config_toml']) + "</pre>")}
 </body></html>
 """
     write_page(directory, page, len(made))
+
+
+def estimation_header(results):
+    points = results["points"]
+    return (f"<h1>stereobs estimation study: depth</h1>\n<p class=\"meta\">Saved "
+            f"{html.escape(results.get('saved_at', 'n/a'))} by stereobs "
+            f"{html.escape(results['software']['version'])}; seed "
+            f"{html.escape(str(config_value(results, 'study.seed', '?')))}; {len(points)} point(s), "
+            f"{results['images']} images rendered; {'complete' if results['complete'] else 'INCOMPLETE'}, "
+            f"{results['seconds']:.1f} s on {results['threads']} threads.</p>")
+
+
+STYLE = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;line-height:1.4}
+img{max-width:100%;height:auto}table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px}
+pre{white-space:pre-wrap;overflow-wrap:anywhere;background:#f6f6f6;padding:.6em}
+.meta{color:#444}.warnings{background:#fff4e0;border:1px solid #e0a040;padding:.4em 1em}
+.verdict li{margin:.3em 0}details{margin:1em 0}summary{cursor:pointer;font-weight:bold}"""
+
+
+def config_value(results, key, default=None):
+    node = results.get("config", {})
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return default
+        node = node[part]
+    return node
+
+
+def header(results, title):
+    """The page's title and what a reader of a paper asks first: when, which software, which
+    seed, how many images."""
+    points = results["points"]
+    first = points[0]
+    counts = ""
+    if first.get("observers"):
+        o = first["observers"][0]
+        counts = (f"; each point trains on {o['train']['absent']} + {o['train']['present']} and "
+                  f"tests on {o['test']['absent']} + {o['test']['present']} images (absent + present)")
+    per_class = config_value(results, "study.images_per_class")
+    return (f"<h1>{html.escape(title)}</h1>\n<p class=\"meta\">Saved {html.escape(results.get('saved_at', 'n/a'))}"
+            f" by stereobs {html.escape(results['software']['version'])}; seed "
+            f"{html.escape(str(config_value(results, 'study.seed', '?')))}; {len(points)} point(s), "
+            f"{results['images']} images in all"
+            + (f", {per_class} per class per point" if per_class is not None else "") + counts +
+            f"; {'complete' if results['complete'] else 'INCOMPLETE'}, {results['seconds']:.1f} s on "
+            f"{results['threads']} threads.</p>")
+
+
+def warnings_box(results):
+    w = results.get("warnings", [])
+    if not w:
+        return ""
+    items = [f"<li>{html.escape(x)}</li>" for x in w]
+    more = (f"<details><summary>{len(items) - 2} more</summary><ul>{''.join(items[2:])}</ul></details>"
+            if len(items) > 2 else "")
+    return ("<div class=\"warnings\"><p><b>Warnings</b> (the results may mislead without them):</p><ul>"
+            + "".join(items[:2]) + "</ul>" + more + "</div>")
+
+
+def interval(m, digits=3, signed=False):
+    f = f"{{:{'+' if signed else ''}.{digits}f}}"
+    return f"{f.format(m['estimate'])} [{f.format(m['ci'][0])}, {f.format(m['ci'][1])}]"
+
+
+def direction(m, better, worse):
+    """The interval's word, and whether Holm's adjustment over the study's hypotheses keeps it."""
+    lo, hi = m["ci"]
+    word = better if lo > 0 else worse if hi < 0 else "no difference shown"
+    if word != "no difference shown" and m.get("p_holm", 0) >= 1 - m.get("confidence", 0.95):
+        word += f" by its interval, not after Holm's adjustment (p = {m['p_holm']:.2g})"
+    elif "p_holm" in m:
+        word += f" (p = {m['p_holm']:.2g} after Holm's adjustment)"
+    return word
+
+
+def verdict_section(results):
+    """One plain sentence per comparison the study made, the answer first."""
+    comp = results.get("comparisons") or {}
+    points = {p["index"]: p for p in results["points"]}
+    items = []
+    for c in comp.get("between_observers", []):
+        if "snr_ratio" not in c:
+            continue  # efficiencies against hotelling:volume: in the comparisons table
+        p = points.get(c["point"])
+        where = f"{p['label']}: " if p and p["label"] else ""
+        kind = c["observer"].split(":")[0]
+        eye = c["against"].split(":")[1]
+        auc = c["auc_difference"]
+        verdict = direction(auc, "stereo detects better", "stereo detects worse")
+        items.append(f"{html.escape(where)}stereo against the {html.escape(eye)} eye "
+                     f"({html.escape(kind)}): AUC {interval(auc, signed=True)}; the held-out SNR ratio "
+                     f"{interval(c['snr_ratio'], 2)} &mdash; <b>{verdict}</b>.")
+    for c in comp.get("between_points", []):
+        if c.get("identical_statistics"):
+            continue  # the same statistics on both sides: no test
+        auc, snr = c["auc_difference"], c["snr_difference"]
+        verdict = direction(auc, "the AUC is higher than at the reference",
+                            "the AUC is lower than at the reference")
+        items.append(f"{html.escape(c['label'])} against {html.escape(c['reference_label'])}, "
+                     f"{html.escape(c['observer'])}: AUC {interval(auc, signed=True)}; the held-out SNR "
+                     f"{interval(snr, signed=True)} &mdash; <b>{verdict}</b>"
+                     + ("" if c.get("paired", True) else " (unpaired: " + html.escape(c.get("unpaired_because", "")) + ")") + ".")
+    if not items:
+        return "<h2>Verdict</h2><p>This study made no comparison (one point, no stereo and eye observers).</p>"
+    shown = 12
+    head = "".join(f"<li>{i}</li>" for i in items[:shown])
+    rest = "".join(f"<li>{i}</li>" for i in items[shown:])
+    return ("<h2>Verdict</h2><p>Each comparison with its 95 % interval; a difference is shown when its "
+            "interval excludes 0.</p><ul class=\"verdict\">" + head + "</ul>"
+            + (f"<details><summary>{len(items) - shown} more comparisons</summary><ul class=\"verdict\">"
+               f"{rest}</ul></details>" if rest else ""))
+
+
+def sections_html(made):
+    return "\n".join(
+        f"<h2>{html.escape(t)}</h2>\n<img src=\"{html.escape(src)}\" alt=\"{html.escape(t)}\">"
+        f"\n<p>{html.escape(cap)}</p>" for t, src, cap in made)
+
+
+def folded(summary, body, open_=False):
+    return f"<details{' open' if open_ else ''}><summary>{html.escape(summary)}</summary>{body}</details>"
 
 
 def main(directory):
@@ -491,50 +677,59 @@ def main(directory):
         return estimation_report(directory, results)
     figures = os.path.join(directory, "figures")
     os.makedirs(figures, exist_ok=True)
-    made = []  # (title, relative path, caption)
-    observer_summary(directory, points, figures, made)
-    sweep_plots(directory, results, points, made)
-    comparisons = comparison_section(directory, results, made)
+    summary, sweeps, forest = [], [], []
+    observer_summary(directory, points, figures, summary)
+    sweep_plots(directory, results, points, sweeps)
+    comparisons = comparison_section(directory, results, forest)
+    per_point = []
     for p in points:
+        made = []
         point_figures(directory, p, made)
+        per_point.append((p, made))
 
     rows = []
     for p in points:
         for o in p["observers"]:
             rows.append(
-                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3f}</td><td>{}</td></tr>".format(
+                "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3f}</td><td>{}</td><td>{}</td></tr>".format(
                     html.escape(p["label"] or "-"), html.escape(o["name"]), o["dimension"],
                     ci_text(o["snr"]["corrected"], o["snr"]["ci"])
                     + (" (held-out)" if o["snr"].get("correction") == "held-out" else ""),
                     ci_text(o["snr_held_out"]["value"], o["snr_held_out"]["ci"]),
                     ci_text(o["auc"]["value"], o["auc"]["ci"]), o["auc_from_snr"],
-                    f"{o['efficiency']:.3f}" if "efficiency" in o else "-"))
+                    f"{o['efficiency_ideal']:.3f}" if "efficiency_ideal" in o else "-",
+                    f"{o['efficiency_held_out']:.3f}" if "efficiency_held_out" in o else "-"))
     failed = "".join(f"<li>{html.escape(f['label'] or 'point ' + str(f['index']))}: {html.escape(f['error'])}</li>"
                      for f in results.get("failed_points", []))
-    sections = "\n".join(
-        f"<h2>{html.escape(t)}</h2>\n<img src=\"{html.escape(src)}\" alt=\"{html.escape(t)}\">"
-        f"\n<p>{html.escape(cap)}</p>" for t, src, cap in made)
-    page = f"""<!DOCTYPE html>
-<html><head><meta charset="utf-8"><title>stereobs study</title>
-<style>body{{font-family:sans-serif;max-width:1100px;margin:2em auto}}img{{max-width:100%}}
-table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:3px 8px}}</style></head>
-<body><h1>stereobs study</h1>
-<p>{len(points)} study point(s), {'complete' if results['complete'] else 'INCOMPLETE'},
-{results['seconds']:.1f} s on {results['threads']} threads, stereobs {html.escape(results['software']['version'])}.</p>
-{'<p>Failed points:</p><ul>' + failed + '</ul>' if failed else ''}
-<table><tr><th>point</th><th>observer</th><th>dim</th>
+    table = f"""<table><tr><th>point</th><th>observer</th><th>dim</th>
 <th>SNR of the ideal template, bias-corrected [95 % CI]</th>
 <th>SNR of the trained template on held-out images [95 % CI]</th>
 <th>AUC on held-out images [95 % CI]</th>
 <th>AUC a Gaussian statistic with the held-out SNR would have</th>
-<th>efficiency (SNR / SNR of the Hotelling observer on the same input)^2</th></tr>
-{''.join(rows)}</table>
+<th>ideal efficiency (corrected ideal SNR / that of the Hotelling observer on the same input)^2</th>
+<th>held-out efficiency (held-out SNR / that of the Hotelling observer on the same input)^2</th></tr>
+{''.join(rows)}</table>"""
+    point_html = []
+    for k, (p, made) in enumerate(per_point):
+        title = "Figures of " + (p["label"] or "the study")
+        point_html.append(folded(title, sections_html(made), open_=(k == 0)))
+    page = f"""<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>stereobs study</title>
+<style>{STYLE}</style></head>
+<body>{header(results, "stereobs study")}
+{warnings_box(results)}
+{'<p>Failed points:</p><ul>' + failed + '</ul>' if failed else ''}
+{verdict_section(results)}
+{sections_html(sweeps)}
+{sections_html(summary)}
+{sections_html(forest)}
+{folded(f"Every observer at every point ({len(rows)} rows)", table, open_=len(rows) <= 12)}
 {comparisons}
-{sections}
-<h2>Configuration</h2><pre>{html.escape(results['config_toml'])}</pre>
+{''.join(point_html)}
+{folded("Configuration", "<pre>" + html.escape(results['config_toml']) + "</pre>")}
 </body></html>
 """
-    write_page(directory, page, len(made))
+    write_page(directory, page, len(summary) + len(sweeps) + len(forest) + sum(len(m) for _, m in per_point))
 
 
 if __name__ == "__main__":

@@ -10,7 +10,7 @@ import json
 import os
 import sys
 
-RUN_KEYS = ("seconds", "threads", "ranks", "peak_memory_bytes")
+RUN_KEYS = ("seconds", "threads", "ranks", "peak_memory_bytes", "saved_at")
 
 
 def results(directory):

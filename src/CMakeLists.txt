@@ -49,10 +49,12 @@ add_library(stereobs
   stereobs/stats/comparison.cpp
   stereobs/stats/estimation.cpp
   stereobs/stats/moments.cpp
+  stereobs/stats/planning.cpp
   stereobs/stats/snr.cpp
   stereobs/study/comparisons.cpp
   stereobs/study/estimation.cpp
   stereobs/study/pipeline.cpp
+  stereobs/study/plan.cpp
   stereobs/study/results.cpp
   stereobs/study/checkpoint.cpp
   stereobs/study/communicator.cpp

@@ -5,7 +5,10 @@
     g = stereobs.volume(config, "present", 0)          # (z, y, x) uint8
     left, right, meta = stereobs.render(config, cls="present", index=0)
     shown_left, shown_right = stereobs.display(config, left, right)
-    results = stereobs.run(config)                     # the dict results.json holds
+    results = stereobs.run(config)                     # results.json, with its arrays loaded
+    results.table()                                    # one row per point and observer (pandas)
+    results.statistics(0, "hotelling:stereo")          # (absent, present) test statistics
+    stereobs.score(absent_ratings, present_ratings)    # SNR and AUC of your own ratings
 
 Errors in a configuration or an argument raise stereobs.Error, a ValueError, with the message
 the command line prints (it names the key). See docs/python.md.
@@ -22,8 +25,8 @@ import numpy as np
 
 from . import _stereobs
 
-__all__ = ["Config", "Error", "volume", "render", "display", "inputs", "hotelling", "cho",
-           "run", "report", "__version__"]
+__all__ = ["Config", "Error", "Results", "volume", "render", "display", "inputs", "hotelling",
+           "cho", "score", "run", "report", "__version__"]
 
 Error = _stereobs.Error
 Error.__module__ = "stereobs"
@@ -246,10 +249,106 @@ def cho(train_absent, train_present, test_absent, test_present, confidence=0.95,
                          _number(internal_noise, "internal_noise"), _number(seed, "seed", int), first)
 
 
+def score(absent, present, confidence=0.95):
+    """SNR and AUC, with intervals, of any decision variable: your own observer's statistics or
+    a reader's ratings, one value per image of each class (absent: signal absent).
+
+    Returns {"snr": {"value", "ci", "standard_error"}, "auc": {...}, "auc_from_snr",
+    "confidence", "n"}: the SNR of the statistics, (mean_1 - mean_0) / sqrt((var_1 + var_0) / 2),
+    with its large-sample interval, and the Mann-Whitney AUC with DeLong's interval, exactly as
+    the study reports an observer's held-out figures (docs/python.md)."""
+    a = _numbers(absent, "absent").ravel()
+    p = _numbers(present, "present").ravel()
+    return _stereobs.score(a.tolist(), p.tolist(), _number(confidence, "confidence"))
+
+
+class Results(dict):
+    """A finished study: the dict results.json holds, and every array the study wrote, loaded
+    (so they outlive a temporary output directory).
+
+    results["points"][k]["observers"]   results.json as it is
+    results.dir                         the output directory, or None when it was temporary
+    results.array(path)                 the array a path in results.json names (a .npy file)
+    results.statistics(point, name)     (absent, present) test statistics of an observer
+    results.table()                     one row per point and observer, a pandas DataFrame
+    """
+
+    def __init__(self, doc, arrays, directory):
+        super().__init__(doc)
+        self._arrays = arrays
+        self.dir = directory
+
+    def array(self, path):
+        """The numpy array of `path`, as results.json names it ("points/000/...npy")."""
+        try:
+            return self._arrays[path]
+        except KeyError:
+            raise Error(f"the study wrote no array '{path}'") from None
+
+    def arrays(self):
+        """Every array's path, as results.json names them."""
+        return sorted(self._arrays)
+
+    def statistics(self, point=0, observer="hotelling:stereo"):
+        """The observer's test statistics at sweep point `point`: (absent, present) arrays."""
+        o = self._observer(point, observer)
+        return self.array(o["statistics"]["absent"]), self.array(o["statistics"]["present"])
+
+    def _observer(self, point, observer):
+        points = self["points"]
+        if not isinstance(point, (int, np.integer)) or not 0 <= point < len(points):
+            raise Error(f"point must be an index from 0 to {len(points) - 1}, got {point!r}")
+        for o in points[point]["observers"]:
+            if o["name"] == observer:
+                return o
+        names = ", ".join(o["name"] for o in points[point]["observers"])
+        raise Error(f"no observer '{observer}' at point {point}; the observers are: {names}")
+
+    def table(self):
+        """One row per sweep point and observer: the point's swept values, then the observer's
+        SNRs and AUC with their intervals and its efficiencies (pandas DataFrame)."""
+        import pandas as pd
+        rows = []
+        for p in self["points"]:
+            for o in p["observers"]:
+                row = {"point": p["index"], **p.get("parameters", {}), "observer": o["name"],
+                       "view": o["view"], "dimension": o["dimension"],
+                       "snr_ideal": o["snr"]["corrected"],
+                       "snr_ideal_ci_low": o["snr"]["ci"][0],
+                       "snr_ideal_ci_high": o["snr"]["ci"][1],
+                       "snr_correction": o["snr"].get("correction", "hotelling"),
+                       "snr_held_out": o["snr_held_out"]["value"],
+                       "snr_held_out_ci_low": o["snr_held_out"]["ci"][0],
+                       "snr_held_out_ci_high": o["snr_held_out"]["ci"][1],
+                       "auc": o["auc"]["value"], "auc_ci_low": o["auc"]["ci"][0],
+                       "auc_ci_high": o["auc"]["ci"][1],
+                       "efficiency_ideal": o.get("efficiency_ideal", math.nan),
+                       "efficiency_held_out": o.get("efficiency_held_out", math.nan)}
+                if "training" in o:
+                    row["training_dominated"] = o["training"]["dominated"]
+                rows.append(row)
+        return pd.DataFrame(rows)
+
+
+def _load_results(out, keep):
+    path = os.path.join(out, "results.json")
+    with open(path, encoding="utf-8") as f:
+        doc = json.load(f)
+    arrays = {}
+    for root, _, files in os.walk(out):
+        for name in files:
+            if name.endswith(".npy"):
+                full = os.path.join(root, name)
+                arrays[os.path.relpath(full, out).replace(os.sep, "/")] = np.load(full)
+    return Results(doc, arrays, os.path.abspath(out) if keep else None)
+
+
 def report(out):
     """Builds out/report.html and its figures from a finished study's files, as
     `stereobs report` does (Debian's /usr/bin/python3 with matplotlib)."""
-    script = os.path.join(_stereobs.source_dir, "scripts", "report.py")
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "report.py")
+    if not os.path.isfile(script):  # the build tree: the checkout's
+        script = os.path.join(_stereobs.source_dir, "scripts", "report.py")
     with open(os.path.join(os.fspath(out), "results.json"), encoding="utf-8") as f:
         if not json.load(f).get("complete"):
             raise Error(f"the study in '{os.fspath(out)}' is incomplete; the report needs a "
@@ -262,9 +361,11 @@ def report(out):
 
 
 def run(config=None, out=None, progress=None, force=False, threads=0, report_html=False):
-    """Runs the study (every sweep point) and returns the dict results.json holds. With `out`,
-    the results directory stays there (as `stereobs run --out`; `force` replaces a study
-    already there); without, it is made in a temporary directory and removed. `progress`:
+    """Runs the study (every sweep point) and returns its Results: the dict results.json holds,
+    with every array it names loaded (results.array(path), results.statistics(point, name))
+    and results.table() as a pandas DataFrame. With `out`, the results directory stays there
+    (as `stereobs run --out`; `force` replaces a study already there); without, it is made in
+    a temporary directory and removed once its arrays are loaded. `progress`:
     called as progress(done, total) in images a few times a second. Ctrl-C stops the run after
     the image in progress, saves what is finished (marked incomplete), and raises
     KeyboardInterrupt. `threads`: 0 for all cores; the results are the same for any number.
@@ -277,9 +378,8 @@ def run(config=None, out=None, progress=None, force=False, threads=0, report_htm
         temporary = tempfile.mkdtemp(prefix="stereobs-")
         out = os.path.join(temporary, "study")
     try:
-        path = _stereobs.run(c._c, os.fspath(out), bool(force), int(threads), progress)
-        with open(path, encoding="utf-8") as f:
-            results = json.load(f)
+        _stereobs.run(c._c, os.fspath(out), bool(force), int(threads), progress)
+        results = _load_results(os.fspath(out), keep=temporary is None)
         if report_html:
             report(out)
         return results

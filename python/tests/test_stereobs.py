@@ -279,3 +279,88 @@ def test_deeply_nested_configurations_are_value_errors_not_recursion_errors():
         value = [value]
     with pytest.raises(ValueError, match="nested more than 32 levels"):
         stereobs.Config(overrides={"observer.list": value})
+
+
+def _mann_whitney(absent, present):
+    """The AUC as the share of (present, absent) pairs in order, ties counting half."""
+    a = np.asarray(absent)[None, :]
+    p = np.asarray(present)[:, None]
+    return float(np.mean((p > a) + 0.5 * (p == a)))
+
+
+def test_run_without_out_returns_its_arrays_loaded_and_a_table(tmp_path):
+    results = stereobs.run(SMALL)
+    assert isinstance(results, stereobs.Results) and isinstance(results, dict)
+    assert results.dir is None  # the temporary directory is gone, the arrays are not
+    absent, present = results.statistics(0, "hotelling:stereo")
+    o = next(o for o in results["points"][0]["observers"] if o["name"] == "hotelling:stereo")
+    assert absent.shape == (o["test"]["absent"],) and present.shape == (o["test"]["present"],)
+    # The AUC of the loaded statistics, computed here, is the study's.
+    assert abs(_mann_whitney(absent, present) - o["auc"]["value"]) < 1e-12
+    assert results.array(o["template"]).shape == (2, 6, 6)
+    table = results.table()
+    import pandas as pd
+    assert isinstance(table, pd.DataFrame)
+    assert len(table) == len(results["points"][0]["observers"])
+    row = table[table.observer == "hotelling:stereo"].iloc[0]
+    assert row.auc == o["auc"]["value"] and row.snr_held_out == o["snr_held_out"]["value"]
+    assert row.efficiency_ideal == 1.0
+    with pytest.raises(stereobs.Error, match="no observer 'npw:left'"):
+        results.statistics(0, "npw:left")
+    # With out, the directory stays and is named.
+    kept = stereobs.run(SMALL, out=tmp_path / "kept")
+    assert kept.dir == str(tmp_path / "kept")
+    assert np.array_equal(kept.statistics(0, "cho:left")[1], results.statistics(0, "cho:left")[1])
+
+
+def test_score_of_the_studys_statistics_is_the_studys_and_of_known_gaussians_their_truth():
+    results = stereobs.run(SMALL)
+    for o in results["points"][0]["observers"]:
+        s = stereobs.score(*results.statistics(0, o["name"]))
+        assert s["auc"]["value"] == o["auc"]["value"], o["name"]
+        assert tuple(s["auc"]["ci"]) == tuple(o["auc"]["ci"]), o["name"]
+        assert s["snr"]["value"] == o["snr_held_out"]["value"], o["name"]
+        assert tuple(s["snr"]["ci"]) == tuple(o["snr_held_out"]["ci"]), o["name"]
+    # Ratings with a known separation: d' = 1.5, AUC = Phi(1.5 / sqrt 2) = 0.8556.
+    rng = np.random.default_rng(7)
+    covered = 0
+    for _ in range(40):
+        s = stereobs.score(rng.normal(0, 1, 400), rng.normal(1.5, 1, 400))
+        covered += s["snr"]["ci"][0] <= 1.5 <= s["snr"]["ci"][1]
+        assert abs(s["auc"]["value"] - 0.8556) < 0.05
+    assert covered >= 34, covered  # a 95 % interval: 38 of 40 expected
+    with pytest.raises(stereobs.Error, match="at least 2 values"):
+        stereobs.score([1.0], [2.0, 3.0])
+    with pytest.raises(stereobs.Error, match="NaN"):
+        stereobs.score([1.0, float("nan")], [2.0, 3.0])
+
+
+def test_help_of_every_public_function_says_what_it_returns():
+    import ast
+    import inspect
+    for name in ("run", "score", "volume", "render", "display", "inputs", "hotelling", "cho",
+                 "report"):
+        doc = inspect.getdoc(getattr(stereobs, name))
+        assert doc and len(doc) > 80, name
+    assert "Results" in inspect.getdoc(stereobs.run)
+    assert "table()" in inspect.getdoc(stereobs.Results)
+    # The stubs parse and name every public function with annotations.
+    here = os.path.dirname(stereobs.__file__)
+    stub = ast.parse(open(os.path.join(here, "__init__.pyi"), encoding="utf-8").read())
+    typed = {n.name for n in stub.body if isinstance(n, ast.FunctionDef) and n.returns}
+    assert set(stereobs.__all__) - {"Config", "Error", "Results", "__version__"} <= typed
+    assert os.path.isfile(os.path.join(here, "py.typed"))
+
+
+def test_the_ratings_example_runs_and_scores_below_its_observer(tmp_path):
+    source = os.environ.get("STEREOBS_SOURCE_DIR", ".")
+    script = os.path.join(source, "examples", "python", "own_ratings.py")
+    done = subprocess.run([sys.executable, script, "--out", str(tmp_path)], capture_output=True,
+                          text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    lines = {line.split("  ")[0].strip(): line for line in done.stdout.splitlines()
+             if "AUC" in line and "SNR" in line}
+    auc = {k: float(v.split("AUC ")[1].split()[0]) for k, v in lines.items()}
+    # Internal noise and 5 rating levels lose information: the reader is below its observer.
+    assert auc["simulated reader"] < auc["hotelling:stereo"], auc
+    assert os.path.isfile(tmp_path / "own_ratings_table.csv")

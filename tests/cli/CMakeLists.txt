@@ -122,8 +122,8 @@ add_test(NAME cli.run_results_are_identical_on_one_and_two_threads
          COMMAND bash -c "set -e; \
                           ${STEREOBS_BIN} run $<JOIN:${SMALL_STUDY}, > --threads 1 --out ${TMP}/s1 --force; \
                           ${STEREOBS_BIN} run $<JOIN:${SMALL_STUDY}, > --threads 2 --out ${TMP}/s2 --force; \
-                          grep -v -e seconds -e threads -e peak_memory_bytes ${TMP}/s1/results.json > ${TMP}/s1.json; \
-                          grep -v -e seconds -e threads -e peak_memory_bytes ${TMP}/s2/results.json > ${TMP}/s2.json; \
+                          grep -v -e seconds -e threads -e peak_memory_bytes -e saved_at ${TMP}/s1/results.json > ${TMP}/s1.json; \
+                          grep -v -e seconds -e threads -e peak_memory_bytes -e saved_at ${TMP}/s2/results.json > ${TMP}/s2.json; \
                           cmp ${TMP}/s1.json ${TMP}/s2.json; \
                           cmp ${TMP}/s1/points/000/statistics_cho_left_absent.npy \
                               ${TMP}/s2/points/000/statistics_cho_left_absent.npy")
@@ -392,10 +392,11 @@ add_test(NAME cli.example_readers_runs_with_efficiencies
          COMMAND bash -c "set -e; rm -rf ${TMP}/readers; \
                           ${STEREOBS_BIN} run --config ${PROJECT_SOURCE_DIR}/examples/readers.toml \
                             --set study.images_per_class=1100 --out ${TMP}/readers > ${TMP}/readers.log; \
-                          grep -q 'efficiency' ${TMP}/readers.log; \
+                          grep -q 'eff. held-out' ${TMP}/readers.log; \
                           /usr/bin/python3 -c \"import json; d = json.load(open('${TMP}/readers/results.json')); \
                             obs = {o['name']: o for o in d['points'][0]['observers']}; \
-                            assert all('efficiency' in o for o in obs.values()), obs.keys(); \
+                            assert all('efficiency_held_out' in o for o in obs.values()), obs.keys(); \
+                            assert all(('efficiency_ideal' in o) == (o['snr']['correction'] == 'hotelling') for o in obs.values()); \
                             assert all(o['snr']['corrected'] <= obs['hotelling:' + o['view']]['snr']['ci'][1] for o in obs.values()); \
                             assert obs['npwe:left']['snr']['correction'] == 'held-out'; \
                             assert 'channels' in obs['bcho:stereo'] and 'template' in obs['cho:volume']\"; \
@@ -466,3 +467,30 @@ cli_test(estimation_refuses_an_input_named_twice 1 "names 'stereo' twice"
          --set signal.sampling=partial_volume "--set" "estimation.views=[\"stereo\", \"stereo\"]")
 cli_test(estimation_refuses_shards 1 "runs in one process"
          ${STEREOBS_BIN} run --out ${TMP}/x --set study.task=estimation --shard 1/2)
+
+# A new user's first day (docs/study.md, docs/configuration.md, docs/display.md): warnings
+# before results mislead, refusals that leave nothing behind, entry points as documented.
+foreach(case negative_luminance estimation_counts_refused_first shard_with_no_work dev_run_out
+             readme_mpirun relative_paths unread_keys anisotropic_file plan_predicts_the_study
+             training_diagnostic interchange)
+  add_test(NAME cli.first_day.${case}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/first_day.py ${STEREOBS_BIN}
+                   ${PROJECT_SOURCE_DIR} ${TMP} ${case})
+endforeach()
+
+# Packaging and citation (docs/python.md): the license, CITATION.cff, and the module installed
+# with pip from the checkout into a venv, used from another directory.
+foreach(case license_and_citation pip_install)
+  add_test(NAME cli.distribution.${case}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/distribution.py ${PROJECT_SOURCE_DIR}
+                   ${CMAKE_BINARY_DIR} ${TMP} ${case})
+endforeach()
+set_tests_properties(cli.distribution.pip_install PROPERTIES TIMEOUT 900)
+
+# The report as a reader opens it, in Debian's headless chromium (docs/study.md#the-report).
+foreach(case detection estimation)
+  add_test(NAME cli.report_in_a_browser.${case}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/report_browser.py ${STEREOBS_BIN}
+                   ${PROJECT_SOURCE_DIR} ${TMP} ${case})
+  set_tests_properties(cli.report_in_a_browser.${case} PROPERTIES TIMEOUT 600)
+endforeach()

@@ -23,8 +23,12 @@ if not 0.75 <= auc["hotelling:stereo"] <= 0.97:
     problems.append(f"hotelling:stereo AUC {auc['hotelling:stereo']:.3f} is outside [0.75, 0.97]")
 if not 0.6 <= auc["hotelling:left"] < auc["hotelling:stereo"]:
     problems.append(f"hotelling:left AUC {auc['hotelling:left']:.3f} is not in [0.6, stereo)")
-if results["warnings"]:
+# Training error is expected to be warned of (512 dimensions on 550 training images per class);
+# nothing else is.
+if [w for w in results["warnings"] if "training error" not in w]:
     problems.append(f"unexpected warnings: {results['warnings']}")
+if not any("hotelling:stereo (512 dimensions" in w for w in results["warnings"]):
+    problems.append(f"no training-error warning for hotelling:stereo: {results['warnings']}")
 if results["points"][0]["diagnostics"]["clipped_fraction"] > 0.001:
     problems.append("more than 0.1 % of the voxels clip")
 if problems:

@@ -31,7 +31,7 @@ for p in r["points"]:
 # Every comparison's interval holds its estimate; Holm never lowers a p-value.
 comp = r["comparisons"]
 for c in comp["between_points"] + comp["between_observers"]:
-    for m in ("auc_difference", "snr_difference", "snr_ratio", "efficiency"):
+    for m in ("auc_difference", "snr_difference", "snr_ratio", "held_out_efficiency_vs_volume"):
         if m in c:
             lo, hi = c[m]["ci"]
             assert lo <= c[m]["estimate"] <= hi, (c, m)

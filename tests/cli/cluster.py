@@ -29,7 +29,7 @@ STUDY = [a for kv in KEYS for a in ("--set", kv)]
 LONG = STUDY[:-3] + ["study.images_per_class=12000", "--set",
                      "sweep.display.crosstalk=[0, 0.1, 0.2]"]
 # Keys of results.json that say how long and on what a run ran, not what it found.
-TIMINGS = ("seconds", "threads", "ranks", "peak_memory_bytes")
+TIMINGS = ("seconds", "threads", "ranks", "peak_memory_bytes", "saved_at")
 MPI = [MPIRUN, "--allow-run-as-root", "--oversubscribe"]
 # Containers may forbid the cross-memory attach of Open MPI's shared-memory transport.
 ENV = dict(os.environ, OMPI_MCA_btl_vader_single_copy_mechanism="none")
@@ -88,10 +88,14 @@ def assert_same_study(expected, got):
 
 def reference(args=STUDY, name="reference"):
     """The single-process, uninterrupted run everything else must equal (made once per build of
-    stereobs: a rebuilt program makes its own)."""
+    stereobs and version of the report script: a rebuilt program makes its own)."""
     out = os.path.join(TMP, name)
     marker = os.path.join(TMP, name + ".args")
-    made_by = repr(args) + " " + str(os.stat(STEREOBS).st_mtime_ns)
+    # The report's figures come from scripts/report.py: a changed script makes its own too.
+    report = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts",
+                          "report.py")
+    made_by = (repr(args) + " " + str(os.stat(STEREOBS).st_mtime_ns) + " " +
+               str(os.stat(report).st_mtime_ns))
     if os.path.exists(marker) and open(marker).read() == made_by:
         return out
     fresh(name)

@@ -333,11 +333,26 @@ def case_nifti_loads_in_nibabel_with_the_documented_affine():
 
 
 def case_example_runs_on_a_made_collection():
-    d, data = make("example", count=8, size=96)
+    # The checkout's layout (examples/collection.toml beside out/phantoms), run from another
+    # directory: the example's relative path resolves against the file, not the working
+    # directory.
+    d = fresh("example")
+    data = os.path.join(d, "out", "phantoms")
+    subprocess.run(["/usr/bin/python3", os.path.join(source, "scripts",
+                                                     "make_phantom_collection.py"), data,
+                    "--count", "8", "--size", "96"], check=True, capture_output=True)
+    os.makedirs(os.path.join(d, "examples"))
+    example = os.path.join(d, "examples", "collection.toml")
+    shutil.copy(os.path.join(source, "examples", "collection.toml"), example)
+    elsewhere = os.path.join(d, "elsewhere")
+    os.makedirs(elsewhere)
     out = os.path.join(d, "study")
-    run("run", "--config", os.path.join(source, "examples", "collection.toml"), "--out", out,
-        "--set", f"background.collection.path={data}", "--set", "study.images_per_class=1100",
-        "--set", "compare.resamples=200")
+    done = subprocess.run([stereobs, "run", "--config", os.path.relpath(example, elsewhere),
+                           "--out", out, "--set", "study.images_per_class=1100",
+                           "--set", "compare.resamples=200"], capture_output=True, text=True,
+                          cwd=elsewhere, check=False)
+    if done.returncode != 0:
+        sys.exit(f"the example from another directory: status {done.returncode}\n{done.stderr}")
     r = json.load(open(os.path.join(out, "results.json")))
     if not r["complete"] or r["failed_points"]:
         sys.exit(f"the example did not finish: {r['failed_points']}")

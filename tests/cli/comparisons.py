@@ -6,8 +6,11 @@ zero-width interval, for every observer and measure.
 known_effect: the default scene, crosstalk 0 against 0.2: the paired interval of the left
 eye's AUC difference excludes zero while the two points' own AUC intervals overlap.
 unpaired_and_reference: a sweep over the signal is marked unpaired; compare.reference picks
-the reference point; Holm-adjusted p-values are never below the raw ones; the CSV files carry
-one column per swept key and one row per comparison measure.
+the reference point; Holm-adjusted p-values are never below the raw ones and equal an
+independent Holm adjustment over each hypothesis once (the AUC and SNR differences; the SNR
+ratio shares its difference's; hotelling:volume between display settings, whose statistics are
+the same on both sides, is no test and gets 1); the CSV files carry one column per swept key
+and one row per comparison measure.
 """
 import csv
 import json
@@ -36,7 +39,8 @@ def run(name, keys):
 
 
 def measures(c):
-    return [c[m] for m in ("auc_difference", "snr_difference", "snr_ratio", "efficiency") if m in c]
+    return [c[m] for m in ("auc_difference", "snr_difference", "snr_ratio",
+                           "held_out_efficiency_vs_volume") if m in c]
 
 
 def case_null():
@@ -79,6 +83,30 @@ def case_unpaired_and_reference():
                 if "p_value" in m]
     assert p_values and all(m["p_holm"] >= m["p_value"] for m in p_values)
     assert "Holm" in comp["multiple_testing"]
+    # Holm's step-down, computed here from the raw p-values: one hypothesis per AUC difference
+    # and per SNR difference, none for a comparison of identical statistics.
+    family = []
+    for c in comp["between_points"] + comp["between_observers"]:
+        if "snr_ratio" in c:
+            assert c["snr_ratio"]["p_value"] == c["snr_difference"]["p_value"], c
+            assert c["snr_ratio"]["p_holm"] == c["snr_difference"]["p_holm"], c
+        if c.get("identical_statistics"):
+            assert c["auc_difference"]["p_holm"] == 1 and c["snr_difference"]["p_holm"] == 1, c
+            continue
+        family += [c[m] for m in ("auc_difference", "snr_difference") if m in c]
+    order = sorted(range(len(family)), key=lambda k: family[k]["p_value"])
+    running = 0.0
+    for rank, k in enumerate(order):
+        running = max(running, min(1.0, (len(family) - rank) * family[k]["p_value"]))
+        assert abs(family[k]["p_holm"] - running) <= 1e-12 * max(1.0, running), (k, running)
+    assert comp["hypotheses"] == len(family), (comp["hypotheses"], len(family))
+    # hotelling:volume does not see the display: across crosstalk alone it is no test.
+    volume = [c for c in comp["between_points"] if c["observer"] == "hotelling:volume"]
+    same_signal = [c for c in volume if r["points"][c["point"]]["parameters"]["signal.amplitude"] == 8]
+    assert same_signal and all(c.get("identical_statistics") for c in same_signal), volume
+    assert not any(c.get("identical_statistics") for c in volume if c not in same_signal), volume
+    assert not any(c.get("identical_statistics") for c in comp["between_points"]
+                   if c["observer"] != "hotelling:volume"), comp["between_points"]
     with open(os.path.join(out, "summary.csv")) as f:
         rows = list(csv.DictReader(f))
     assert rows[0]["signal.amplitude"] == "8" and "display.crosstalk" in rows[0], rows[0]

@@ -6,6 +6,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -301,7 +302,8 @@ std::optional<std::string> Schema::Suggest(std::string_view key) const {
 // Reads TOML nodes into typed values, checking each against its KeySpec.
 class ConfigMerger {
  public:
-  ConfigMerger(Config& config, std::string source) : config_(config), source_(std::move(source)) {}
+  ConfigMerger(Config& config, std::string source, std::string base_directory)
+      : config_(config), source_(std::move(source)), base_(std::move(base_directory)) {}
 
   void MergeTable(const toml::table& table, const std::string& prefix) {
     for (auto&& [k, node] : table) {
@@ -315,7 +317,7 @@ class ConfigMerger {
         continue;
       }
       if (const KeySpec* spec = schema.Find(key)) {
-        config_.Assign(*spec, Convert(*spec, node, where), where);
+        config_.Assign(*spec, Resolve(*spec, Convert(*spec, node, where)), where);
       } else if (schema.IsTable(key)) {
         if (!node.is_table())
           throw Error(where,
@@ -414,6 +416,17 @@ class ConfigMerger {
     throw wrong_type();
   }
 
+  // A relative path, resolved against the file's directory.
+  ConfigValue Resolve(const KeySpec& spec, ConfigValue value) const {
+    if (spec.path == KeySpec::PathKind::kNone || base_.empty()) return value;
+    auto* text = std::get_if<std::string>(&value);
+    if (!text || text->empty() || (*text)[0] == '/') return value;
+    if (spec.path == KeySpec::PathKind::kPathOrName && text->find('/') == std::string::npos &&
+        std::filesystem::path(*text).extension() != ".toml")
+      return value;
+    return (std::filesystem::path(base_) / *text).lexically_normal().string();
+  }
+
   std::string UnknownKeyMessage(const std::string& key) const {
     const Schema& schema = config_.schema();
     if (const std::string* replacement = schema.RenamedTo(key))
@@ -500,6 +513,7 @@ class ConfigMerger {
 
   Config& config_;
   std::string source_;
+  std::string base_;  // what relative paths are resolved against; empty: kept as written
 };
 
 Config::Config(const Schema& schema) : schema_(&schema) {
@@ -508,10 +522,15 @@ Config::Config(const Schema& schema) : schema_(&schema) {
 }
 
 void Config::MergeFile(const std::string& path) {
-  MergeString(ReadRegularFile(path, "configuration file", kMaxTextFileBytes), path);
+  std::error_code ec;
+  std::filesystem::path dir = std::filesystem::absolute(std::filesystem::path(path), ec);
+  if (ec) dir = std::filesystem::path(path);
+  MergeString(ReadRegularFile(path, "configuration file", kMaxTextFileBytes), path,
+              dir.parent_path().string());
 }
 
-void Config::MergeString(std::string_view text, const std::string& source_name) {
+void Config::MergeString(std::string_view text, const std::string& source_name,
+                         const std::string& base_directory) {
   CheckNesting(text, source_name);
   toml::table table;
   try {
@@ -520,7 +539,7 @@ void Config::MergeString(std::string_view text, const std::string& source_name) 
     throw Error(SourceLocation{source_name, static_cast<int>(e.source().begin.line)},
                 "invalid TOML: " + std::string(e.description()));
   }
-  ConfigMerger(*this, source_name).MergeTable(table, "");
+  ConfigMerger(*this, source_name, base_directory).MergeTable(table, "");
 }
 
 void Config::Set(std::string_view assignment) {
@@ -550,7 +569,7 @@ void Config::Set(std::string_view assignment) {
     return;
   }
   const KeySpec* spec = schema_->Find(key);
-  ConfigMerger merger(*this, where.source);
+  ConfigMerger merger(*this, where.source, "");
   if (!spec) throw Error(where, merger.UnknownKeyMessage(key));
   toml::table parsed;
   bool ok = true;
@@ -571,7 +590,7 @@ void Config::AddSweep(const std::string& key, const toml::node& node, const Sour
   const KeySpec* spec = schema_->Find(key);
   if (!spec)
     throw Error(where, "sweep over an unknown key: " +
-                           ConfigMerger(*this, where.source).UnknownKeyMessage(key));
+                           ConfigMerger(*this, where.source, "").UnknownKeyMessage(key));
   if (spec->type != ValueType::kInt && spec->type != ValueType::kFloat)
     throw Error(where, "cannot sweep " + key + ": only numeric fields can be swept, it is " +
                            spec->Describe());
@@ -615,7 +634,7 @@ void Config::AddSweep(const std::string& key, const toml::node& node, const Sour
     } else {
       t.insert_or_assign("v", v);
     }
-    ConfigMerger(*this, where.source).Convert(*spec, *t.get("v"), where);
+    ConfigMerger(*this, where.source, "").Convert(*spec, *t.get("v"), where);
   }
   bool replaced = false;
   for (Sweep& s : sweeps_)
@@ -732,6 +751,36 @@ void Config::Fail(std::string_view key, const std::string& message) const {
   const std::string value = std::string(key) + " = " + FormatConfigValue(Get(key));
   if (IsDefault(key)) throw Error(value + " (the default): " + message);
   throw Error(origin, value + ": " + message);
+}
+
+void Config::RequireUnread(std::string_view table, bool used, std::string_view reader,
+                           const std::string& why) const {
+  if (used) return;
+  const std::string prefix = std::string(table) + ".";
+  for (const KeySpec& spec : schema_->keys()) {
+    if (spec.key.rfind(prefix, 0) != 0 || Get(spec.key) == spec.default_value) continue;
+    const std::string by =
+        std::string(reader) + " = " + FormatConfigValue(Get(reader)) + " (" +
+        (IsDefault(reader) ? std::string("the default") : OriginOf(reader).ToString()) + ")";
+    Fail(spec.key, "nothing reads it: " + by + " " + why + "; change " + std::string(reader) +
+                       ", or remove " + spec.key);
+  }
+}
+
+void Config::RequireOnlySelectedTable(std::string_view prefix, std::string_view reader) const {
+  const std::string& chosen = GetString(reader);
+  std::vector<std::string> tables;
+  const std::string start = std::string(prefix) + ".";
+  for (const KeySpec& spec : schema_->keys()) {
+    if (spec.key.rfind(start, 0) != 0) continue;
+    const size_t dot = spec.key.find('.', start.size());
+    if (dot == std::string::npos) continue;  // a key of [prefix] itself
+    const std::string name = spec.key.substr(start.size(), dot - start.size());
+    if (std::find(tables.begin(), tables.end(), name) == tables.end()) tables.push_back(name);
+  }
+  for (const std::string& name : tables)
+    RequireUnread(start + name, name == chosen, reader,
+                  "reads [" + start + chosen + "], not [" + start + name + "]");
 }
 
 std::string Config::ToToml() const {

@@ -50,6 +50,10 @@ struct KeySpec {
   // given, sets the eye separation, even to 0). ToToml writes such a key that was not given as
   // a comment, so that the printed configuration reads back with the same meaning.
   bool optional = false;
+  // A file or directory (or glob): a relative value given in a configuration file is resolved
+  // against that file's directory, as CMake and Cargo resolve theirs. kPathOrName: a value
+  // without a '/' that does not end in ".toml" is a name (a shipped display profile), kept.
+  enum class PathKind { kNone, kPath, kPathOrName } path = PathKind::kNone;
 
   KeySpec& AtLeast(double v) { return min = v, min_exclusive = false, *this; }
   KeySpec& Above(double v) { return min = v, min_exclusive = true, *this; }
@@ -58,6 +62,7 @@ struct KeySpec {
   KeySpec& OneOf(std::vector<std::string> c) { return choices = std::move(c), *this; }
   KeySpec& Length(size_t n) { return length = n, *this; }
   KeySpec& Optional() { return optional = true, *this; }
+  KeySpec& Path(PathKind kind = PathKind::kPath) { return path = kind, *this; }
 
   // "an integer at least 1", "one of \"white\", \"lumpy\"", ...
   std::string Describe() const;
@@ -109,9 +114,12 @@ class Config {
   // All keys at their defaults.
   explicit Config(const Schema& schema);
 
-  // Merges a TOML document; later merges override earlier ones.
+  // Merges a TOML document; later merges override earlier ones. A file's relative paths (keys
+  // marked Path) are resolved against its directory, made absolute; MergeString resolves them
+  // against `base_directory` when one is given, and keeps them as written otherwise.
   void MergeFile(const std::string& path);
-  void MergeString(std::string_view toml, const std::string& source_name);
+  void MergeString(std::string_view toml, const std::string& source_name,
+                   const std::string& base_directory = "");
   // One "key=value" override; value is TOML ("64", "0.5", "[1, 2]", "\"lumpy\"") or, for a
   // string key, a bare word ("lumpy").
   void Set(std::string_view assignment);
@@ -143,6 +151,15 @@ class Config {
   // An error about a valid-looking value that does not fit with the rest (e.g. a signal outside
   // the volume): names the key, its value and where it came from.
   [[noreturn]] void Fail(std::string_view key, const std::string& message) const;
+
+  // Nothing given goes unread: a key of [table] away from its default is an Error naming it and
+  // `reader` (the key that decides that [table] is not read), unless `used`. A key at its
+  // default value is no matter (a printed configuration lists every key).
+  void RequireUnread(std::string_view table, bool used, std::string_view reader,
+                     const std::string& why) const;
+  // For [prefix.NAME] tables of which the choice key `reader` selects one (background.type
+  // selects [background.white], [background.file], ...): RequireUnread of every other one.
+  void RequireOnlySelectedTable(std::string_view prefix, std::string_view reader) const;
 
   // Every key, grouped by table, each with its meaning and valid values as a comment. Parses
   // back to the same configuration.

@@ -54,6 +54,40 @@ TEST(Config, file_values_override_defaults_and_record_their_line) {
   EXPECT_FALSE(c.IsDefault("volume.size"));
 }
 
+TEST(Config, relative_paths_in_a_file_resolve_against_its_directory) {
+  Schema schema;
+  schema.String("data.path", "", "A file").Path();
+  schema.String("data.profile", "", "A name or a file").Path(KeySpec::PathKind::kPathOrName);
+  schema.String("data.name", "", "Not a path");
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / "stereobs_config_paths" / "sub";
+  std::filesystem::create_directories(dir);
+  const std::string file = (dir / "study.toml").string();
+  std::ofstream(file) << "[data]\npath = \"../volumes/a.nii\"\nprofile = \"lab.toml\"\n"
+                         "name = \"x/y\"\n";
+  Config c(schema);
+  c.MergeFile(file);
+  EXPECT_EQ(c.GetString("data.path"), (dir.parent_path() / "volumes" / "a.nii").string());
+  EXPECT_EQ(c.GetString("data.profile"), (dir / "lab.toml").string());
+  EXPECT_EQ(c.GetString("data.name"), "x/y");  // not a path key: as written
+  // Absolute paths, shipped names, --set values (the working directory's) and text that names
+  // no file stay as given.
+  std::ofstream(file) << "[data]\npath = \"/abs/a.nii\"\nprofile = \"passive_polarized\"\n";
+  Config d(schema);
+  d.MergeFile(file);
+  EXPECT_EQ(d.GetString("data.path"), "/abs/a.nii");
+  EXPECT_EQ(d.GetString("data.profile"), "passive_polarized");
+  d.Set("data.path=rel/a.nii");
+  EXPECT_EQ(d.GetString("data.path"), "rel/a.nii");
+  Config e(schema);
+  e.MergeString("data.path = \"rel/a.nii\"\n", "results.json");
+  EXPECT_EQ(e.GetString("data.path"), "rel/a.nii");
+  // Printed and read back from elsewhere, the configuration names the same file.
+  Config back(schema);
+  back.MergeFile(WriteTemp("stereobs_config_paths_back.toml", c.ToToml()));
+  EXPECT_EQ(back.GetString("data.path"), c.GetString("data.path"));
+}
+
 TEST(Config, dotted_keys_and_tables_are_the_same_thing) {
   const Schema schema = TestSchema();
   Config c(schema);

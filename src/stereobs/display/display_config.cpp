@@ -5,8 +5,9 @@ namespace stereobs::display {
 void AddDisplayKeys(Schema& s) {
   s.String("display.profile", "",
            "A measured display: a shipped profile's name or a profile file (TOML, "
-           "docs/display.md); its luminance, crosstalk, ambient light and glasses replace the "
-           "crosstalk and luminance keys; empty: none");
+           "docs/display.md; relative to the configuration file); its luminance, crosstalk, "
+           "ambient light and glasses replace the crosstalk and luminance keys; empty: none")
+      .Path(KeySpec::PathKind::kPathOrName);
   s.Float("display.crosstalk", 0.0,
           "Crosstalk beta for both eyes (eq 3-4); or give crosstalk_left and crosstalk_right")
       .AtLeast(0)

@@ -56,13 +56,23 @@ void ApplyPassive(render::StereoPair& pair, PassiveFill fill, float black_left, 
   }
 }
 
-void ApplyProfileLuminance(render::StereoPair& pair, const DisplayProfile& p) {
+int64_t ApplyProfileLuminance(render::StereoPair& pair, const DisplayProfile& p) {
   STEREOBS_CHECK(pair.left.width() == pair.right.width() &&
                  pair.left.height() == pair.right.height());
   const LuminanceResponse &rl = p.luminance[0], &rr = p.luminance[1];
   // The other eye's black, as the constant model's leakage counts light above it.
   const auto kl = static_cast<float>(rl.black()), kr = static_cast<float>(rr.black());
   const int64_t w = pair.left.width(), rows = pair.left.frame_height();
+  int64_t clamped = 0;
+  // No light is negative: the screen's own luminance is at least zero (a compare, so that a
+  // value of -0 stays as it was).
+  auto light = [&clamped](float v) {
+    if (v < 0) {
+      ++clamped;
+      return 0.0f;
+    }
+    return v;
+  };
   for (int64_t y = 0; y < pair.left.height(); ++y) {
     const double fraction =
         rows > 1 ? static_cast<double>(pair.left.y0() + y) / static_cast<double>(rows - 1) : 0.0;
@@ -73,14 +83,15 @@ void ApplyProfileLuminance(render::StereoPair& pair, const DisplayProfile& p) {
       const float gl = pair.left(x, y), gr = pair.right(x, y);
       const auto ll = static_cast<float>(rl(gl)), lr = static_cast<float>(rr(gr));
       if (p.table) {
-        pair.left(x, y) = ll + sl * static_cast<float>((*p.table)[0](gl, gr));
-        pair.right(x, y) = lr + sr * static_cast<float>((*p.table)[1](gr, gl));
+        pair.left(x, y) = light(ll + sl * static_cast<float>((*p.table)[0](gl, gr)));
+        pair.right(x, y) = light(lr + sr * static_cast<float>((*p.table)[1](gr, gl)));
       } else {
-        pair.left(x, y) = ll + bl * (lr - kr);
-        pair.right(x, y) = lr + br * (ll - kl);
+        pair.left(x, y) = light(ll + bl * (lr - kr));
+        pair.right(x, y) = light(lr + br * (ll - kl));
       }
     }
   }
+  return clamped;
 }
 
 void ApplyActive(render::StereoPair& pair, double duty) {
@@ -129,7 +140,7 @@ float DisplayModel::Black(int eye) const {
 }
 
 render::StereoPair DisplayModel::Apply(const render::StereoPair& rendered,
-                                       const object::ImageKey& key) const {
+                                       const object::ImageKey& key, int64_t* clamped) const {
   render::StereoPair pair = rendered;
   if (IsIdentity()) return pair;
   const DisplayParams& p = params_;
@@ -141,7 +152,8 @@ render::StereoPair DisplayModel::Apply(const render::StereoPair& rendered,
     QuantizeToBits(pair.right, p.bits);
   }
   if (p.profile) {
-    ApplyProfileLuminance(pair, *p.profile);
+    const int64_t below_zero = ApplyProfileLuminance(pair, *p.profile);
+    if (clamped) *clamped += below_zero;
     if (p.profile->ambient != 0) {
       const auto a = static_cast<float>(p.profile->ambient);
       for (Image<float>* image : {&pair.left, &pair.right})

@@ -51,7 +51,11 @@ class DisplayModel {
   bool IsIdentity() const;
   // The images may be windows of the frame (Image::PlaceIn): passive rows go by the frame's row
   // parity and display noise by the frame's pixel, so a window shows what the whole frame does.
-  render::StereoPair Apply(const render::StereoPair& rendered, const object::ImageKey& key) const;
+  // A measured profile's luminance below zero (a negative crosstalk larger than the light it
+  // subtracts from) is clamped to 0 cd/m^2, as light is; `clamped` (when given) gains the number
+  // of pixels, both eyes together, that were.
+  render::StereoPair Apply(const render::StereoPair& rendered, const object::ImageKey& key,
+                           int64_t* clamped = nullptr) const;
   const DisplayParams& params() const { return params_; }
   // "identity", or the active steps: "crosstalk 0.05/0.05, 8 bits, GSDF 0.5-350 cd/m^2, ..."
   std::string Describe() const;
@@ -77,8 +81,9 @@ void ApplyLuminance(Image<float>& image, const LuminanceResponse& response);
 void ApplyPassive(render::StereoPair& pair, PassiveFill fill, float black_left, float black_right);
 // A profile's luminance and crosstalk (L_e = R_e(g_e) + s_e(y) X_e(g_e, g_o)), from gray levels
 // to cd/m^2; with one constant beta per eye and no row scale it is ApplyLuminance then
-// ApplyCrosstalk in luminance, bit for bit.
-void ApplyProfileLuminance(render::StereoPair& pair, const DisplayProfile& profile);
+// ApplyCrosstalk in luminance, bit for bit. Luminance below zero is clamped to zero; returns how
+// many pixels (both eyes) were.
+int64_t ApplyProfileLuminance(render::StereoPair& pair, const DisplayProfile& profile);
 void ApplyActive(render::StereoPair& pair, double duty);
 // Adds noise_stddev z per pixel from the image's display-noise stream: left pixel (x, y) of the
 // full frame takes normal draw 2 (x + W y), right pixel draw 2 (x + W y) + 1, W the frame width.

@@ -108,6 +108,41 @@ TEST(DisplayProfile, gray_to_gray_crosstalk_is_bilinear_and_may_be_negative) {
   EXPECT_EQ(out.right(0, 0), 203.0f);
 }
 
+TEST(DisplayProfile, negative_light_is_clamped_to_zero_and_counted) {
+  // beta -0.5 on a gamma display: the left eye at black beside a white right eye would see
+  // 1 - 0.5 (101 - 1) = -49 cd/m^2 from the screen; it sees 0, then the ambient light.
+  const DisplayProfile p = ParseDisplayProfile(
+      std::string(kHeader) +
+          "ambient = 2.0\n[luminance]\nmodel = \"gamma\"\ngamma = 1.0\nl_min = 1.0\n"
+          "l_max = 101.0\n[crosstalk]\nbeta_left = -0.5\nbeta_right = -0.5\n",
+      "inline");
+  DisplayParams params;
+  params.profile = p;
+  const DisplayModel d(params, 1);
+  render::StereoPair pair{Image<float>(3, 1), Image<float>(3, 1)};
+  // Pixel 0: left black, right white (left clamped); 1: both mid-gray (neither: 51 - 25);
+  // 2: left white, right black (right clamped).
+  pair.left(0, 0) = 0, pair.right(0, 0) = 1;
+  pair.left(1, 0) = 0.5f, pair.right(1, 0) = 0.5f;
+  pair.left(2, 0) = 1, pair.right(2, 0) = 0;
+  int64_t clamped = 0;
+  const render::StereoPair out = d.Apply(pair, kKey, &clamped);
+  EXPECT_EQ(clamped, 2);
+  EXPECT_EQ(out.left(0, 0), 2.0f);  // 0 from the screen, + ambient
+  EXPECT_EQ(out.right(2, 0), 2.0f);
+  EXPECT_NEAR(out.left(1, 0), 51 - 0.5 * 50 + 2, 1e-4);
+  EXPECT_NEAR(out.right(0, 0), 101 - 0.5 * 0 + 2, 1e-4);
+  EXPECT_NEAR(out.left(2, 0), 101 + 2, 1e-4);
+  for (int64_t x = 0; x < 3; ++x) {
+    EXPECT_GE(out.left(x, 0), 2.0f);
+    EXPECT_GE(out.right(x, 0), 2.0f);
+  }
+  // Without the count the same pixels come out.
+  const render::StereoPair again = d.Apply(pair, kKey);
+  EXPECT_EQ(again.left, out.left);
+  EXPECT_EQ(again.right, out.right);
+}
+
 TEST(DisplayProfile, ambient_glasses_and_rows_act_as_documented) {
   const DisplayProfile p = ParseDisplayProfile(
       std::string(kHeader) +

@@ -137,6 +137,24 @@ std::vector<std::string> CollectionEntries(const std::string& path,
   return entries;
 }
 
+bool IsCubic(const std::array<double, 3>& spacing) {
+  const double finest = *std::min_element(spacing.begin(), spacing.end());
+  const double coarsest = *std::max_element(spacing.begin(), spacing.end());
+  return coarsest <= finest * 1.001;
+}
+
+Grid3<double> ToCubicVoxels(Grid3<double> voxels, const std::array<double, 3>& spacing,
+                            bool resample, const std::string& what,
+                            const std::string& anisotropic_key) {
+  if (IsCubic(spacing)) return voxels;
+  char text[96];
+  std::snprintf(text, sizeof text, "%.4g x %.4g x %.4g", spacing[0], spacing[1], spacing[2]);
+  if (!resample)
+    throw Error(what + ": its voxels are " + text + " mm, not cubes; set " + anisotropic_key +
+                " = \"resample\" to resample them to cubes of the finest spacing");
+  return ResampleToCubes(voxels, spacing, *std::min_element(spacing.begin(), spacing.end()), what);
+}
+
 CollectionBackground::CollectionBackground(const CollectionParams& params, uint64_t seed,
                                            const Extent3& extent,
                                            std::optional<std::array<double, 3>> signal_voxel)
@@ -153,17 +171,9 @@ CollectionBackground::CollectionBackground(const CollectionParams& params, uint6
     v.file = entry;
     v.spacing = read.spacing;
     const double finest = *std::min_element(read.spacing.begin(), read.spacing.end());
-    const double coarsest = *std::max_element(read.spacing.begin(), read.spacing.end());
-    const bool cubes = coarsest <= finest * 1.001;
-    char spacing[96];
-    std::snprintf(spacing, sizeof spacing, "%.4g x %.4g x %.4g", read.spacing[0], read.spacing[1],
-                  read.spacing[2]);
-    if (!cubes && !params.resample)
-      throw Error(entry + ": its voxels are " + spacing +
-                  " mm, not cubes; set background.collection.anisotropic = \"resample\" to "
-                  "resample them to cubes of the finest spacing");
-    v.voxels =
-        cubes ? std::move(read.voxels) : ResampleToCubes(read.voxels, read.spacing, finest, entry);
+    const bool cubes = IsCubic(read.spacing);
+    v.voxels = ToCubicVoxels(std::move(read.voxels), read.spacing, params.resample, entry,
+                             "background.collection.anisotropic");
     if (params.window) {
       const auto [c, w] = *params.window;
       for (int64_t n = 0; n < v.voxels.size(); ++n) v.voxels[n] = WindowToGray(v.voxels[n], c, w);

@@ -76,6 +76,14 @@ class CollectionBackground final : public Background {
 // there are none.
 std::vector<std::string> CollectionEntries(const std::string& path, const std::string& mask_suffix);
 
+// Voxels of `spacing` (mm) as cubes: as they are when their sides agree within 0.1 %; else
+// resampled (trilinear) to cubes of the finest spacing when `resample`, refused otherwise with
+// an Error naming `what` and the key `anisotropic_key` that would resample them.
+Grid3<double> ToCubicVoxels(Grid3<double> voxels, const std::array<double, 3>& spacing,
+                            bool resample, const std::string& what,
+                            const std::string& anisotropic_key);
+bool IsCubic(const std::array<double, 3>& spacing);
+
 // The DICOM window: gray = ((v - (c - 1/2)) / (w - 1) + 1/2) 255, clipped to [0, 255].
 double WindowToGray(double value, double centre, double width);
 

@@ -4,6 +4,7 @@
 
 #include "stereobs/core/files.h"
 #include "stereobs/core/memory.h"
+#include "stereobs/io/nifti.h"
 #include "stereobs/io/volume_file.h"
 #include "stereobs/object/backgrounds.h"
 #include "stereobs/object/collection.h"
@@ -88,7 +89,9 @@ void AddObjectKeys(Schema& s) {
       .Above(0)
       .AtMost(1000);
 
-  s.String("background.file.path", "", "Volume file for background.type = \"file\"");
+  s.String("background.file.path", "",
+           "Volume file for background.type = \"file\"; relative to the configuration file")
+      .Path();
   s.String("background.file.format", "auto", "File format; auto: from the file name")
       .OneOf({"auto", "nifti", "npy", "raw"});
   s.IntList("background.file.raw_shape", {0, 0, 0}, "nx, ny, nz of a raw file")
@@ -96,10 +99,16 @@ void AddObjectKeys(Schema& s) {
       .AtLeast(0);
   s.String("background.file.raw_type", "uint8", "Voxel type of a raw file (little-endian)")
       .OneOf({"uint8", "int16", "uint16", "float32", "float64"});
+  s.String("background.file.anisotropic", "refuse",
+           "A NIfTI file whose voxels are not cubes is refused, or resampled (trilinear) to "
+           "cubes of its finest spacing, as a collection's volumes are")
+      .OneOf({"refuse", "resample"});
 
   s.String("background.collection.path", "",
            "Collection: a directory of volumes (.nii, .nii.gz, .npy, DICOM series directories) "
-           "or a glob pattern; each image draws a volume.size^3 sub-volume of one of them");
+           "or a glob pattern, relative to the configuration file; each image draws a "
+           "volume.size^3 sub-volume of one of them")
+      .Path();
   s.Float("background.collection.window_centre", 40.0,
           "Collection: window centre, in the files' units (HU for CT); with window_width, maps "
           "values to gray levels as a viewer does; not given: the values as they are")
@@ -192,6 +201,7 @@ std::shared_ptr<const Signal> CreateSignal(const Config& c, const Extent3& e) {
 ObjectModel CreateObjectModel(const Config& c, const Randomness& randomness) {
   const uint64_t seed = randomness.seed;
   const std::string& type = c.GetString("background.type");
+  c.RequireOnlySelectedTable("background", "background.type");
   const int64_t n = c.GetInt("volume.size");
   Extent3 extent{n, n, n};
   const VoxelType voxel_type =
@@ -266,8 +276,15 @@ ObjectModel CreateObjectModel(const Config& c, const Randomness& randomness) {
     raw.type = c.GetString("background.file.raw_type");
     Grid3<double> volume;
     try {
-      volume = io::ReadVolumeFile(
-          path, io::ParseVolumeFormat(c.GetString("background.file.format")), raw);
+      const io::VolumeFormat format = io::ParseVolumeFormat(c.GetString("background.file.format"));
+      volume = io::ReadVolumeFile(path, format, raw);
+      // NIfTI records its voxels' spacing: voxels that are not cubes are resampled or refused,
+      // as a collection does (the renderer's voxels are cubes).
+      if ((format == io::VolumeFormat::kAuto ? io::FormatFromPath(path) : format) ==
+          io::VolumeFormat::kNifti)
+        volume = ToCubicVoxels(std::move(volume), io::NiftiSpacing(path),
+                               c.GetString("background.file.anisotropic") == "resample", path,
+                               "background.file.anisotropic");
     } catch (const Error& e) {
       c.Fail("background.file.path", e.what());
     }

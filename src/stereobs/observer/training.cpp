@@ -1,9 +1,12 @@
 #include "stereobs/observer/training.h"
 
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 #include "stereobs/core/check.h"
 #include "stereobs/core/random.h"
+#include "stereobs/stats/planning.h"
 
 namespace stereobs::observer {
 
@@ -154,14 +157,57 @@ ObserverResult ResultOf(const ObserverSpec& spec, const HotellingTemplate& train
 
 void SetEfficiencies(std::vector<ObserverResult>& results) {
   for (ObserverResult& r : results) {
-    r.efficiency.reset();
-    for (const ObserverResult& ideal : results)
-      if (ideal.spec.kind == Kind::kHotelling && ideal.spec.view == r.spec.view &&
-          ideal.snr.snr_corrected > 0) {
-        const double ratio = r.snr.snr_corrected / ideal.snr.snr_corrected;
-        r.efficiency = ratio * std::abs(ratio);
-      }
+    r.efficiency_ideal.reset();
+    r.efficiency_held_out.reset();
+    auto squared = [](double a, double b) { return (a / b) * std::abs(a / b); };
+    for (const ObserverResult& ideal : results) {
+      if (ideal.spec.kind != Kind::kHotelling || ideal.spec.view != r.spec.view) continue;
+      if (r.snr_correction == SnrCorrection::kHotelling && ideal.snr.snr_corrected > 0)
+        r.efficiency_ideal = squared(r.snr.snr_corrected, ideal.snr.snr_corrected);
+      if (ideal.held_out.estimate > 0)
+        r.efficiency_held_out = squared(r.held_out.estimate, ideal.held_out.estimate);
+    }
   }
+}
+
+void SetTrainingDiagnostics(std::vector<ObserverResult>& results,
+                            const std::function<int64_t(int64_t)>& images_per_class) {
+  for (ObserverResult& r : results) {
+    r.training.reset();
+    if (r.snr_correction != SnrCorrection::kHotelling || !(r.snr.snr_corrected > 0)) continue;
+    TrainingDiagnostic t;
+    t.dimension = r.dimension;
+    t.train = r.train;
+    t.predicted_ratio =
+        stats::HeldOutSnrRatio(r.dimension, r.train[0], r.train[1], r.snr.snr_corrected);
+    t.observed_ratio = r.held_out.estimate / r.snr.snr_corrected;
+    t.dominated = t.predicted_ratio < TrainingDiagnostic::kWithin;
+    t.train_for_within = stats::TrainingImagesForRatio(r.dimension, r.snr.snr_corrected,
+                                                       TrainingDiagnostic::kWithin);
+    t.images_per_class_for_within = images_per_class(t.train_for_within);
+    r.training = t;
+  }
+}
+
+std::string TrainingWarning(const std::vector<ObserverResult>& results) {
+  std::string list;
+  for (const ObserverResult& r : results) {
+    if (!r.training || !r.training->dominated) continue;
+    const TrainingDiagnostic& t = *r.training;
+    char line[320];
+    std::snprintf(line, sizeof line,
+                  "%s (%lld dimensions, %lld + %lld training images: an expected %.0f %% of its "
+                  "ideal SNR %.3f, %.0f %% measured; study.images_per_class = %lld for %.0f %%)",
+                  r.spec.name.c_str(), static_cast<long long>(t.dimension),
+                  static_cast<long long>(t.train[0]), static_cast<long long>(t.train[1]),
+                  100 * t.predicted_ratio, r.snr.snr_corrected, 100 * t.observed_ratio,
+                  static_cast<long long>(t.images_per_class_for_within),
+                  100 * TrainingDiagnostic::kWithin);
+    list += (list.empty() ? "" : ", ") + std::string(line);
+  }
+  if (list.empty()) return "";
+  return "training error holds the held-out SNR and AUC below the ideal SNR of " + list +
+         " (docs/observers.md#training-error-diagnostics)";
 }
 
 stats::ClassMoments GroupedMoments(const Eigen::MatrixXd& inputs) {

@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <functional>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "stereobs/object/image_key.h"
@@ -62,6 +63,20 @@ TrainingMoments AccumulateTraining(
 // plug-in D^2 (stats/snr.h); the others take the held-out SNR of their trained template.
 enum class SnrCorrection { kHotelling, kHeldOut };
 
+// How far training error holds a Hotelling-rule observer's held-out figures below its ideal
+// ones (stats/planning.h): the held-out SNR expected from its dimension and training images,
+// as a share of the ideal SNR, and the images that would bring it within 5 %.
+struct TrainingDiagnostic {
+  static constexpr double kWithin = 0.95;  // held-out / ideal SNR counted as close enough
+  int64_t dimension = 0;
+  std::array<int64_t, 2> train{};  // [absent, present]
+  double predicted_ratio = 0;      // expected held-out SNR / ideal SNR
+  double observed_ratio = 0;       // held-out SNR / corrected ideal SNR, as measured
+  bool dominated = false;          // predicted_ratio < kWithin
+  int64_t train_for_within = 0;    // training images per class for predicted_ratio >= kWithin
+  int64_t images_per_class_for_within = 0;  // the study.images_per_class that trains on them
+};
+
 // What the study reports for one observer.
 struct ObserverResult {
   ObserverSpec spec;
@@ -69,9 +84,15 @@ struct ObserverResult {
   std::array<int64_t, 2> train{}, test{};  // [absent, present]
   stats::SnrEstimate snr;                  // of the trained template (Hotelling D^2)
   SnrCorrection snr_correction = SnrCorrection::kHotelling;
-  // (SNR / SNR_HO)^2 against the Hotelling observer on the same view, signed as the SNR;
-  // none without that observer in the list.
-  std::optional<double> efficiency;
+  // Efficiencies against the Hotelling observer on the same view, signed as the SNR; none
+  // without that observer in the list. Each has the same SNR on both sides:
+  //   ideal     (SNR / SNR_HO)^2 of the corrected ideal SNRs; only for observers with the
+  //             Hotelling correction (snr_correction kHotelling)
+  //   held_out  (SNR_held-out / SNR_HO,held-out)^2 of the test statistics' SNRs
+  std::optional<double> efficiency_ideal, efficiency_held_out;
+  // Hotelling-rule observers tested on held-out images: none for the others (no ideal SNR)
+  // and with resubstitution (no held-out images).
+  std::optional<TrainingDiagnostic> training;
   stats::AucEstimate auc;                         // from the test statistics
   double statistic_snr = 0;                       // SNR of the test statistics
   stats::Difference held_out;                     // the same, with its interval
@@ -94,6 +115,13 @@ ObserverResult ResultOf(const ObserverSpec& spec, const HotellingTemplate& train
 
 // Sets each result's efficiency against the Hotelling observer of its view among `results`.
 void SetEfficiencies(std::vector<ObserverResult>& results);
+// Sets each Hotelling-rule result's training diagnostic; images_per_class(train) is the
+// study.images_per_class whose split trains on `train` images per class.
+void SetTrainingDiagnostics(std::vector<ObserverResult>& results,
+                            const std::function<int64_t(int64_t)>& images_per_class);
+// The console's and results.json's warning for each observer whose held-out figures training
+// error dominates (empty when none).
+std::string TrainingWarning(const std::vector<ObserverResult>& results);
 
 // The moments of the rows of `inputs` (one image per row, in index order), grouped and merged
 // as the study groups its training images.

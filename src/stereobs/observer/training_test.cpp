@@ -207,11 +207,18 @@ TEST(Training, npw_and_npwe_snr_on_white_noise_equal_their_closed_forms) {
     EXPECT_NEAR(w.dot(s) / w.norm(), o == 1 ? npw : npwe, 0.02 * truth) << x.spec.name;
     EXPECT_NEAR(x.snr.snr, truth, 0.05 * truth) << x.spec.name;  // the plug-in
   }
-  // NPW equals the Hotelling observer here; efficiencies follow.
-  EXPECT_EQ(*r[0].efficiency, 1.0);
-  EXPECT_NEAR(*r[1].efficiency, 1.0, 0.1);
-  EXPECT_NEAR(*r[2].efficiency, std::pow(npwe / npw, 2), 0.1);
-  EXPECT_FALSE(r[3].efficiency.has_value());  // no hotelling:stereo in the list
+  // NPW equals the Hotelling observer here; efficiencies follow. Held-out SNRs on both sides:
+  // NPW and NPWE have no corrected ideal SNR, so no ideal efficiency.
+  EXPECT_EQ(*r[0].efficiency_ideal, 1.0);
+  EXPECT_EQ(*r[0].efficiency_held_out, 1.0);
+  for (size_t o : {1, 2}) {
+    EXPECT_FALSE(r[o].efficiency_ideal.has_value());
+    EXPECT_EQ(*r[o].efficiency_held_out,
+              std::pow(r[o].held_out.estimate / r[0].held_out.estimate, 2));
+  }
+  EXPECT_NEAR(*r[1].efficiency_held_out, 1.0, 0.1);
+  EXPECT_NEAR(*r[2].efficiency_held_out, std::pow(npwe / npw, 2), 0.1);
+  EXPECT_FALSE(r[3].efficiency_held_out.has_value());  // no hotelling:stereo in the list
 }
 
 TEST(ObserverConfig, reads_its_own_table_only) {

@@ -212,6 +212,7 @@ void StudyComparisons::CompareWithReference(size_t index, const Finished& f) {
     c.other_point = reference_;
     c.observer = c.other_observer = name;
     c.unpaired_because = unpaired;
+    c.identical = paired && s == r;
     c.auc = stats::AucDifference(Of(s), Of(r), paired, confidence_);
     // Paired: both on the shared resamples. Unpaired: this point on the independent set.
     std::vector<double> values =
@@ -225,27 +226,38 @@ void StudyComparisons::CompareWithReference(size_t index, const Finished& f) {
   }
 }
 
-std::vector<double> StudyComparisons::AdjustedPValues() const {
+std::vector<StudyComparisons::Adjusted> StudyComparisons::AdjustedPValues(size_t* family) const {
   std::vector<double> p;
-  for (const Comparison& c : comparisons_)
-    for (const auto* d : {&c.auc, &c.snr, &c.gain})
-      if (*d) p.push_back((*d)->p_value);
-  return stats::HolmAdjusted(p);
+  std::vector<double*> where;
+  std::vector<Adjusted> adjusted(comparisons_.size());
+  for (size_t k = 0; k < comparisons_.size(); ++k) {
+    const Comparison& c = comparisons_[k];
+    if (c.identical) continue;
+    if (c.auc) p.push_back(c.auc->p_value), where.push_back(&adjusted[k].auc);
+    if (c.snr) p.push_back(c.snr->p_value), where.push_back(&adjusted[k].snr);
+  }
+  const std::vector<double> holm = stats::HolmAdjusted(p);
+  for (size_t i = 0; i < holm.size(); ++i) *where[i] = holm[i];
+  if (family) *family = holm.size();
+  return adjusted;
 }
 
 nlohmann::json StudyComparisons::ToJson() const {
-  const std::vector<double> holm = AdjustedPValues();
-  size_t next = 0;
+  size_t family = 0;
+  const std::vector<Adjusted> holm = AdjustedPValues(&family);
   nlohmann::json points = nlohmann::json::array(), observers = nlohmann::json::array();
-  for (const Comparison& c : comparisons_) {
+  for (size_t k = 0; k < comparisons_.size(); ++k) {
+    const Comparison& c = comparisons_[k];
     nlohmann::json j;
-    auto add = [&](const char* name, const std::optional<stats::Difference>& d, bool with_p) {
-      if (d) j[name] = DifferenceJson(*d, with_p ? holm[next++] : 1.0, with_p);
+    auto add = [&](const char* name, const std::optional<stats::Difference>& d, double p_holm,
+                   bool with_p) {
+      if (d) j[name] = DifferenceJson(*d, p_holm, with_p);
     };
-    add("auc_difference", c.auc, true);
-    add("snr_difference", c.snr, true);
-    add("snr_ratio", c.gain, true);
-    add("efficiency", c.efficiency, false);
+    add("auc_difference", c.auc, holm[k].auc, true);
+    add("snr_difference", c.snr, holm[k].snr, true);
+    add("snr_ratio", c.gain, holm[k].snr, true);
+    add("held_out_efficiency_vs_volume", c.efficiency, 1.0, false);
+    if (c.identical) j["identical_statistics"] = true;
     if (c.kind == Comparison::Kind::kPoints) {
       j["point"] = c.point;
       j["reference"] = c.other_point;
@@ -267,8 +279,12 @@ nlohmann::json StudyComparisons::ToJson() const {
       {"reference", {{"point", reference_}, {"label", PointLabel(points_[reference_])}}},
       {"between_points", points},
       {"between_observers", observers},
-      {"multiple_testing", "Holm's step-down adjustment over all " + std::to_string(holm.size()) +
-                               " p-values of this study (p_holm)"},
+      {"multiple_testing",
+       "Holm's step-down adjustment over the " + std::to_string(family) +
+           " hypotheses of this study (p_holm): each comparison's AUC difference and SNR "
+           "difference, the SNR ratio sharing its difference's; comparisons whose two sides have "
+           "the same test statistics are no test (p_holm = 1)"},
+      {"hypotheses", family},
       {"method",
        "AUC differences: DeLong's variance for correlated ROC curves when paired; SNR "
        "differences and ratios: a bootstrap over test image indices, stratified by class, with "
@@ -276,25 +292,26 @@ nlohmann::json StudyComparisons::ToJson() const {
 }
 
 std::string StudyComparisons::ToCsv() const {
-  const std::vector<double> holm = AdjustedPValues();
-  size_t next = 0;
+  const std::vector<Adjusted> holm = AdjustedPValues();
   std::string csv =
       "kind,point,against_point,observer,against_observer,measure,estimate,ci_low,ci_high,"
       "p_value,p_holm,paired\n";
-  for (const Comparison& c : comparisons_) {
+  for (size_t k = 0; k < comparisons_.size(); ++k) {
+    const Comparison& c = comparisons_[k];
     const std::string kind = c.kind == Comparison::Kind::kPoints ? "points" : "observers";
-    auto row = [&](const char* measure, const std::optional<stats::Difference>& d, bool with_p) {
+    auto row = [&](const char* measure, const std::optional<stats::Difference>& d, double p_holm,
+                   bool with_p) {
       if (!d) return;
       csv += kind + "," + std::to_string(c.point) + "," + std::to_string(c.other_point) + "," +
              c.observer + "," + c.other_observer + "," + measure + "," + CsvNumber(d->estimate) +
              "," + CsvNumber(d->ci_low) + "," + CsvNumber(d->ci_high) + "," +
-             (with_p ? CsvNumber(d->p_value) + "," + CsvNumber(holm[next++]) : std::string(",")) +
-             "," + (d->paired ? "true" : "false") + "\n";
+             (with_p ? CsvNumber(d->p_value) + "," + CsvNumber(p_holm) : std::string(",")) + "," +
+             (d->paired ? "true" : "false") + "\n";
     };
-    row("auc_difference", c.auc, true);
-    row("held_out_snr_difference", c.snr, true);
-    row("held_out_snr_ratio", c.gain, true);
-    row("efficiency_vs_volume", c.efficiency, false);
+    row("auc_difference", c.auc, holm[k].auc, true);
+    row("held_out_snr_difference", c.snr, holm[k].snr, true);
+    row("held_out_snr_ratio", c.gain, holm[k].snr, true);
+    row("held_out_efficiency_vs_volume", c.efficiency, 1.0, false);
   }
   return csv;
 }
@@ -322,7 +339,10 @@ std::string StudyComparisons::Format(size_t first) const {
     out += line + "\n";
   }
   if (!efficiencies.empty())
-    out += "efficiency relative to hotelling:volume, (SNR / SNR_volume)^2:\n" + efficiencies;
+    out +=
+        "held-out efficiency relative to hotelling:volume, (SNR_held-out / SNR_held-out of "
+        "hotelling:volume)^2:\n" +
+        efficiencies;
   return out.empty() ? out
                      : "comparisons (" + std::to_string(static_cast<int>(confidence_ * 100)) +
                            " % intervals, paired unless said):\n" + out;

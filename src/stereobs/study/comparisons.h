@@ -7,7 +7,10 @@
 // - between observers within a point, on the same images: stereo against left and against
 //   right (AUC and SNR differences, and the stereo gain SNR_stereo / SNR_eye), and each observer
 //   against hotelling:volume (its efficiency (SNR / SNR_volume)^2);
-// - Holm-adjusted p-values over every p-value of the study.
+// - Holm-adjusted p-values over the study's hypotheses, each counted once: the AUC difference
+//   and the SNR difference of each comparison (the SNR ratio tests the same hypothesis as the
+//   difference, so it shares its adjusted p-value), leaving out comparisons whose two sides have
+//   the same test statistics (a volume observer across display settings: no hypothesis, p = 1).
 //
 //   StudyComparisons comparisons(config);
 //   comparisons.AddPoint(k, point, result);      // as each point finishes
@@ -41,6 +44,9 @@ struct Comparison {
   size_t point = 0, other_point = 0;     // kPoints: point against other_point (the reference)
   std::string observer, other_observer;  // kObservers: observer against other_observer
   std::string unpaired_because;          // the differing key that changes the images
+  // Both sides have the same test statistics, bit for bit (a volume observer between points that
+  // differ only after the volume): the difference is zero by construction, not a test.
+  bool identical = false;
   std::optional<stats::Difference> auc, snr, gain, efficiency;
 };
 
@@ -57,9 +63,13 @@ class StudyComparisons {
 
   size_t reference() const { return reference_; }
   const std::vector<Comparison>& comparisons() const { return comparisons_; }
-  // Holm-adjusted p-values over every p-value, in the order of comparisons() and, within one,
-  // auc, snr, gain (efficiencies have none).
-  std::vector<double> AdjustedPValues() const;
+  // Holm-adjusted p-values of each comparison, in the order of comparisons(): the family is the
+  // AUC and SNR differences of every comparison that is not `identical` (those get 1); the SNR
+  // ratio shares the SNR difference's value. `family` is the number of hypotheses.
+  struct Adjusted {
+    double auc = 1, snr = 1;
+  };
+  std::vector<Adjusted> AdjustedPValues(size_t* family = nullptr) const;
 
   nlohmann::json ToJson() const;
   std::string ToCsv() const;

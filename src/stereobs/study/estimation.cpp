@@ -166,20 +166,66 @@ int64_t EstimationImages(const Config& c) {
          s.train + s.test;
 }
 
-EstimationResult RunEstimation(const Config& config, ProgressReporter* progress,
-                               const std::atomic<bool>* stop) {
-  const EstimationSettings s = ReadEstimationSettings(config);
-  const size_t m = s.parameters.size();
+namespace {
+
+// The centre of each parameter's range, where the observers read.
+std::vector<double> Centre(const EstimationSettings& s) {
   std::vector<double> centre;
   for (const EstimationParameter& p : s.parameters) centre.push_back(p.centre());
-  // The observers read where the signal is at the centre of its ranges.
-  const StudyPipeline pipeline(config.AtPoint(AtValues(s, centre)));
+  return centre;
+}
+
+// The volume input needs a volume observer: it places the voxel cube.
+void CheckVolumeView(const Config& config, const EstimationSettings& s,
+                     const StudyPipeline& pipeline) {
   if (!pipeline.observers().NeedsVolume())
     for (const std::string& v : s.views)
       if (v == "volume")
         config.Fail("estimation.views",
                     "the volume input needs a volume observer in observer.list (it places the "
                     "voxel cube), e.g. hotelling:volume");
+}
+
+}  // namespace
+
+void CheckEstimation(const Config& config) {
+  const EstimationSettings s = ReadEstimationSettings(config);
+  const StudyPipeline pipeline(config.AtPoint(AtValues(s, Centre(s))));
+  CheckVolumeView(config, s, pipeline);
+  const observer::ObserverSettings& o = pipeline.observers().settings();
+  const auto m = static_cast<int64_t>(s.parameters.size());
+  for (const std::string& view : s.views) {
+    const int64_t roi = o.roi_size * o.roi_size;
+    const int64_t p = view == "volume"   ? o.volume_roi_size * o.volume_roi_size * o.volume_roi_size
+                      : view == "stereo" ? 2 * roi
+                                         : roi;
+    const std::string what = "the " + view + " input's " + std::to_string(p) + " " +
+                             (view == "volume" ? "voxels" : "pixels");
+    if (s.images_per_point < p + 3)
+      config.Fail("estimation.images_per_point",
+                  "the Fisher information of " + what + " needs a covariance from more than " +
+                      std::to_string(p + 2) + " images at each reference depth, it has " +
+                      std::to_string(s.images_per_point) + "; raise it to at least " +
+                      std::to_string(p + 3) +
+                      " (many more for a tight interval) or shrink observer.roi_size");
+    if (s.train < p + m + 2)
+      config.Fail("estimation.train_images",
+                  "the linear estimator of " + what + " and " + std::to_string(m) +
+                      " parameters needs more than " + std::to_string(p + m + 1) +
+                      " training images, it has " + std::to_string(s.train) +
+                      "; raise it to at least " + std::to_string(p + m + 2) +
+                      " or shrink observer.roi_size");
+  }
+}
+
+EstimationResult RunEstimation(const Config& config, ProgressReporter* progress,
+                               const std::atomic<bool>* stop) {
+  const EstimationSettings s = ReadEstimationSettings(config);
+  const size_t m = s.parameters.size();
+  const std::vector<double> centre = Centre(s);
+  // The observers read where the signal is at the centre of its ranges.
+  const StudyPipeline pipeline(config.AtPoint(AtValues(s, centre)));
+  CheckVolumeView(config, s, pipeline);
   const Extent3 extent = pipeline.model().extent();
   const uint64_t seed = static_cast<uint64_t>(config.GetInt("study.seed"));
   auto model_at = [&](const std::vector<double>& theta) {

@@ -89,6 +89,12 @@ EstimationResult RunEstimation(const Config& config, ProgressReporter* progress 
                                const std::atomic<bool>* stop = nullptr);
 // The images RunEstimation renders.
 int64_t EstimationImages(const Config& config);
+// Everything RunEstimation checks before its work, without rendering: the scene, renderer,
+// display and observers fit, the volume input has a volume observer to place its cube, and
+// each input's image counts suffice for its dimension (a covariance from more than p + 2
+// images at each reference depth, a linear estimator from more than p + m + 1 training images).
+// A config.Fail naming the key otherwise.
+void CheckEstimation(const Config& config);
 // Each reference image is rendered at the reference parameters, at +- h in each parameter, and
 // at each nuisance's range ends where they are not the +- h ones: EndModels(s)[k] is the index
 // of nuisance k's + end among those renders (the - end follows it).

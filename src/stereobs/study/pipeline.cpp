@@ -13,6 +13,7 @@
 #include "stereobs/object/object_config.h"
 #include "stereobs/observer/observer_config.h"
 #include "stereobs/render/volume_sampler.h"
+#include "stereobs/stats/planning.h"
 #include "stereobs/study/comparisons.h"
 #include "stereobs/study/run.h"
 #include "stereobs/study/study_config.h"
@@ -96,6 +97,8 @@ StudyPipeline::StudyPipeline(const Config& c)
       images_per_class_(c.GetInt("study.images_per_class")),
       region_only_(c.GetBool("study.region_only")),
       full_frames_(c.GetBool("study.full_frames")) {
+  c.RequireUnread("estimation", c.GetString("study.task") == "estimation", "study.task",
+                  "does not read [estimation]");
   const object::Signal* signal = model_.signal();
   if (!signal) c.Fail("signal.type", "observers need a signal to detect");
   // Where the signal's centre projects in each eye.
@@ -140,7 +143,7 @@ StudyPipeline::StudyPipeline(const Config& c)
 }
 
 observer::ObserverInputs StudyPipeline::Inputs(const object::ImageKey& key,
-                                               object::ObjectModel::Clipping* clipping) const {
+                                               ClipCounts* clipping) const {
   return InputsOf(model_, key, clipping);
 }
 
@@ -151,14 +154,17 @@ observer::ObserverInputs StudyPipeline::InputsOf(const object::ObjectModel& mode
 
 observer::ObserverInputs StudyPipeline::InputsOf(const object::ObjectModel& model,
                                                  const object::ImageKey& key,
-                                                 object::ObjectModel::Clipping* clipping) const {
+                                                 ClipCounts* clipping) const {
   // Only the voxels the rays and the volume observer read, unless asked for whole volumes:
   // the same pixels either way (tested).
-  const object::Volume volume = region_only_ ? model.GenerateRegion(key, region_, clipping)
-                                             : model.Generate(key, nullptr, clipping);
+  object::ObjectModel::Clipping* voxels = clipping ? &clipping->voxels : nullptr;
+  const object::Volume volume = region_only_ ? model.GenerateRegion(key, region_, voxels)
+                                             : model.Generate(key, nullptr, voxels);
   const render::StereoPair rendered = render_.caster.RenderStereo(
       render::Pad(volume, render_.caster.settings().simd), render_.rig, window_);
-  const render::StereoPair shown = display_.Apply(rendered, key);
+  const render::StereoPair shown =
+      display_.Apply(rendered, key, clipping ? &clipping->clamped_pixels : nullptr);
+  if (clipping) clipping->shown_pixels += shown.left.size() + shown.right.size();
   observer::ObserverInputs in;
   in.left = observer::ExtractRoi(shown.left, roi_[0]);
   in.right = observer::ExtractRoi(shown.right, roi_[1]);
@@ -186,8 +192,10 @@ void TrainingPartial::Merge(const TrainingPartial& p) {
   stereo_absent.Merge(p.stereo_absent);
   stereo_present_sum += p.stereo_present_sum;
   volume_absent.Merge(p.volume_absent);
-  clipping.clipped += p.clipping.clipped;
-  clipping.voxels += p.clipping.voxels;
+  clipping.voxels.clipped += p.clipping.voxels.clipped;
+  clipping.voxels.voxels += p.clipping.voxels.voxels;
+  clipping.clamped_pixels += p.clipping.clamped_pixels;
+  clipping.shown_pixels += p.clipping.shown_pixels;
   groups += p.groups;
 }
 
@@ -198,8 +206,10 @@ void TrainingPartial::Write(ByteWriter& w) const {
   stereo_absent.Write(w);
   volume_absent.Write(w);
   w.PutVector(stereo_present_sum);
-  w.Put<int64_t>(clipping.clipped);
-  w.Put<int64_t>(clipping.voxels);
+  w.Put<int64_t>(clipping.voxels.clipped);
+  w.Put<int64_t>(clipping.voxels.voxels);
+  w.Put<int64_t>(clipping.clamped_pixels);
+  w.Put<int64_t>(clipping.shown_pixels);
 }
 
 void TrainingPartial::Read(ByteReader& r) {
@@ -209,8 +219,10 @@ void TrainingPartial::Read(ByteReader& r) {
   stereo_absent.Read(r);
   volume_absent.Read(r);
   if (!r.GetVectorInto(stereo_present_sum)) r.Fail("a mean signal of another size");
-  clipping.clipped = r.Get<int64_t>();
-  clipping.voxels = r.Get<int64_t>();
+  clipping.voxels.clipped = r.Get<int64_t>();
+  clipping.voxels.voxels = r.Get<int64_t>();
+  clipping.clamped_pixels = r.Get<int64_t>();
+  clipping.shown_pixels = r.Get<int64_t>();
   if (groups < 0) r.Fail("a negative number of groups");
 }
 
@@ -313,7 +325,19 @@ StudyResult StudyPipeline::Finish(const TrainingPartial& total,
   result.signal_pixel_x = signal_px_;
   result.signal_pixel_y = signal_py_;
   result.images = ImagesPerRun();
+  result.first_test = split_.first_test;
   result.observers = trained.Results(std::move(statistics));
+  // How far training error holds the held-out figures below the ideal ones (none with
+  // resubstitution: there are no held-out images).
+  if (!observers_.settings().resubstitution) {
+    const double fraction = observers_.settings().train_fraction;
+    observer::SetTrainingDiagnostics(result.observers, [fraction](int64_t train) {
+      return stats::SmallestCount(2, int64_t{1} << 40, [&](int64_t n) {
+        const auto t = static_cast<int64_t>(std::floor(fraction * static_cast<double>(n)));
+        return t >= train && n - t >= 2;
+      });
+    });
+  }
   const object::Background& background = model_.background();
   if (!background.DrawOf({object::Hypothesis::kAbsent, 0}).empty())
     for (object::Hypothesis h : kClasses)
@@ -333,8 +357,10 @@ StudyResult StudyPipeline::Finish(const TrainingPartial& total,
       total.stereo_present_sum /
           static_cast<double>(total.moments.Of(0, object::Hypothesis::kPresent).count()) -
       total.stereo_absent.mean();
-  d.clipped_voxels = total.clipping.clipped;
-  d.counted_voxels = total.clipping.voxels;
+  d.clipped_voxels = total.clipping.voxels.clipped;
+  d.counted_voxels = total.clipping.voxels.voxels;
+  d.clamped_pixels = total.clipping.clamped_pixels;
+  d.shown_pixels = total.clipping.shown_pixels;
   if (observers_.NeedsVolume()) {
     d.volume_mean = total.volume_absent.mean().mean();
     d.volume_variance = total.volume_absent.Covariance().diagonal().mean();

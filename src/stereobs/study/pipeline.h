@@ -47,6 +47,9 @@ struct Diagnostics {
   // Voxels of the signal-absent training images' volumes (the regions the observers read, or
   // whole volumes) whose values fell outside [0, 255] and were clipped to 8-bit gray levels.
   int64_t clipped_voxels = 0, counted_voxels = 0;
+  // Pixels of the same images' displayed windows (both eyes) whose luminance a display profile
+  // made negative, clamped to 0 cd/m^2, of all the pixels shown.
+  int64_t clamped_pixels = 0, shown_pixels = 0;
 };
 
 struct StudyResult {
@@ -59,6 +62,14 @@ struct StudyResult {
   // What each image drew beyond its random voxels (a collection's volume, sub-volume and
   // flips): "class,index,draw" lines for every image of both classes; empty when nothing.
   std::vector<std::string> background_draws;
+  // The image index of each class's first test image (test images are consecutive).
+  int64_t first_test = 0;
+};
+
+// What the chain clipped in some images: voxels to gray levels, and negative luminance to 0.
+struct ClipCounts {
+  object::ObjectModel::Clipping voxels;
+  int64_t clamped_pixels = 0, shown_pixels = 0;
 };
 
 // The training images' moments over consecutive training groups (observer::kTrainingGroup
@@ -69,8 +80,8 @@ struct TrainingPartial {
   observer::TrainingMoments moments;
   stats::ClassMoments left_absent, stereo_absent, volume_absent;
   Eigen::VectorXd stereo_present_sum;
-  object::ObjectModel::Clipping clipping;  // of the signal-absent volumes
-  int64_t groups = 0;                      // how many groups these moments hold
+  ClipCounts clipping;  // of the signal-absent images
+  int64_t groups = 0;   // how many groups these moments hold
 
   // `other`'s groups after these.
   void Merge(const TrainingPartial& other);
@@ -130,7 +141,7 @@ class StudyPipeline {
                      observer::Statistics statistics) const;
   // The inputs of one image, for tests.
   observer::ObserverInputs Inputs(const object::ImageKey& key,
-                                  object::ObjectModel::Clipping* clipping = nullptr) const;
+                                  ClipCounts* clipping = nullptr) const;
   // The inputs of image `key` of `model` (model().WithSignal(...): another signal in the same
   // backgrounds), read where this pipeline's observers read.
   observer::ObserverInputs InputsOf(const object::ObjectModel& model,
@@ -158,7 +169,7 @@ class StudyPipeline {
 
  private:
   observer::ObserverInputs InputsOf(const object::ObjectModel& model, const object::ImageKey& key,
-                                    object::ObjectModel::Clipping* clipping) const;
+                                    ClipCounts* clipping) const;
 
   object::Randomness randomness_;
   object::ObjectModel model_;

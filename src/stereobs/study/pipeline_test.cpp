@@ -76,11 +76,21 @@ TEST(Pipeline, no_observer_beats_the_hotelling_observer_on_its_input) {
     const ObserverResult& ideal = Find(r, "hotelling:" + observer::ViewName(o.spec.view));
     // Beyond estimation error: the observer's estimate within the ideal one's interval or below.
     EXPECT_LE(o.snr.snr_corrected, ideal.snr.ci_high) << o.spec.name;
-    ASSERT_TRUE(o.efficiency.has_value()) << o.spec.name;
-    EXPECT_NEAR(*o.efficiency, std::pow(o.snr.snr_corrected / ideal.snr.snr_corrected, 2), 1e-12);
+    // Each efficiency has the same SNR on both sides: corrected ideal SNRs where the observer
+    // has one, held-out SNRs always.
+    ASSERT_TRUE(o.efficiency_held_out.has_value()) << o.spec.name;
+    EXPECT_NEAR(*o.efficiency_held_out, std::pow(o.held_out.estimate / ideal.held_out.estimate, 2),
+                1e-12);
+    EXPECT_EQ(o.efficiency_ideal.has_value(),
+              o.snr_correction == observer::SnrCorrection::kHotelling)
+        << o.spec.name;
+    if (o.efficiency_ideal) {
+      EXPECT_NEAR(*o.efficiency_ideal, std::pow(o.snr.snr_corrected / ideal.snr.snr_corrected, 2),
+                  1e-12);
+    }
     EXPECT_GT(o.snr.snr_corrected, 0.3 * ideal.snr.snr_corrected) << o.spec.name;
   }
-  EXPECT_EQ(*Find(r, "hotelling:left").efficiency, 1.0);
+  EXPECT_EQ(*Find(r, "hotelling:left").efficiency_ideal, 1.0);
 }
 
 TEST(Pipeline, binocular_cho_sees_disparity_and_is_the_stereo_cho_at_zero_disparity) {

@@ -1,8 +1,11 @@
 #include "stereobs/study/results.h"
 
+#include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 
 #include "stereobs/core/error.h"
 #include "stereobs/core/memory.h"
@@ -24,7 +27,7 @@ constexpr const char* kCsvColumns =
     "parameters,observer,dimension,snr_ideal_plug_in,snr_ideal_corrected,snr_ideal_ci_low,"
     "snr_ideal_ci_high,snr_held_out,snr_held_out_ci_low,snr_held_out_ci_high,auc_held_out,"
     "auc_held_out_ci_low,auc_held_out_ci_high,auc_gaussian_from_held_out_snr,snr_correction,"
-    "efficiency\n";
+    "efficiency_ideal,efficiency_held_out\n";
 
 void WriteMatrix(const fs::path& npy, const fs::path& png, const Eigen::MatrixXd& m) {
   std::vector<double> values(static_cast<size_t>(m.size()));
@@ -66,18 +69,113 @@ double ClippedFraction(const Diagnostics& d) {
   return object::ObjectModel::Clipping{d.clipped_voxels, d.counted_voxels}.fraction();
 }
 
-std::string ClipWarning(const SweepPoint& point, const StudyResult& result) {
-  const object::ObjectModel::Clipping clipping{result.diagnostics.clipped_voxels,
-                                               result.diagnostics.counted_voxels};
-  const std::string warning = clipping.Warning();
+std::string PointWarning(const SweepPoint& point, const StudyResult& result) {
+  const Diagnostics& d = result.diagnostics;
+  std::string warning = object::ObjectModel::Clipping{d.clipped_voxels, d.counted_voxels}.Warning();
+  if (d.clamped_pixels > 0) {
+    char text[512];
+    std::snprintf(text, sizeof text,
+                  "%lld of %lld displayed pixels (%.3g %%) of the signal-absent training images "
+                  "had negative luminance from the display profile's crosstalk and were clamped "
+                  "to 0 cd/m^2, as light is: the profile's crosstalk takes away more light than "
+                  "the pixel has; check its crosstalk table or beta",
+                  static_cast<long long>(d.clamped_pixels), static_cast<long long>(d.shown_pixels),
+                  100.0 * static_cast<double>(d.clamped_pixels) /
+                      static_cast<double>(std::max<int64_t>(d.shown_pixels, 1)));
+    warning += (warning.empty() ? "" : "; ") + std::string(text);
+  }
+  if (const std::string training = observer::TrainingWarning(result.observers); !training.empty())
+    warning += (warning.empty() ? "" : "; ") + training;
   const std::string label = PointLabel(point);
   return warning.empty() || label.empty() ? warning : label + ": " + warning;
 }
 
-std::string CsvNumber(double v) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.17g", v);
+namespace {
+
+// The time now as ISO 8601 in UTC, "2026-12-17T10:47:16Z": when results.json was saved.
+std::string UtcNow() {
+  const std::time_t now = std::time(nullptr);
+  std::tm utc{};
+  char b[32] = "";
+  if (gmtime_r(&now, &utc)) std::strftime(b, sizeof b, "%Y-%m-%dT%H:%M:%SZ", &utc);
   return b;
+}
+
+void WriteTestStatistics(const fs::path& dir, size_t index, const std::string& label,
+                         const StudyResult& result) {
+  const auto n = [&](int h) { return result.observers.front().statistics[h].size(); };
+  auto case_id = [&](int h, size_t k) {
+    return std::string(h ? "present_" : "absent_") +
+           std::to_string(result.first_test + static_cast<int64_t>(k));
+  };
+  // One row per test image: its class and every observer's statistic.
+  std::string csv = "case,truth";
+  for (const ObserverResult& r : result.observers) {
+    csv += ',';
+    csv += r.spec.name;
+  }
+  csv += "\n";
+  for (int h = 0; h < 2; ++h)
+    for (size_t k = 0; k < n(h); ++k) {
+      csv += case_id(h, k);
+      csv += ',';
+      csv += std::to_string(h);
+      for (const ObserverResult& r : result.observers) {
+        csv += ',';
+        csv += CsvNumber(r.statistics[h][k]);
+      }
+      csv += '\n';
+    }
+  io::WriteTextFile((dir / "test_statistics.csv").string(), csv);
+  // iMRMC's input: a free-text description with the experiment's size, then "BEGIN DATA:" and
+  // rows reader,case,modality,score; the truth rows have reader -1 and modality 0. Readers are
+  // the observers' kinds and modalities their inputs, so that stereo against one eye is a
+  // comparison of modalities read by the same readers.
+  std::vector<std::string> readers, modalities;
+  for (const ObserverResult& r : result.observers) {
+    const std::string kind = observer::KindName(r.spec.kind),
+                      view = observer::ViewName(r.spec.view);
+    if (std::find(readers.begin(), readers.end(), kind) == readers.end()) readers.push_back(kind);
+    if (std::find(modalities.begin(), modalities.end(), view) == modalities.end())
+      modalities.push_back(view);
+  }
+  std::string imrmc = "stereobs " STEREOBS_VERSION ": the test statistics of point " +
+                      std::to_string(index) + (label.empty() ? "" : " (" + label + ")") +
+                      "; readers are the model observers' kinds, modalities their inputs, cases "
+                      "the test images (truth 1: signal present)\n";
+  imrmc += "N0=" + std::to_string(n(0)) + "\nN1=" + std::to_string(n(1)) +
+           "\nNR=" + std::to_string(readers.size()) + "\nNM=" + std::to_string(modalities.size()) +
+           "\n\nBEGIN DATA:\n";
+  for (int h = 0; h < 2; ++h)
+    for (size_t k = 0; k < n(h); ++k) {
+      imrmc += "-1,";
+      imrmc += case_id(h, k);
+      imrmc += ",0,";
+      imrmc += std::to_string(h);
+      imrmc += '\n';
+    }
+  for (const ObserverResult& r : result.observers)
+    for (int h = 0; h < 2; ++h)
+      for (size_t k = 0; k < n(h); ++k) {
+        imrmc += observer::KindName(r.spec.kind);
+        imrmc += ',';
+        imrmc += case_id(h, k);
+        imrmc += ',';
+        imrmc += observer::ViewName(r.spec.view);
+        imrmc += ',';
+        imrmc += CsvNumber(r.statistics[h][k]);
+        imrmc += '\n';
+      }
+  io::WriteTextFile((dir / "test_statistics.imrmc").string(), imrmc);
+}
+
+}  // namespace
+
+std::string CsvNumber(double v) {
+  // The shortest digits that read back as the same double: 0.0005, not 0.00050000000000000001.
+  char b[32];
+  const std::to_chars_result r = std::to_chars(b, b + sizeof b, v);
+  return std::string(b, r.ptr);
 }
 
 std::string PointLabel(const SweepPoint& point) {
@@ -96,9 +194,10 @@ std::string PointLabel(const SweepPoint& point) {
 std::string FormatPointTable(const SweepPoint& point, const StudyResult& result) {
   std::string out;
   char line[256];
-  std::snprintf(line, sizeof line, "\n%s%s\n%-18s %5s  %-24s %-24s %-24s %s\n",
+  std::snprintf(line, sizeof line, "\n%s%s\n%-18s %5s  %-24s %-24s %-24s %-10s %s\n",
                 point.empty() ? "" : "point: ", PointLabel(point).c_str(), "observer", "dim",
-                "SNR ideal, corrected", "SNR held-out", "AUC held-out", "efficiency");
+                "SNR ideal, corrected", "SNR held-out", "AUC held-out", "eff. ideal",
+                "eff. held-out");
   out += line;
   for (const ObserverResult& r : result.observers) {
     char snr[64], held[64], auc[64];
@@ -107,13 +206,16 @@ std::string FormatPointTable(const SweepPoint& point, const StudyResult& result)
     std::snprintf(held, sizeof held, "%.3f [%.3f, %.3f]", r.held_out.estimate, r.held_out.ci_low,
                   r.held_out.ci_high);
     std::snprintf(auc, sizeof auc, "%.3f [%.3f, %.3f]", r.auc.auc, r.auc.ci_low, r.auc.ci_high);
-    char efficiency[32] = "-";
-    if (r.efficiency) std::snprintf(efficiency, sizeof efficiency, "%.3f", *r.efficiency);
+    char ideal[32] = "-", held_eff[32] = "-";
+    if (r.efficiency_ideal) std::snprintf(ideal, sizeof ideal, "%.3f", *r.efficiency_ideal);
+    if (r.efficiency_held_out)
+      std::snprintf(held_eff, sizeof held_eff, "%.3f", *r.efficiency_held_out);
     // An SNR from the held-out images (no correction exists for the observer's rule) is marked.
     if (r.snr_correction == observer::SnrCorrection::kHeldOut)
       std::snprintf(snr, sizeof snr, "(held-out) %.3f", r.snr.snr_corrected);
-    std::snprintf(line, sizeof line, "%-18s %5lld  %-24s %-24s %-24s %s\n", r.spec.name.c_str(),
-                  static_cast<long long>(r.dimension), snr, held, auc, efficiency);
+    std::snprintf(line, sizeof line, "%-18s %5lld  %-24s %-24s %-24s %-10s %s\n",
+                  r.spec.name.c_str(), static_cast<long long>(r.dimension), snr, held, auc, ideal,
+                  held_eff);
     out += line;
   }
   return out;
@@ -143,7 +245,8 @@ void CheckFinite(const StudyResult& result) {
     check(o + "the held-out SNR interval's upper end", r.held_out.ci_high);
     for (const auto& s : r.statistics)
       for (double v : s) check(o + "a test statistic", v);
-    if (r.efficiency) check(o + "the efficiency", *r.efficiency);
+    if (r.efficiency_ideal) check(o + "the ideal efficiency", *r.efficiency_ideal);
+    if (r.efficiency_held_out) check(o + "the held-out efficiency", *r.efficiency_held_out);
   }
   const Diagnostics& d = result.diagnostics;
   check("the volume mean", d.volume_mean);
@@ -185,7 +288,19 @@ nlohmann::json ObserverJson(const ObserverResult& r) {
                         {"standard_error", r.held_out.standard_error},
                         {"confidence", r.held_out.confidence}}},
                       {"auc_from_snr", r.auc_from_snr}};
-  if (r.efficiency) o["efficiency"] = *r.efficiency;
+  if (r.efficiency_ideal) o["efficiency_ideal"] = *r.efficiency_ideal;
+  if (r.efficiency_held_out) o["efficiency_held_out"] = *r.efficiency_held_out;
+  if (r.training) {
+    const observer::TrainingDiagnostic& t = *r.training;
+    o["training"] = {{"dimension", t.dimension},
+                     {"train", {{"absent", t.train[0]}, {"present", t.train[1]}}},
+                     {"predicted_held_out_ratio", t.predicted_ratio},
+                     {"observed_held_out_ratio", t.observed_ratio},
+                     {"dominated", t.dominated},
+                     {"within", observer::TrainingDiagnostic::kWithin},
+                     {"train_per_class_for_within", t.train_for_within},
+                     {"images_per_class_for_within", t.images_per_class_for_within}};
+  }
   return o;
 }
 
@@ -280,10 +395,13 @@ size_t StudyResults::AddPoint(size_t index, const SweepPoint& point, const Study
       row += CsvNumber(v);
     }
     row += std::string(",") + CorrectionName(r.snr_correction) + ",";
-    if (r.efficiency) row += CsvNumber(*r.efficiency);
+    if (r.efficiency_ideal) row += CsvNumber(*r.efficiency_ideal);
+    row += ',';
+    if (r.efficiency_held_out) row += CsvNumber(*r.efficiency_held_out);
     row += '\n';
     csv_rows_.push_back(std::move(row));
   }
+  WriteTestStatistics(pdir, index, label, result);
   const Diagnostics& d = result.diagnostics;
   WriteMatrix(pdir / "covariance_left.npy", pdir / "covariance_left.png", d.left_covariance);
   WriteMatrix(pdir / "covariance_stereo.npy", pdir / "covariance_stereo.png", d.stereo_covariance);
@@ -314,7 +432,9 @@ size_t StudyResults::AddPoint(size_t index, const SweepPoint& point, const Study
                        {"mean_signal", mean_signal},
                        {"clipped_voxels", d.clipped_voxels},
                        {"counted_voxels", d.counted_voxels},
-                       {"clipped_fraction", ClippedFraction(d)}}},
+                       {"clipped_fraction", ClippedFraction(d)},
+                       {"clamped_pixels", d.clamped_pixels},
+                       {"shown_pixels", d.shown_pixels}}},
                      {"example",
                       {{"left", name + "/example_left.png"},
                        {"right", name + "/example_right.png"},
@@ -323,13 +443,15 @@ size_t StudyResults::AddPoint(size_t index, const SweepPoint& point, const Study
                        {"anaglyph", name + "/example_anaglyph.png"},
                        {"png_scale", example.png_scale},
                        {"units", units}}}});
-  if (const std::string w = ClipWarning(point, result); !w.empty()) warnings_.push_back(w);
+  if (const std::string w = PointWarning(point, result); !w.empty()) warnings_.push_back(w);
   if (!result.background_draws.empty()) {
     std::string csv = "class,index,draw\n";
     for (const std::string& line : result.background_draws) csv += line + "\n";
     io::WriteTextFile((pdir / "backgrounds.csv").string(), csv);
     points_.back()["background_draws"] = name + "/backgrounds.csv";
   }
+  points_.back()["test_statistics"] = {{"csv", name + "/test_statistics.csv"},
+                                       {"imrmc", name + "/test_statistics.imrmc"}};
   finished_.push_back(index);
   images_ += result.images;
   const size_t first = comparisons_.AddPoint(index, point, result);
@@ -360,6 +482,7 @@ void StudyResults::Save(bool complete, const std::string& stopped) {
   doc["threads"] = threads_;
   doc["ranks"] = ranks_;
   doc["peak_memory_bytes"] = PeakMemoryBytes();
+  doc["saved_at"] = UtcNow();
   doc["sweep"] = sweeps;
   doc["points"] = points_;
   doc["warnings"] = warnings_;

@@ -39,9 +39,11 @@ std::string FormatPointTable(const SweepPoint& point, const StudyResult& result)
 void CheckFinite(const StudyResult& result);
 
 // The fraction of the counted background voxels that were clipped, and the warning a point
-// gets when it is above ObjectModel::Clipping::kWarningFraction (empty otherwise).
+// gets when it is above ObjectModel::Clipping::kWarningFraction, or when a display profile's
+// luminance was clamped at zero in any pixel, or when training error dominates an observer's
+// held-out figures (observer::TrainingWarning); empty otherwise.
 double ClippedFraction(const Diagnostics& diagnostics);
-std::string ClipWarning(const SweepPoint& point, const StudyResult& result);
+std::string PointWarning(const SweepPoint& point, const StudyResult& result);
 
 // An observer's entry of results.json, without its files (statistics, template).
 nlohmann::json ObserverJson(const ObserverResult& result);

@@ -240,7 +240,7 @@ PointOutcome RecordPoint(const StudyPipeline& pipeline, const observer::TrainedO
   outcome.index = k;
   outcome.point = &point;
   outcome.table = FormatPointTable(point, result);
-  outcome.warning = ClipWarning(point, result);
+  outcome.warning = PointWarning(point, result);
   outcome.comparisons = results.comparisons().Format(first);
   return outcome;
 }

@@ -85,7 +85,7 @@ struct PointOutcome {
   std::string error;        // when failed
   std::string table;        // the point's console table (FormatPointTable)
   std::string comparisons;  // its comparisons' lines
-  std::string warning;      // ClipWarning, when its backgrounds clip
+  std::string warning;      // PointWarning, when its backgrounds clip
 };
 
 struct RunSettings {
