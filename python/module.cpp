@@ -149,7 +149,7 @@ py::dict Evaluate(const observer::ObserverSpec& spec,
                   const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& features,
                   const py::array& train_absent, const py::array& train_present,
                   const py::array& test_absent, const py::array& test_present, double confidence,
-                  double internal_noise, uint64_t seed, int64_t first_test) {
+                  double internal_noise, uint64_t seed, int64_t first_test, size_t position) {
   if (!(confidence > 0 && confidence < 1)) throw Error("confidence must be in (0, 1)");
   if (!(internal_noise >= 0)) throw Error("internal_noise must be at least 0");
   const std::array<Eigen::MatrixXd, 4> in{
@@ -183,11 +183,11 @@ py::dict Evaluate(const observer::ObserverSpec& spec,
       const Eigen::MatrixXd f = featured(in[2 + h]);
       for (int64_t i = 0; i < f.rows(); ++i) {
         double value = t.w.dot(Eigen::VectorXd(f.row(i).transpose()));
-        if (noise_sd > 0) {
-          const RandomStream noise{seed, Stream::kInternalNoise, static_cast<uint32_t>(h),
-                                   static_cast<uint32_t>(first_test + i)};
-          value += noise_sd * noise.NormalAt(0);
-        }
+        if (noise_sd > 0)
+          value += noise_sd * observer::InternalNoiseDraw(seed,
+                                                          {static_cast<object::Hypothesis>(h),
+                                                           static_cast<uint32_t>(first_test + i)},
+                                                          position);
         statistics[h].push_back(value);
       }
     }
@@ -390,12 +390,12 @@ PYBIND11_MODULE(_stereobs, m) {
                         const py::array& sp, double confidence) {
     observer::ObserverSpec spec{"hotelling", observer::Kind::kHotelling, observer::View::kStereo};
     return Evaluate(
-        spec, [](const Eigen::VectorXd& x) { return x; }, ta, tp, sa, sp, confidence, 0, 0, 0);
+        spec, [](const Eigen::VectorXd& x) { return x; }, ta, tp, sa, sp, confidence, 0, 0, 0, 0);
   });
 
   m.def("cho", [](const Config& c, const py::array& ta, const py::array& tp, const py::array& sa,
                   const py::array& sp, bool stereo, double confidence, double internal_noise,
-                  uint64_t seed, int64_t first_test) {
+                  uint64_t seed, int64_t first_test, size_t position) {
     const int64_t per_row = RowsOf(ta, "train_absent").cols();
     const int64_t pixels = stereo ? per_row / 2 : per_row;
     const auto size = static_cast<int64_t>(std::llround(std::sqrt(static_cast<double>(pixels))));
@@ -415,7 +415,7 @@ PYBIND11_MODULE(_stereobs, m) {
               channels.transpose() * Eigen::VectorXd(x.tail(pixels));
           return both;
         },
-        ta, tp, sa, sp, confidence, internal_noise, seed, first_test);
+        ta, tp, sa, sp, confidence, internal_noise, seed, first_test, position);
   });
 
   // SNR and AUC, with intervals, of any decision variable: the user's own statistics or a

@@ -227,14 +227,28 @@ def hotelling(train_absent, train_present, test_absent, test_present, confidence
 
 
 def cho(train_absent, train_present, test_absent, test_present, confidence=0.95,
-        internal_noise=0.0, seed=1, first_test_index=None, config=None, **channels):
+        internal_noise=None, seed=None, first_test_index=None, config=None, position=None,
+        **channels):
     """The channelized Hotelling observer on square regions: arrays of (images, size, size) for
     one eye, or (images, 2, size, size) for the stereo pair (left, then right). Channel options
     are the observer.* keys without the prefix (channels="gabor", channel_count=5,
     lg_width=8.0, ...), over `config`'s. Internal noise draws from the study's stream of
-    (seed, class, first_test_index + row), first_test_index defaulting to the training images'
-    count, as the study's default split has it."""
+    (seed, class, first_test_index + row), draw number `position`: internal_noise defaults to
+    `config`'s observer.internal_noise, seed to its study.seed, first_test_index to the training images' count (the study's default split),
+    and position to this observer's place in `config`'s observer.list ("cho:stereo" or
+    "cho:left"; 0 when it is not listed), so that the statistics are the study's for a CHO
+    anywhere in the list."""
     base = _config(config)
+    name = "cho:stereo" if np.ndim(train_absent) == 4 else "cho:left"
+    if position is None:
+        listed = list(base["observer.list"])
+        position = listed.index(name) if name in listed else 0
+    if seed is None:
+        seed = base["study.seed"]
+    if internal_noise is None:
+        internal_noise = base["observer.internal_noise"]
+    if _number(position, "position", int) < 0:
+        raise Error(f"position must be at least 0, got {position}")
     if channels:
         base = base.with_overrides({"observer." + k: v for k, v in channels.items()})
     ta = _numbers(train_absent, "train_absent")
@@ -246,7 +260,8 @@ def cho(train_absent, train_present, test_absent, test_present, confidence=0.95,
     return _stereobs.cho(base._c, ta, _numbers(train_present, "train_present"),
                          _numbers(test_absent, "test_absent"), _numbers(test_present, "test_present"),
                          stereo, _number(confidence, "confidence"),
-                         _number(internal_noise, "internal_noise"), _number(seed, "seed", int), first)
+                         _number(internal_noise, "internal_noise"), _number(seed, "seed", int), first,
+                         _number(position, "position", int))
 
 
 def score(absent, present, confidence=0.95):

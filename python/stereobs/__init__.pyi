@@ -42,8 +42,9 @@ def hotelling(train_absent: npt.ArrayLike, train_present: npt.ArrayLike,
               test_absent: npt.ArrayLike, test_present: npt.ArrayLike,
               confidence: float = ...) -> dict[str, Any]: ...
 def cho(train_absent: npt.ArrayLike, train_present: npt.ArrayLike, test_absent: npt.ArrayLike,
-        test_present: npt.ArrayLike, confidence: float = ..., internal_noise: float = ...,
-        seed: int = ..., first_test_index: Optional[int] = ..., config: _ConfigLike = ...,
+        test_present: npt.ArrayLike, confidence: float = ..., internal_noise: Optional[float] = ...,
+        seed: Optional[int] = ..., first_test_index: Optional[int] = ...,
+        config: _ConfigLike = ..., position: Optional[int] = ...,
         **channels: Any) -> dict[str, Any]: ...
 def score(absent: npt.ArrayLike, present: npt.ArrayLike,
           confidence: float = ...) -> dict[str, Any]: ...

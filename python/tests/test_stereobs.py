@@ -364,3 +364,28 @@ def test_the_ratings_example_runs_and_scores_below_its_observer(tmp_path):
     # Internal noise and 5 rating levels lose information: the reader is below its observer.
     assert auc["simulated reader"] < auc["hotelling:stereo"], auc
     assert os.path.isfile(tmp_path / "own_ratings_table.csv")
+
+
+def test_cho_gives_the_studys_statistics_for_a_cho_anywhere_in_the_list():
+    # With internal noise each observer draws its own noise, by its place in observer.list:
+    # cho() finds that place in the configuration, so the second and third observers come out
+    # as the study has them.
+    config = stereobs.Config(overrides={
+        **SMALL, "observer.internal_noise": 0.2,
+        "observer.list": ["hotelling:left", "cho:left", "cho:stereo"]})
+    results = stereobs.run(config)
+    n = SMALL["study.images_per_class"]
+    train, test = range(0, n // 2), range(n // 2, n)
+    x = {(cls, part): stereobs.inputs(config, cls, idx)
+         for cls in ("absent", "present") for part, idx in (("train", train), ("test", test))}
+    order = (("absent", "train"), ("present", "train"), ("absent", "test"), ("present", "test"))
+    left = stereobs.cho(*(x[k]["left"] for k in order), config=config)
+    pair = stereobs.cho(*(np.stack([x[k]["left"], x[k]["right"]], axis=1) for k in order),
+                        config=config)
+    for mine, name in ((left, "cho:left"), (pair, "cho:stereo")):
+        absent, present = results.statistics(0, name)
+        assert np.array_equal(mine["statistics"]["absent"], absent), name
+        assert np.array_equal(mine["statistics"]["present"], present), name
+    # At the first place, the noise is another draw: the statistics differ.
+    first = stereobs.cho(*(x[k]["left"] for k in order), config=config, position=0)
+    assert not np.array_equal(first["statistics"]["absent"], results.statistics(0, "cho:left")[0])

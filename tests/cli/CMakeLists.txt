@@ -472,7 +472,7 @@ cli_test(estimation_refuses_shards 1 "runs in one process"
 # before results mislead, refusals that leave nothing behind, entry points as documented.
 foreach(case negative_luminance estimation_counts_refused_first shard_with_no_work dev_run_out
              readme_mpirun relative_paths unread_keys anisotropic_file plan_predicts_the_study
-             training_diagnostic interchange)
+             training_diagnostic interchange channel_shapes)
   add_test(NAME cli.first_day.${case}
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/first_day.py ${STEREOBS_BIN}
                    ${PROJECT_SOURCE_DIR} ${TMP} ${case})

@@ -23,6 +23,8 @@ images warns (console, results.json), and with the images the warning names it d
 interchange: each point's test statistics as CSV and as an iMRMC input file, read back here:
 the same statistics as the NPY files, and the AUC of each reader and modality computed here
 from the .imrmc file is the study's; CSV numbers carry the shortest digits that read back.
+channel_shapes: channels are written with their true shapes, also when a 4^3 voxel cube has as
+many voxels as an 8 x 8 region.
 """
 import json
 import os
@@ -374,6 +376,23 @@ def case_interchange():
                         continue
                     assert cell == repr(v) or cell == f"{v:g}" or len(cell) <= len(repr(v)), (name, cell)
     print(f"test statistics: {files['csv']} and {files['imrmc']} read back; AUCs agree")
+
+
+def case_channel_shapes():
+    d = fresh("channels")
+    out = os.path.join(d, "s")
+    observers, _ = run_study(out, FAST[:-2] + [
+        "observer.roi_size=8", "observer.volume_roi_size=4", "study.images_per_class=400",
+        "observer.lg_width=3", "observer.channel_count=3", "observer.volume_lg_width=2",
+        "observer.volume_channel_count=2",
+        'observer.list=["cho:left", "cho:volume", "mscho_a:volume", "bcho:stereo"]'])
+    shapes = {name: np.load(os.path.join(out, o["channels"])).shape
+              for name, o in observers.items()}
+    assert shapes["cho:left"] == (3, 8, 8), shapes
+    assert shapes["cho:volume"][1:] == (4, 4, 4), shapes
+    assert shapes["mscho_a:volume"][1:] == (4, 4), shapes
+    assert shapes["bcho:stereo"][0] == 2 and shapes["bcho:stereo"][2:] == (8, 8), shapes
+    print("channel shapes:", shapes)
 
 
 globals()["case_" + CASE]()

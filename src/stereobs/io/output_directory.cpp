@@ -158,6 +158,13 @@ OutputDirectory OutputDirectory::Reopen(const std::string& dir) {
   if (!fs::is_directory(out.final_, ec)) throw Error(Quoted(out.final_) + " is not a directory");
   out.final_lock_ = LockDirectory(out.final_);
   out.path_ = out.final_;
+  // A killed run may have left temporary files anywhere below (a point's files are written
+  // in points/NNN/): remove them all, as Contents does at the top (we hold the lock).
+  std::vector<fs::path> stale;
+  for (auto it = fs::recursive_directory_iterator(out.final_, ec);
+       !ec && it != fs::recursive_directory_iterator(); it.increment(ec))
+    if (IsTemporaryName(it->path().filename().string())) stale.push_back(it->path());
+  for (const fs::path& p : stale) fs::remove(p, ec);
   return out;
 }
 

@@ -107,12 +107,14 @@ TrainedObservers::TrainedObservers(const ObserverSet& set, const TrainingMoments
 double TrainedObservers::Statistic(size_t o, const ObserverInputs& inputs,
                                    const object::ImageKey& key) const {
   double value = templates_[o].w.dot(set_->Features(o, inputs));
-  if (noise_sd_[o] > 0) {
-    const RandomStream noise{set_->seed(), Stream::kInternalNoise,
-                             static_cast<uint32_t>(key.hypothesis), key.index};
-    value += noise_sd_[o] * noise.NormalAt(o);
-  }
+  if (noise_sd_[o] > 0) value += noise_sd_[o] * InternalNoiseDraw(set_->seed(), key, o);
   return value;
+}
+
+double InternalNoiseDraw(uint64_t seed, const object::ImageKey& key, size_t position) {
+  const RandomStream noise{seed, Stream::kInternalNoise, static_cast<uint32_t>(key.hypothesis),
+                           key.index};
+  return noise.NormalAt(position);
 }
 
 std::vector<double> TrainedObservers::Score(const ObserverInputs& inputs,

@@ -113,6 +113,12 @@ ObserverResult ResultOf(const ObserverSpec& spec, const HotellingTemplate& train
                         Eigen::MatrixXd covariance, std::array<int64_t, 2> train,
                         std::array<std::vector<double>, 2> statistics, double confidence);
 
+// The internal noise of the observer at `position` in observer.list on image `key`: its own
+// standard normal draw from the image's internal-noise stream (seed, class, index), draw
+// number `position`, so that every observer's noise is independent and its own wherever it
+// runs. Times the observer's noise standard deviation, it is added to the statistic.
+double InternalNoiseDraw(uint64_t seed, const object::ImageKey& key, size_t position);
+
 // Sets each result's efficiency against the Hotelling observer of its view among `results`.
 void SetEfficiencies(std::vector<ObserverResult>& results);
 // Sets each Hotelling-rule result's training diagnostic; images_per_class(train) is the

@@ -17,8 +17,10 @@
 #include "stereobs/display/display_config.h"
 #include "stereobs/object/object_config.h"
 #include "stereobs/render/render_config.h"
+#include "stereobs/study/estimation.h"
 #include "stereobs/study/pipeline.h"
 #include "stereobs/study/results.h"
+#include "stereobs/study/run.h"
 #include "stereobs/study/study_config.h"
 
 namespace stereobs::study {
@@ -184,6 +186,20 @@ Outcome Try(const Mutation& m) {
     config.MergeString(m.text, "fuzz.toml");
     for (const std::string& set : m.sets) config.Set(set);
     CheckConfig(config);
+    // What `stereobs config` accepts, `run` accepts at its checks: only the memory, which
+    // depends on the machine, may still refuse it.
+    try {
+      if (IsEstimation(config)) {
+        for (const SweepPoint& point : config.SweepPoints()) CheckEstimation(config.AtPoint(point));
+      } else {
+        CheckStudy(config, 1);
+      }
+    } catch (const Error& e) {
+      if (std::string(e.what()).find(" of memory, but only ") == std::string::npos)
+        throw std::logic_error(std::string("stereobs config accepts what run refuses: ") +
+                               e.what());
+      return Outcome::kTooLarge;
+    }
     if (!SmallEnough(config)) return Outcome::kTooLarge;
     // What `stereobs volume` and `stereobs render` write, checked first (a study that then
     // fails cleanly must not hide them): one whole volume, its stereo pair and the pair as

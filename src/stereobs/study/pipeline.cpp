@@ -15,6 +15,7 @@
 #include "stereobs/render/volume_sampler.h"
 #include "stereobs/stats/planning.h"
 #include "stereobs/study/comparisons.h"
+#include "stereobs/study/estimation.h"
 #include "stereobs/study/run.h"
 #include "stereobs/study/study_config.h"
 
@@ -36,11 +37,12 @@ void CheckConfig(const Config& config) {
   StudyComparisons comparisons(config);  // the reference point must exist
   for (const SweepPoint& point : config.SweepPoints()) {
     const Config c = config.AtPoint(point);
-    const object::Randomness randomness = ReadRandomness(c);
-    const object::ObjectModel model = object::CreateObjectModel(c, randomness);
-    render::CreateRenderSetup(c, model.extent());
-    display::CreateDisplayModel(c, randomness.seed);
-    observer::CreateObserverSet(c, randomness.seed);
+    // Each task's own checks, as `run` makes them before its first image: the stages, the
+    // regions of interest, the split, the signal; the estimation task's settings and counts.
+    if (IsEstimation(c))
+      CheckEstimation(c);
+    else
+      StudyPipeline check(c);
   }
 }
 

@@ -99,9 +99,12 @@ struct ExamplePair {
   std::string units;  // of `shown`: see DisplayModel::Units
 };
 
-// The checks every command makes of a configuration: each stage (object, renderer, display,
-// observers) is built for every sweep point, and the comparisons' reference point is found,
-// so that a value that does not fit with the rest is an Error here, whichever command reads it.
+// The checks every command makes of a configuration: for every sweep point, everything `run`
+// checks before its first image but the memory (which depends on the machine and the threads):
+// each stage (object, renderer, display, observers), the regions of interest, the train/test
+// split and the signal (detection), the estimation settings and image counts (estimation);
+// and the comparisons' reference point. A value that does not fit with the rest is an Error
+// here, whichever command reads it.
 void CheckConfig(const Config& config);
 
 class StudyPipeline {

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <ctime>
 
+#include "stereobs/core/check.h"
 #include "stereobs/core/error.h"
 #include "stereobs/core/memory.h"
 #include "stereobs/display/profile.h"
@@ -369,10 +370,19 @@ size_t StudyResults::AddPoint(size_t index, const SweepPoint& point, const Study
     if (!r.channels.empty()) {
       // (J, roi, roi) on pixels, (J, s, s, s) for 3D channels, (J, s, s) per slice; the binocular
       // CHO's as (2, J D, roi, roi), left eye's then right eye's.
+      // The shape from what the observer reads, not from the row count (a cube of 4^3 voxels
+      // has as many rows as an 8 x 8 region).
       const int64_t rows = r.channels[0].rows(), j = r.channels[0].cols();
-      const int64_t side = rows == roi * roi ? roi : cube;
-      std::vector<int64_t> shape = {j, side, side};
-      if (rows == cube * cube * cube && rows != roi * roi) shape.push_back(cube);
+      const bool slices = r.spec.kind == observer::Kind::kMsChoA ||
+                          r.spec.kind == observer::Kind::kMsChoB ||
+                          r.spec.kind == observer::Kind::kMsChoC;
+      std::vector<int64_t> shape = {j, roi, roi};
+      if (r.spec.view == observer::View::kVolume)
+        shape = slices ? std::vector<int64_t>{j, cube, cube}
+                       : std::vector<int64_t>{j, cube, cube, cube};
+      int64_t per_channel = 1;
+      for (size_t k = 1; k < shape.size(); ++k) per_channel *= shape[k];
+      STEREOBS_CHECK_EQ(per_channel, rows);
       if (r.channels.size() == 2) shape.insert(shape.begin(), 2);
       std::vector<double> values;
       for (const Eigen::MatrixXd& m : r.channels)
