@@ -122,6 +122,8 @@ def case_estimation():
         shot = os.path.join(WORK, "report_estimation.png")
         figures, wide = check_page(driver, out, shot)
         assert not wide, wide
+        meta = driver.find_element(By.CSS_SELECTOR, "p.meta").text
+        assert "Saved 20" in meta and "seed 1" in meta, meta
         print(f"estimation report: {figures} figures load; screenshot {shot}")
     finally:
         driver.quit()

@@ -704,6 +704,7 @@ bool RunEstimationStudy(const Config& config, const std::string& dir, int thread
     doc["seconds"] =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     doc["threads"] = threads;
+    doc["saved_at"] = UtcNow();
     doc["sweep"] = sweeps;
     doc["points"] = done;
     doc["failed_points"] = nlohmann::json::array();

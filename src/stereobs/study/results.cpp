@@ -91,9 +91,6 @@ std::string PointWarning(const SweepPoint& point, const StudyResult& result) {
   return warning.empty() || label.empty() ? warning : label + ": " + warning;
 }
 
-namespace {
-
-// The time now as ISO 8601 in UTC, "2026-12-17T10:47:16Z": when results.json was saved.
 std::string UtcNow() {
   const std::time_t now = std::time(nullptr);
   std::tm utc{};
@@ -101,6 +98,8 @@ std::string UtcNow() {
   if (gmtime_r(&now, &utc)) std::strftime(b, sizeof b, "%Y-%m-%dT%H:%M:%SZ", &utc);
   return b;
 }
+
+namespace {
 
 void WriteTestStatistics(const fs::path& dir, size_t index, const std::string& label,
                          const StudyResult& result) {

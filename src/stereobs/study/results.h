@@ -24,6 +24,8 @@ namespace stereobs::study {
 
 // A number for the CSV files: 17 significant digits, so that it reads back as the same double.
 std::string CsvNumber(double v);
+// The time now as ISO 8601 in UTC, "2026-12-17T10:47:16Z": results.json's saved_at.
+std::string UtcNow();
 
 // "display.crosstalk = 0.1, camera.stereo_angle = 2.0"; empty without sweeps.
 std::string PointLabel(const SweepPoint& point);
