@@ -147,14 +147,19 @@ ObserverSet::ObserverSet(std::vector<ObserverSpec> specs, FeatureMaps maps,
   }
 }
 
-ImageSplit ObserverSet::Split(int64_t images_per_class) const {
-  const ObserverSettings& s = settings_;
+ImageSplit SplitCounts(const ObserverSettings& s, int64_t images_per_class) {
   ImageSplit split;
   split.train = s.resubstitution ? images_per_class
                                  : static_cast<int64_t>(std::floor(
                                        s.train_fraction * static_cast<double>(images_per_class)));
   split.first_test = s.resubstitution ? 0 : split.train;
   split.test = images_per_class - split.first_test;
+  return split;
+}
+
+ImageSplit ObserverSet::Split(int64_t images_per_class) const {
+  const ObserverSettings& s = settings_;
+  const ImageSplit split = SplitCounts(s, images_per_class);
   if (split.test < 2 || split.train < 2)
     throw Error("leaves fewer than 2 training or test images per class");
   for (size_t o = 0; o < specs_.size(); ++o) {

@@ -81,6 +81,10 @@ struct ImageSplit {
   int64_t train = 0, first_test = 0, test = 0;
 };
 
+// The split of images_per_class images per class alone, without the checks Split makes (for
+// planning counts that may not be valid yet).
+ImageSplit SplitCounts(const ObserverSettings& settings, int64_t images_per_class);
+
 class ObserverSet {
  public:
   // `seed`: of the internal noise's streams.

@@ -208,13 +208,17 @@ Difference SnrRatio(const TestStatistics& a, const TestStatistics& b, int power,
   return FromBootstrap(estimate, std::move(values), 1.0, confidence, true);
 }
 
+double HeldOutSnrStandardError(double snr, double n1, double n0) {
+  return std::sqrt((n1 + n0) / (n1 * n0) + snr * snr / (2 * (n1 + n0)));
+}
+
 Difference HeldOutSnr(const TestStatistics& a, double confidence) {
   const double n1 = static_cast<double>(a.present->size()),
                n0 = static_cast<double>(a.absent->size());
   Difference d;
   d.confidence = confidence;
   d.estimate = StatisticSnr(*a.present, *a.absent);
-  d.standard_error = std::sqrt((n1 + n0) / (n1 * n0) + d.estimate * d.estimate / (2 * (n1 + n0)));
+  d.standard_error = HeldOutSnrStandardError(d.estimate, n1, n0);
   const double z = NormalQuantile(confidence);
   d.ci_low = d.estimate - z * d.standard_error;
   d.ci_high = d.estimate + z * d.standard_error;

@@ -83,6 +83,8 @@ Difference SnrRatio(const TestStatistics& a, const TestStatistics& b, int power,
 // standardized mean difference, (n1 + n0) / (n1 n0) + SNR^2 / (2 (n1 + n0)) (Hedges & Olkin,
 // Statistical Methods for Meta-Analysis, 1985, eq. 5.14).
 Difference HeldOutSnr(const TestStatistics& a, double confidence);
+// Its standard error for a statistic of SNR `snr` on n1 present and n0 absent images.
+double HeldOutSnrStandardError(double snr, double n1, double n0);
 
 // Holm-adjusted p-values, in the order given: the k-th smallest p becomes
 // max over j <= k of min(1, (m - j + 1) p_(j)).

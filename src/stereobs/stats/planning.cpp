@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "stereobs/core/portable_math.h"
+#include "stereobs/stats/comparison.h"
 #include "stereobs/stats/snr.h"
 
 namespace stereobs::stats {
@@ -57,10 +58,9 @@ double IdealSnrHalfWidth(double ideal_snr, int64_t p, int64_t train_per_class, d
 }
 
 double HeldOutSnrHalfWidth(double held_out_snr, int64_t test_per_class, double confidence) {
-  const double n = static_cast<double>(test_per_class);
   // The standard error HeldOutSnr reports, at n images of each class.
-  const double se = std::sqrt(2 / n + held_out_snr * held_out_snr / (4 * n));
-  return TwoSidedZ(confidence) * se;
+  const auto n = static_cast<double>(test_per_class);
+  return TwoSidedZ(confidence) * HeldOutSnrStandardError(held_out_snr, n, n);
 }
 
 double AucVariance(double auc, int64_t n0, int64_t n1) {

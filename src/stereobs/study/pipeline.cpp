@@ -332,11 +332,11 @@ StudyResult StudyPipeline::Finish(const TrainingPartial& total,
   // How far training error holds the held-out figures below the ideal ones (none with
   // resubstitution: there are no held-out images).
   if (!observers_.settings().resubstitution) {
-    const double fraction = observers_.settings().train_fraction;
-    observer::SetTrainingDiagnostics(result.observers, [fraction](int64_t train) {
+    const observer::ObserverSettings& settings = observers_.settings();
+    observer::SetTrainingDiagnostics(result.observers, [&settings](int64_t train) {
       return stats::SmallestCount(2, int64_t{1} << 40, [&](int64_t n) {
-        const auto t = static_cast<int64_t>(std::floor(fraction * static_cast<double>(n)));
-        return t >= train && n - t >= 2;
+        const observer::ImageSplit k = observer::SplitCounts(settings, n);
+        return k.train >= train && k.test >= 2;
       });
     });
   }

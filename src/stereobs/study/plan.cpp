@@ -16,16 +16,6 @@ namespace {
 
 constexpr int64_t kMostImages = 100000000;  // study.images_per_class's own limit
 
-// The split of N images per class, as ObserverSet::Split makes it.
-struct Counts {
-  int64_t train, test;
-};
-Counts SplitOf(const observer::ObserverSettings& s, int64_t n) {
-  if (s.resubstitution) return {n, n};
-  const auto train = static_cast<int64_t>(std::floor(s.train_fraction * static_cast<double>(n)));
-  return {train, n - train};
-}
-
 }  // namespace
 
 int64_t DefaultPilotImages(const Config& c) {
@@ -37,7 +27,7 @@ int64_t DefaultPilotImages(const Config& c) {
     if (const Eigen::Index p = set.InvertedDimension(o); p > 0)
       per_class = std::max(per_class, (stats::MinimumTrainingImages(p) + 1) / 2);
   const int64_t needed = stats::SmallestCount(4, kMostImages, [&](int64_t n) {
-    const Counts k = SplitOf(s, n);
+    const observer::ImageSplit k = observer::SplitCounts(s, n);
     return k.train >= per_class && k.test >= 2;
   });
   return std::max<int64_t>(500, (3 * needed + 1) / 2);
@@ -69,18 +59,18 @@ PointPlan PlanPoint(const Config& config, const PlanTargets& targets, ProgressRe
     // The held-out SNR at N images per class: the ideal one less training error, or (for an
     // observer without an ideal SNR) the pilot's held-out SNR.
     auto held_out = [&](int64_t n) {
-      const Counts k = SplitOf(s, n);
+      const observer::ImageSplit k = observer::SplitCounts(s, n);
       if (!o.hotelling_rule) return o.pilot_held_out;
       return snr * stats::HeldOutSnrRatio(p, k.train, k.train, snr);
     };
     auto snr_width = [&](int64_t n) {
-      const Counts k = SplitOf(s, n);
+      const observer::ImageSplit k = observer::SplitCounts(s, n);
       return o.hotelling_rule ? stats::IdealSnrHalfWidth(snr, p, k.train, s.confidence)
                               : stats::HeldOutSnrHalfWidth(held_out(n), k.test, s.confidence);
     };
     auto auc_width = [&](int64_t n) {
-      return stats::AucHalfWidth(stats::AucFromSnr(std::max(0.0, held_out(n))), SplitOf(s, n).test,
-                                 s.confidence);
+      return stats::AucHalfWidth(stats::AucFromSnr(std::max(0.0, held_out(n))),
+                                 observer::SplitCounts(s, n).test, s.confidence);
     };
     const int64_t n = plan.configured_images;
     o.expected_held_out = held_out(n);
@@ -93,7 +83,7 @@ PointPlan PlanPoint(const Config& config, const PlanTargets& targets, ProgressRe
         4, kMostImages, [&](int64_t m) { return auc_width(m) <= targets.auc_within; });
     if (o.hotelling_rule && !s.resubstitution)
       o.images_for_training = stats::SmallestCount(4, kMostImages, [&](int64_t m) {
-        const Counts k = SplitOf(s, m);
+        const observer::ImageSplit k = observer::SplitCounts(s, m);
         return stats::HeldOutSnrRatio(p, k.train, k.train, snr) >=
                observer::TrainingDiagnostic::kWithin;
       });
