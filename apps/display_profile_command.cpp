@@ -23,9 +23,7 @@ constexpr int kSurfacePoints = 33;
 
 // Leakage luminance into eye e at (intended, unintended) gray, cd/m^2, before the row scale.
 double Leakage(const DisplayProfile& p, int e, double intended, double unintended) {
-  if (p.table) return (*p.table)[static_cast<size_t>(e)](intended, unintended);
-  const display::LuminanceResponse& other = p.luminance[static_cast<size_t>(1 - e)];
-  return p.beta[static_cast<size_t>(e)] * (other(unintended) - other.black());
+  return p.Leakage(e, intended, unintended);
 }
 
 std::string Describe(const DisplayProfile& p) {

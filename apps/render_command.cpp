@@ -87,8 +87,7 @@ void RunRender(const RenderOptions& o) {
                    static_cast<long long>(shown.left.size() + shown.right.size()));
     RequireFinite(shown.left, "the displayed left image");
     RequireFinite(shown.right, "the displayed right image");
-    if (display.params().luminance || display.params().profile)
-      displayed_png = io::OwnRange(shown.left, shown.right);
+    displayed_png = display.PngScaleOf(shown);
     io::WriteStereoPngs((dir / "displayed_").string(), shown.left, shown.right, displayed_png.scale,
                         displayed_png.offset);
     io::WriteImageNpy((dir / "displayed_left.npy").string(), shown.left);

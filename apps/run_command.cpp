@@ -176,56 +176,11 @@ void RunShardCommand(const RunOptions& o, StopOnSignals& stop) {
               out.final_path().c_str());
 }
 
-// The estimation task (docs/estimation.md): one process, no checkpoints yet.
-void RunEstimationCommand(const RunOptions& o, const Config& config, StopOnSignals& stop) {
-  if (!o.shard.empty() || !o.training.empty())
-    throw Error("study.task = \"estimation\" runs in one process: --shard is for detection");
-  if (MpiSession* mpi = CurrentMpiSession(); mpi && mpi->comm().size() > 1)
-    throw Error("study.task = \"estimation\" runs in one process: start it without mpirun");
-  ThreadLimit threads(o.common.threads);
-  int64_t images = 0;
-  for (const SweepPoint& point : config.SweepPoints()) {
-    const Config c = config.AtPoint(point);
-    images += study::EstimationImages(c);
-    study::CheckEstimation(c);  // before the output directory exists: a refusal leaves nothing
-  }
-  io::OutputDirectory out = io::OutputDirectory::Open(o.out, o.force);
-  ProgressReporter progress(images, "estimation");
-  const auto start = std::chrono::steady_clock::now();
-  const bool complete = study::RunEstimationStudy(
-      config, out.path().string(), threads.threads(), &progress, &stop.flag(),
-      [&](size_t index, const study::EstimationResult& r) {
-        progress.Interrupt();
-        const std::string label = study::PointLabel(config.SweepPoints()[index]);
-        if (!label.empty()) std::printf("\npoint: %s", label.c_str());
-        std::fputs(study::FormatEstimationTable(r).c_str(), stdout);
-        std::fflush(stdout);
-      });
-  progress.Done();
-  if (!complete) {
-    const int signal = stop.signal() ? stop.signal() : SIGTERM;
-    std::fprintf(stderr, "stereobs: stopped by %s; finished points are in %s (marked incomplete)\n",
-                 SignalName(signal).c_str(), (out.path() / "results.json").c_str());
-    throw ExitStatus{128 + signal};
-  }
-  out.Commit();
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::printf("\n%lld images in %.1f s (%.1f images/s); results in %s\n",
-              static_cast<long long>(images), seconds, static_cast<double>(images) / seconds,
-              (out.final_path() / "results.json").c_str());
-  std::fflush(stdout);
-  BuildReport(out.final_path().string(), /*required=*/false);
-}
-
 void RunStudy(const RunOptions& o) {
   StopOnSignals stop;  // first: a signal during the checks below stops the run too
-  if (o.resume.empty()) {
-    const Config config = o.common.Load();
-    if (study::IsEstimation(config)) return RunEstimationCommand(o, config, stop);
-  }
   if (!o.shard.empty()) return RunShardCommand(o, stop);
-  if (!o.training.empty()) throw Error("--training is for --shard K/N --pass test");
+  if (!o.training.empty())
+    throw Error("--training is for --shard K/N --pass P, a pass after the first");
   if (!o.resume.empty() && (o.common.config_path || !o.common.sets.empty()))
     throw Error(
         "--resume continues the study in DIR with the configuration it began with "
@@ -241,9 +196,6 @@ void RunStudy(const RunOptions& o) {
   int64_t images = 0;
   study::RunTogether(comm, nullptr, [&] {
     config = o.resume.empty() ? o.common.Load() : ResumedConfig(o.resume);
-    if (study::IsEstimation(*config))
-      throw Error("an estimation study does not resume: run it again (its finished points are in " +
-                  o.resume + "/results.json)");
     // Every point is checked before any runs, so a bad sweep value fails at once.
     images = study::CheckStudy(*config, threads.threads());
   });

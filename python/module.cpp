@@ -143,15 +143,20 @@ py::object JsonToPython(const nlohmann::json& doc) {
   return py::module_::import("json").attr("loads")(doc.dump());
 }
 
-// Trains one observer on rows of inputs and tests it, as the study does on the same inputs.
-// `features`: the observer's features of an input row (the identity for Hotelling).
-py::dict Evaluate(const observer::ObserverSpec& spec,
+// Trains one observer on rows of its inputs and tests it with the library's training
+// (observer::TrainObserver, ScoreObserver, ResultOf), as the study does on the same inputs:
+// `features` maps an input row to the observer's features (the set's own map), the training
+// rows are grouped as the study groups its images, and the internal noise of test row i is draw
+// `draw` of image (class, first_test + i)'s stream.
+py::dict Evaluate(const observer::ObserverSpec& spec, const observer::FeatureMaps& maps,
+                  observer::ObserverSettings settings,
                   const std::function<Eigen::VectorXd(const Eigen::VectorXd&)>& features,
                   const py::array& train_absent, const py::array& train_present,
                   const py::array& test_absent, const py::array& test_present, double confidence,
-                  double internal_noise, uint64_t seed, int64_t first_test, size_t position) {
+                  double internal_noise, uint64_t seed, int64_t first_test, size_t draw) {
   if (!(confidence > 0 && confidence < 1)) throw Error("confidence must be in (0, 1)");
   if (!(internal_noise >= 0)) throw Error("internal_noise must be at least 0");
+  settings.internal_noise = internal_noise;
   const std::array<Eigen::MatrixXd, 4> in{
       RowsOf(train_absent, "train_absent"), RowsOf(train_present, "train_present"),
       RowsOf(test_absent, "test_absent"), RowsOf(test_present, "test_present")};
@@ -169,30 +174,19 @@ py::dict Evaluate(const observer::ObserverSpec& spec,
       }
       return f;
     };
-    const Eigen::MatrixXd absent = featured(in[0]), present = featured(in[1]);
-    const stats::ClassMoments ma = observer::GroupedMoments(absent),
-                              mp = observer::GroupedMoments(present);
-    const observer::HotellingTemplate t =
-        observer::TrainHotelling(ma, mp, spec.name, internal_noise);
-    const Eigen::MatrixXd covariance = stats::PooledCovariance(ma, mp);
-    double noise_sd = 0;
-    if (internal_noise > 0)
-      noise_sd = std::sqrt(internal_noise * t.w.cwiseAbs2().dot(covariance.diagonal()));
+    const observer::TrainedObserver t =
+        observer::TrainObserver(spec, maps, settings, observer::GroupedMoments(featured(in[0])),
+                                observer::GroupedMoments(featured(in[1])));
     std::array<std::vector<double>, 2> statistics;
     for (size_t h = 0; h < 2; ++h) {
       const Eigen::MatrixXd f = featured(in[2 + h]);
-      for (int64_t i = 0; i < f.rows(); ++i) {
-        double value = t.w.dot(Eigen::VectorXd(f.row(i).transpose()));
-        if (noise_sd > 0)
-          value += noise_sd * observer::InternalNoiseDraw(seed,
-                                                          {static_cast<object::Hypothesis>(h),
-                                                           static_cast<uint32_t>(first_test + i)},
-                                                          position);
-        statistics[h].push_back(value);
-      }
+      for (int64_t i = 0; i < f.rows(); ++i)
+        statistics[h].push_back(observer::ScoreObserver(
+            t, f.row(i).transpose(), seed,
+            {static_cast<object::Hypothesis>(h), static_cast<uint32_t>(first_test + i)}, draw));
     }
-    result = observer::ResultOf(spec, t, covariance, {ma.count(), mp.count()},
-                                std::move(statistics), confidence);
+    result = observer::ResultOf(spec, t.trained, t.covariance, t.train, std::move(statistics),
+                                confidence);
   }
   py::dict out = JsonToPython(study::ObserverJson(result));
   out["template"] = VectorArray(result.template_w);
@@ -205,10 +199,6 @@ py::dict Evaluate(const observer::ObserverSpec& spec,
 // turns into an exception) stops it after the image in progress and saves what is finished.
 std::string Run(const Config& config, const std::string& out, bool force, int threads,
                 const py::object& progress) {
-  if (study::IsEstimation(config))
-    throw Error(
-        "stereobs.run() runs detection studies; run study.task = \"estimation\" with "
-        "'stereobs run' (docs/estimation.md)");
   if (threads < 0)
     throw Error("threads must be 0 (every core) or more, got " + std::to_string(threads));
   std::optional<ThreadLimit> limit;
@@ -388,32 +378,34 @@ PYBIND11_MODULE(_stereobs, m) {
 
   m.def("hotelling", [](const py::array& ta, const py::array& tp, const py::array& sa,
                         const py::array& sp, double confidence) {
-    observer::ObserverSpec spec{"hotelling", observer::Kind::kHotelling, observer::View::kStereo};
+    // The Hotelling observer of the rows themselves: its features are its input.
     return Evaluate(
-        spec, [](const Eigen::VectorXd& x) { return x; }, ta, tp, sa, sp, confidence, 0, 0, 0, 0);
+        observer::ParseObserver("hotelling:stereo"), {}, {},
+        [](const Eigen::VectorXd& x) { return x; }, ta, tp, sa, sp, confidence, 0, 0, 0, 0);
   });
 
-  m.def("cho", [](const Config& c, const py::array& ta, const py::array& tp, const py::array& sa,
-                  const py::array& sp, bool stereo, double confidence, double internal_noise,
-                  uint64_t seed, int64_t first_test, size_t position) {
-    const int64_t per_row = RowsOf(ta, "train_absent").cols();
-    const int64_t pixels = stereo ? per_row / 2 : per_row;
-    const auto size = static_cast<int64_t>(std::llround(std::sqrt(static_cast<double>(pixels))));
-    if (size * size != pixels || (stereo && 2 * pixels != per_row))
+  // The CHO `name` ("cho:stereo" or "cho:left") of the configuration's observer set, at its
+  // place in observer.list (or `position`), on rows of its input.
+  m.def("cho", [](const Config& c, const std::string& name, const py::array& ta,
+                  const py::array& tp, const py::array& sa, const py::array& sp, double confidence,
+                  double internal_noise, uint64_t seed, int64_t first_test, size_t position) {
+    const observer::ObserverSet set = observer::CreateObserverSet(c, seed);
+    size_t o = 0;
+    while (o < set.size() && set.spec(o).name != name) ++o;
+    if (o == set.size()) throw Error("cho(): '" + name + "' is not in observer.list");
+    const bool stereo = set.spec(o).view == observer::View::kStereo;
+    const int64_t pixels = set.settings().roi_size * set.settings().roi_size;
+    if (RowsOf(ta, "train_absent").cols() != (stereo ? 2 : 1) * pixels)
       throw Error(
-          "cho() needs square regions: (images, size, size) for one eye, or "
-          "(images, 2, size, size) for the stereo pair");
-    const Eigen::MatrixXd channels = observer::CreateChannels(c, size);
-    observer::ObserverSpec spec{stereo ? "cho:stereo" : "cho:left", observer::Kind::kCho,
-                                stereo ? observer::View::kStereo : observer::View::kLeft};
+          "cho() needs regions of observer.roi_size = " + std::to_string(set.settings().roi_size) +
+          ": (images, size, size) for one eye, or (images, 2, size, size) for the pair");
     return Evaluate(
-        spec,
-        [&](const Eigen::VectorXd& x) -> Eigen::VectorXd {
-          if (!stereo) return channels.transpose() * x;
-          Eigen::VectorXd both(2 * channels.cols());
-          both << channels.transpose() * Eigen::VectorXd(x.head(pixels)),
-              channels.transpose() * Eigen::VectorXd(x.tail(pixels));
-          return both;
+        set.spec(o), set.maps(), set.settings(),
+        [&](const Eigen::VectorXd& x) {
+          observer::ObserverInputs in;
+          in.left = x.head(pixels);
+          if (stereo) in.right = x.tail(pixels);
+          return set.Features(o, in);
         },
         ta, tp, sa, sp, confidence, internal_noise, seed, first_test, position);
   });

@@ -42,6 +42,7 @@ add_library(stereobs
   stereobs/io/png.cpp
   stereobs/observer/channels.cpp
   stereobs/observer/hotelling.cpp
+  stereobs/observer/kinds.cpp
   stereobs/observer/observer_config.cpp
   stereobs/observer/observer_set.cpp
   stereobs/observer/training.cpp
@@ -52,6 +53,9 @@ add_library(stereobs
   stereobs/stats/planning.cpp
   stereobs/stats/snr.cpp
   stereobs/study/comparisons.cpp
+  stereobs/study/detection.cpp
+  stereobs/study/partial_file.cpp
+  stereobs/study/task.cpp
   stereobs/study/estimation.cpp
   stereobs/study/pipeline.cpp
   stereobs/study/plan.cpp

@@ -230,18 +230,19 @@ def cho(train_absent, train_present, test_absent, test_present, confidence=0.95,
         internal_noise=None, seed=None, first_test_index=None, config=None, position=None,
         **channels):
     """The channelized Hotelling observer on square regions: arrays of (images, size, size) for
-    one eye, or (images, 2, size, size) for the stereo pair (left, then right). Channel options
-    are the observer.* keys without the prefix (channels="gabor", channel_count=5,
-    lg_width=8.0, ...), over `config`'s. Internal noise draws from the study's stream of
-    (seed, class, first_test_index + row), draw number `position`: internal_noise defaults to
-    `config`'s observer.internal_noise, seed to its study.seed, first_test_index to the training images' count (the study's default split),
-    and position to this observer's place in `config`'s observer.list ("cho:stereo" or
-    "cho:left"; 0 when it is not listed), so that the statistics are the study's for a CHO
-    anywhere in the list."""
+    one eye, or (images, 2, size, size) for the stereo pair (left, then right), with size
+    `config`'s observer.roi_size. Channel options are the observer.* keys without the prefix
+    (channels="gabor", channel_count=5, lg_width=8.0, ...), over `config`'s. It is trained and
+    tested by the library's training on `config`'s observer set. Internal noise draws from the
+    study's stream of (seed, class, first_test_index + row), draw number `position`:
+    internal_noise defaults to `config`'s observer.internal_noise, seed to its study.seed,
+    first_test_index to the training images' count (the study's default split), and position
+    to this observer's place in `config`'s observer.list ("cho:stereo" or "cho:left"; 0 when it
+    is not listed), so that the statistics are the study's for a CHO anywhere in the list."""
     base = _config(config)
     name = "cho:stereo" if np.ndim(train_absent) == 4 else "cho:left"
+    listed = list(base["observer.list"])
     if position is None:
-        listed = list(base["observer.list"])
         position = listed.index(name) if name in listed else 0
     if seed is None:
         seed = base["study.seed"]
@@ -249,17 +250,24 @@ def cho(train_absent, train_present, test_absent, test_present, confidence=0.95,
         internal_noise = base["observer.internal_noise"]
     if _number(position, "position", int) < 0:
         raise Error(f"position must be at least 0, got {position}")
-    if channels:
-        base = base.with_overrides({"observer." + k: v for k, v in channels.items()})
+    overrides = {"observer." + k: v for k, v in channels.items()}
+    if name not in listed:
+        overrides["observer.list"] = [name]
     ta = _numbers(train_absent, "train_absent")
     stereo = ta.ndim == 4
     if ta.ndim not in (3, 4) or (stereo and ta.shape[1] != 2):
         raise Error("cho() needs (images, size, size) or (images, 2, size, size) arrays")
+    if ta.shape[-1] != ta.shape[-2]:
+        raise Error("cho() needs square regions: (images, size, size) or (images, 2, size, size)")
+    if "observer.roi_size" not in overrides and ta.shape[-1] != base["observer.roi_size"]:
+        overrides["observer.roi_size"] = int(ta.shape[-1])
+    if overrides:
+        base = base.with_overrides(overrides)
     first = len(ta) if first_test_index is None else _number(first_test_index,
                                                                "first_test_index", int)
-    return _stereobs.cho(base._c, ta, _numbers(train_present, "train_present"),
+    return _stereobs.cho(base._c, name, ta, _numbers(train_present, "train_present"),
                          _numbers(test_absent, "test_absent"), _numbers(test_present, "test_present"),
-                         stereo, _number(confidence, "confidence"),
+                         _number(confidence, "confidence"),
                          _number(internal_noise, "internal_noise"), _number(seed, "seed", int), first,
                          _number(position, "position", int))
 
@@ -321,8 +329,13 @@ class Results(dict):
 
     def table(self):
         """One row per sweep point and observer: the point's swept values, then the observer's
-        SNRs and AUC with their intervals and its efficiencies (pandas DataFrame)."""
+        SNRs and AUC with their intervals and its efficiencies (pandas DataFrame). For an
+        estimation study, one row per point, input and reference depth: the bounds on depth
+        (alone and with the others unknown), the estimators' RMSE and bias near that depth, the
+        ML estimator's efficiency and stereo's bound over the eye's."""
         import pandas as pd
+        if self.get("task") == "estimation":
+            return pd.DataFrame(_estimation_rows(self))
         rows = []
         for p in self["points"]:
             for o in p["observers"]:
@@ -343,6 +356,27 @@ class Results(dict):
                     row["training_dominated"] = o["training"]["dominated"]
                 rows.append(row)
         return pd.DataFrame(rows)
+
+
+def _estimation_rows(results):
+    def std_dev(bound):
+        return bound["std_dev"] if bound["bounded"] else math.inf
+
+    rows = []
+    for p in results["points"]:
+        for i in p["estimation"]["inputs"]:
+            for b in i["bound"]:
+                gain = b.get("stereo_gain") or {}
+                rows.append({"point": p["index"], **p.get("parameters", {}), "input": i["input"],
+                             "dimension": i["dimension"], "reference_depth": b["depth"],
+                             "bound_alone": std_dev(b["alone"]),
+                             "bound_others_unknown": std_dev(b["others_unknown"]),
+                             "rmse_linear": b["linear"]["rmse"], "bias_linear": b["linear"]["bias"],
+                             "rmse_ml": b["ml"]["rmse"], "bias_ml": b["ml"]["bias"],
+                             "efficiency_ml": b["ml"]["efficiency"],
+                             "stereo_ratio": gain.get("ratio", math.nan)
+                             if gain.get("defined") else math.nan})
+    return rows
 
 
 def _load_results(out, keep):

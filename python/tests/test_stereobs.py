@@ -36,7 +36,7 @@ def cli(*args):
 def sets(overrides):
     out = []
     for k, v in overrides.items():
-        out += ["--set", f"{k}={v}"]
+        out += ["--set", f"{k}={json.dumps(v) if isinstance(v, list) else v}"]
     return out
 
 
@@ -226,11 +226,30 @@ def test_the_worked_example_reproduces_the_studys_table_and_plots(tmp_path):
     assert "4 crosstalk values" in done.stdout
 
 
-def test_run_refuses_the_estimation_task_it_does_not_run(tmp_path):
-    config = stereobs.Config(overrides={**SMALL, "study.task": "estimation"})
-    with pytest.raises(ValueError, match="detection studies"):
-        stereobs.run(config, out=str(tmp_path / "never"))
-    assert not (tmp_path / "never").exists()
+def test_run_runs_the_estimation_task_as_the_command_line_does(tmp_path):
+    # The same study loop: the same results.json and files as `stereobs run`.
+    keys = {**SMALL, "study.task": "estimation", "signal.type": "gaussian", "signal.size": 2,
+            "signal.amplitude": 200, "observer.roi_size": 3, "estimation.points": 3,
+            "estimation.depth_range": [5.0, 9.0], "estimation.step": 0.5,
+            "estimation.images_per_point": 60, "estimation.train_images": 70,
+            "estimation.test_images": 50, "estimation.views": ["stereo", "left"]}
+    results = stereobs.run(stereobs.Config(overrides=keys), out=str(tmp_path / "py"))
+    assert results["task"] == "estimation" and results["complete"]
+    cli("run", "--out", str(tmp_path / "cli"), *sets(keys))
+    with open(tmp_path / "cli" / "results.json") as f:
+        theirs = json.load(f)
+    timing = ("seconds", "saved_at", "peak_memory_bytes", "threads")
+    def strip(d):
+        d = {k: v for k, v in d.items() if k not in timing}
+        d["points"] = [{k: v for k, v in p.items() if k != "seconds"} for p in d["points"]]
+        return d
+    assert strip(dict(results)) == strip(theirs)
+    ml = results.array(results["points"][0]["estimation"]["inputs"][0]["estimates"]["ml"])
+    assert ml.shape == (50,)
+    table = results.table()
+    assert len(table) == 2 * 3 and set(table["input"]) == {"stereo", "left"}
+    stereo = table[table["input"] == "stereo"]
+    assert (stereo["bound_others_unknown"] >= stereo["bound_alone"] * 0.999).all()
 
 
 def test_stage_calls_refuse_empty_and_non_finite_arrays_with_value_errors(tmp_path):

@@ -272,9 +272,13 @@ endforeach()
 # killed rank ends the whole job.
 set(CLUSTER_CASES shards_by_points_merge_to_one_run shards_by_images_merge_to_one_run
                   bad_shard_sets_are_refused damaged_shard_files_are_refused
-                  resume_after_stops_at_several_moments)
+                  resume_after_stops_at_several_moments
+                  estimation_shards_and_resume_as_detection_does
+                  estimation_point_that_fails_is_recorded_and_the_others_go_on
+                  merge_reads_no_image_data)
 if(STEREOBS_HAVE_MPI)
   list(APPEND CLUSTER_CASES mpi_is_identical_on_any_ranks_and_threads
+       mpi_estimation_is_identical_on_any_ranks
        mpi_rank_error_ends_the_job_with_its_message
        mpi_killed_rank_ends_the_job_and_the_study_resumes mpi_stop_and_resume_on_other_ranks)
 endif()
@@ -465,8 +469,6 @@ cli_test(estimation_refuses_a_signal_with_no_derivative 1
 cli_test(estimation_refuses_an_input_named_twice 1 "names 'stereo' twice"
          ${STEREOBS_BIN} run --out ${TMP}/x --set study.task=estimation
          --set signal.sampling=partial_volume "--set" "estimation.views=[\"stereo\", \"stereo\"]")
-cli_test(estimation_refuses_shards 1 "runs in one process"
-         ${STEREOBS_BIN} run --out ${TMP}/x --set study.task=estimation --shard 1/2)
 
 # A new user's first day (docs/study.md, docs/configuration.md, docs/display.md): warnings
 # before results mislead, refusals that leave nothing behind, entry points as documented.

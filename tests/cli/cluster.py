@@ -28,6 +28,14 @@ STUDY = [a for kv in KEYS for a in ("--set", kv)]
 # Longer (about 5 s on 2 cores), for stopping at several moments.
 LONG = STUDY[:-3] + ["study.images_per_class=12000", "--set",
                      "sweep.display.crosstalk=[0, 0.1, 0.2]"]
+# The estimation task on the same scene, two sweep points of about 5700 images each.
+EST_KEYS = KEYS[:9] + ["observer.roi_size=3", "observer.volume_roi_size=3", "study.task=estimation",
+                       "signal.type=gaussian", "signal.size=2", "signal.amplitude=200",
+                       "estimation.depth_range=[5.0, 9.0]", "estimation.points=3",
+                       "estimation.step=0.5", "estimation.images_per_point=300",
+                       "estimation.train_images=300", "estimation.test_images=600",
+                       'estimation.views=["stereo", "left"]', "sweep.display.crosstalk=[0, 0.2]"]
+EST = [a for kv in EST_KEYS for a in ("--set", kv)]
 # Keys of results.json that say how long and on what a run ran, not what it found.
 TIMINGS = ("seconds", "threads", "ranks", "peak_memory_bytes", "saved_at")
 MPI = [MPIRUN, "--allow-run-as-root", "--oversubscribe"]
@@ -254,7 +262,7 @@ def case_bad_shard_sets_are_refused():
     run(["run", "--shard", "1/1", "--pass", "train", "--out", train] + STUDY)
     refused(["merge", out, train], "is not one of the shards to merge")
     refused(["run", "--shard", "1/2", "--pass", "test", "--training", dirs[0], dirs[1],
-             "--out", fresh("bad-test")] + STUDY, "is not one of the training shards")
+             "--out", fresh("bad-test")] + STUDY, "is not one of the shards of the pass before")
     refused(["merge", out, fresh("bad-empty")], "is not a directory")
     # Another version, and a shard that was stopped.
     old = fresh("bad-old")
@@ -271,11 +279,11 @@ def case_bad_shard_sets_are_refused():
     # A damaged point file is an error naming it, not a wrong result.
     bad = fresh("bad-damaged")
     shutil.copytree(dirs[1], bad)
-    state = os.path.join(bad, "point-001.state")
+    state = os.path.join(bad, "point-001.partial")
     with open(state, "r+b") as f:
         f.truncate(os.path.getsize(state) // 2)
     p = run(["merge", out, dirs[0], bad], status=4)
-    assert "point-001.state' is damaged" in p.stdout, p.stdout
+    assert "point-001.partial' is damaged" in p.stdout, p.stdout
     r = results(out)
     assert r["complete"] and r["finished_points"] == [0] and len(r["failed_points"]) == 1
 
@@ -303,22 +311,22 @@ def case_damaged_shard_files_are_refused():
     for k, d in enumerate(dirs, 1):
         run(["run", "--shard", "%d/2" % k, "--out", d] + STUDY)
     out = fresh("dmg-merge")
-    for at, copy in flipped_copies(dirs[1], "point-001.state", "dmg-state"):
+    for at, copy in flipped_copies(dirs[1], "point-001.partial", "dmg-state"):
         p = run(["merge", "--force", out, dirs[0], copy], status=4)
-        assert "point-001.state' is damaged" in p.stdout, (at, p.stdout[-2000:])
+        assert "point-001.partial' is damaged" in p.stdout, (at, p.stdout[-2000:])
         r = results(out)
         assert r["finished_points"] == [0] and len(r["failed_points"]) == 1, (at, r["failed_points"])
     train = shard_dirs("dmg-train", 2)
     for k, d in enumerate(train, 1):
         run(["run", "--shard", "%d/2" % k, "--pass", "train", "--out", d] + STUDY)
-    for at, copy in flipped_copies(train[1], "point-000.train", "dmg-train-copy"):
+    for at, copy in flipped_copies(train[1], "point-000.partial", "dmg-train-copy"):
         # The test shard records the point as failed, with the file named (docs/cluster.md).
         test = fresh("dmg-test")
         run(["run", "--shard", "1/2", "--pass", "test", "--training", train[0], copy,
              "--out", test] + STUDY)
         m = json.load(open(os.path.join(test, "shard.json")))
         assert [f["index"] for f in m["failed_points"]] == [0], (at, m["failed_points"])
-        assert "point-000.train' is damaged" in m["failed_points"][0]["error"], (at, m)
+        assert "point-000.partial' is damaged" in m["failed_points"][0]["error"], (at, m)
     # A damaged manifest is named, in words, with no library text or configuration dump.
     bad = fresh("dmg-manifest")
     shutil.copytree(dirs[1], bad)
@@ -340,6 +348,144 @@ def case_damaged_shard_files_are_refused():
     os.mkfifo(manifest)
     p = run(["merge", "--force", out, dirs[0], bad], status=1, timeout=60)
     assert "is a FIFO" in p.stderr, p.stderr
+
+
+def case_estimation_shards_and_resume_as_detection_does():
+    """The estimation task runs through the same study loop: shards by points and by passes
+    merge to one run, and a stopped run resumes to it."""
+    ref = reference(EST, "reference-estimation")
+    r = results(ref)
+    assert r["task"] == "estimation" and r["finished_points"] == [0, 1], r["finished_points"]
+    c = r["comparisons"]
+    p = [x["p_value"] for x in c["within_points"] + c["between_points"]]
+    assert c["hypotheses"] == len(p) == 8, c
+    # Holm's step-down, recomputed here from the raw p-values.
+    order = sorted(range(len(p)), key=lambda i: p[i])
+    holm, running = [0.0] * len(p), 0.0
+    for rank, i in enumerate(order):
+        running = max(running, min(1.0, (len(p) - rank) * p[i]))
+        holm[i] = running
+    got = [x["p_holm"] for x in c["within_points"] + c["between_points"]]
+    assert all(abs(a - b) <= 1e-12 * max(1.0, a) for a, b in zip(holm, got)), (holm, got)
+    dirs = shard_dirs("est-points", 2)
+    for k, d in enumerate(dirs, 1):
+        run(["run", "--shard", "%d/2" % k, "--out", d] + EST)
+    out = fresh("est-merged-points")
+    run(["merge", out] + dirs)
+    assert_same_study(ref, out)
+    train = shard_dirs("est-train", 3)
+    for k, d in enumerate(train, 1):
+        run(["run", "--shard", "%d/3" % k, "--pass", "train", "--out", d] + EST)
+    test = shard_dirs("est-test", 2)
+    for k, d in enumerate(test, 1):
+        run(["run", "--shard", "%d/2" % k, "--pass", "test", "--training"] + train +
+            ["--out", d] + EST)
+    out = fresh("est-merged-passes")
+    run(["merge", out] + test)
+    assert_same_study(ref, out)
+    out = fresh("est-resumed")
+    proc = subprocess.Popen([STEREOBS, "run", "--out", out, "--threads", "2",
+                             "--checkpoint-every", "0.1"] + EST,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while not os.path.exists(os.path.join(out, "results.json")) and time.time() < deadline:
+        time.sleep(0.02)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        print("finished before the signal")
+    else:
+        assert proc.returncode == 128 + signal.SIGTERM, (proc.returncode, err)
+        assert os.path.isdir(os.path.join(out, ".checkpoint")), err
+        run(["run", "--resume", out])
+    assert_same_study(ref, out)
+
+
+def case_estimation_point_that_fails_is_recorded_and_the_others_go_on():
+    # No background and no imaging noise at the first point: its images' covariance is
+    # singular, which the estimation reports; the second point runs as usual.
+    out = fresh("est-failed")
+    p = run(["run", "--out", out] + EST[:-2] + ["--set", "background.white.stddev=0", "--set",
+                                                 "sweep.imaging.noise_stddev=[0.0, 10.0]"],
+            status=4)
+    r = results(out)
+    assert r["finished_points"] == [1] and [f["index"] for f in r["failed_points"]] == [0], r
+    assert "singular" in r["failed_points"][0]["error"], r["failed_points"]
+    assert "point 0 (imaging.noise_stddev = 0.0) failed" in p.stdout, p.stdout
+    assert r["points"][0]["estimation"]["inputs"][0]["ml"]["n"] == 600
+
+
+def case_mpi_estimation_is_identical_on_any_ranks():
+    ref = reference(EST, "reference-estimation")
+    for ranks, threads in ((2, 1), (3, 1)):
+        out = fresh("est-mpi-%d" % ranks)
+        run(["run", "--out", out, "--threads", str(threads)] + EST, mpi=ranks)
+        assert results(out)["ranks"] == ranks
+        assert_same_study(ref, out)
+        print("estimation on %d ranks: identical" % ranks)
+
+
+def case_merge_reads_no_image_data():
+    """A collection study's shards merge with the collection's volumes gone."""
+    volumes = fresh("merge-volumes")
+    os.makedirs(volumes)
+    import numpy as np
+    rng = np.random.default_rng(3)
+    for k in range(3):
+        np.save(os.path.join(volumes, "v%d.npy" % k), rng.normal(100, 20, (40, 40, 40)))
+    keys = KEYS[:-2] + ["study.images_per_class=600", "observer.list=[\"hotelling:left\", "
+                        "\"cho:stereo\"]", "background.type=collection",
+                        "background.collection.path=" + volumes, "sweep.display.crosstalk=[0, 0.2]"]
+    args = [a for kv in keys for a in ("--set", kv)]
+    ref = fresh("merge-ref")
+    run(["run", "--out", ref, "--threads", "2"] + args)
+    for name, passes in (("points", None), ("passes", ("train", "test"))):
+        if passes is None:
+            dirs = shard_dirs("nodata-" + name, 2)
+            for k, d in enumerate(dirs, 1):
+                run(["run", "--shard", "%d/2" % k, "--out", d] + args)
+        else:
+            train = shard_dirs("nodata-train", 2)
+            for k, d in enumerate(train, 1):
+                run(["run", "--shard", "%d/2" % k, "--pass", "train", "--out", d] + args)
+            dirs = shard_dirs("nodata-test", 2)
+            for k, d in enumerate(dirs, 1):
+                run(["run", "--shard", "%d/2" % k, "--pass", "test", "--training"] + train +
+                    ["--out", d] + args)
+        hidden = volumes + ".away"
+        os.rename(volumes, hidden)
+        try:
+            out = fresh("nodata-merged-" + name)
+            run(["merge", out] + dirs)
+        finally:
+            os.rename(hidden, volumes)
+        assert_same_study(ref, out)
+        assert os.path.exists(os.path.join(out, "points", "000", "backgrounds.csv"))
+        print("merged by %s without the volumes: identical" % name)
+    # A background file sets the volume's size (volume.size left out): the merge takes the size
+    # the shards recorded.
+    volume = os.path.join(fresh("merge-file"), "b.npy")
+    os.makedirs(os.path.dirname(volume))
+    np.save(volume, rng.normal(100, 20, (32, 32, 32)))
+    keys = [k for k in KEYS if not k.startswith("volume.size")][:-2] + [
+        "study.images_per_class=600", "background.type=file", "background.file.path=" + volume,
+        "imaging.noise_stddev=10",
+        "observer.list=[\"hotelling:left\"]", "sweep.display.crosstalk=[0, 0.2]"]
+    args = [a for kv in keys for a in ("--set", kv)]
+    ref = fresh("merge-file-ref")
+    run(["run", "--out", ref, "--threads", "2"] + args)
+    dirs = shard_dirs("nodata-file", 2)
+    for k, d in enumerate(dirs, 1):
+        run(["run", "--shard", "%d/2" % k, "--out", d] + args)
+    os.rename(volume, volume + ".away")
+    try:
+        out = fresh("nodata-merged-file")
+        run(["merge", out] + dirs)
+    finally:
+        os.rename(volume + ".away", volume)
+    assert_same_study(ref, out)
+    print("merged without the background file: identical")
 
 
 def case_resume_after_stops_at_several_moments():

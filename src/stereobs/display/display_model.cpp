@@ -7,6 +7,7 @@
 #include "stereobs/core/check.h"
 #include "stereobs/core/parallel.h"
 #include "stereobs/core/random.h"
+#include "stereobs/io/stereo_images.h"
 
 namespace stereobs::display {
 
@@ -19,8 +20,8 @@ void ApplyCrosstalk(render::StereoPair& pair, double beta_left, double beta_righ
   float* r = pair.right.data();
   for (int64_t n = 0; n < pair.left.size(); ++n) {
     const float gl = l[n], gr = r[n];
-    l[n] = gl + bl * (gr - k);
-    r[n] = gr + br * (gl - k);
+    l[n] = gl + ConstantLeakage(bl, gr, k);
+    r[n] = gr + ConstantLeakage(br, gl, k);
   }
 }
 
@@ -86,8 +87,8 @@ int64_t ApplyProfileLuminance(render::StereoPair& pair, const DisplayProfile& p)
         pair.left(x, y) = light(ll + sl * static_cast<float>((*p.table)[0](gl, gr)));
         pair.right(x, y) = light(lr + sr * static_cast<float>((*p.table)[1](gr, gl)));
       } else {
-        pair.left(x, y) = light(ll + bl * (lr - kr));
-        pair.right(x, y) = light(lr + br * (ll - kl));
+        pair.left(x, y) = light(ll + ConstantLeakage(bl, lr, kr));
+        pair.right(x, y) = light(lr + ConstantLeakage(br, ll, kl));
       }
     }
   }
@@ -128,6 +129,11 @@ bool DisplayModel::IsIdentity() const {
   const DisplayParams& p = params_;
   return p.crosstalk_left == 0 && p.crosstalk_right == 0 && p.bits == 0 && !p.luminance &&
          !p.profile && p.technology == Technology::kNone && p.noise_stddev == 0;
+}
+
+io::PngScale DisplayModel::PngScaleOf(const render::StereoPair& shown) const {
+  if (params_.luminance || params_.profile) return io::OwnRange(shown.left, shown.right);
+  return {};
 }
 
 float DisplayModel::Black(int eye) const {

@@ -20,6 +20,7 @@
 
 #include "stereobs/display/luminance.h"
 #include "stereobs/display/profile.h"
+#include "stereobs/io/stereo_images.h"
 #include "stereobs/object/image_key.h"
 #include "stereobs/render/ray_caster.h"
 
@@ -64,6 +65,9 @@ class DisplayModel {
   const char* Units() const {
     return params_.luminance || params_.profile ? "cd/m^2" : "gray level fraction";
   }
+  // How PNGs of its output map values to gray: luminance over the pair's own range onto
+  // [0, 255], or gray level fractions as they are (scale 1, offset 0).
+  io::PngScale PngScaleOf(const render::StereoPair& shown) const;
   // Black: what each eye sees of gray level 0 with no crosstalk, in the output's units.
   float Black(int eye) const;
 

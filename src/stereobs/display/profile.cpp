@@ -214,6 +214,13 @@ double CrosstalkTable::operator()(double gi, double gu) const {
   return low + ti * (high - low);
 }
 
+double DisplayProfile::Leakage(int eye, double intended, double unintended) const {
+  const auto e = static_cast<size_t>(eye);
+  if (table) return (*table)[e](intended, unintended);
+  const LuminanceResponse& other = luminance[1 - e];
+  return ConstantLeakage(beta[e], other(unintended), other.black());
+}
+
 double DisplayProfile::RowScale(int eye, double fraction) const {
   if (rows.empty()) return 1;
   return Interpolate(rows, row_scale[static_cast<size_t>(eye)], fraction);

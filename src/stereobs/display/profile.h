@@ -37,6 +37,14 @@ struct CrosstalkTable {
   double operator()(double intended_gray, double unintended_gray) const;
 };
 
+// The constant crosstalk model's leakage onto one eye: beta times the other eye's luminance
+// above its black, in the precision the caller works in (the display's float pixels, the
+// profile's description in double).
+template <typename T>
+T ConstantLeakage(T beta, T other, T other_black) {
+  return beta * (other - other_black);
+}
+
 struct DisplayProfile {
   std::string name, source;  // what the profile is and where its numbers come from
   std::string path;          // the file it was read from
@@ -58,6 +66,9 @@ struct DisplayProfile {
 
   // The crosstalk scale of eye e at row fraction f.
   double RowScale(int eye, double fraction) const;
+  // The leakage luminance onto eye `eye` (cd/m^2) at its intended gray and the other eye's
+  // (unintended) gray, at the top row: the table's, or the constant model's (ConstantLeakage).
+  double Leakage(int eye, double intended, double unintended) const;
   bool HasRowScale() const { return !rows.empty(); }
 };
 

@@ -198,7 +198,26 @@ std::shared_ptr<const Signal> CreateSignal(const Config& c, const Extent3& e) {
   return std::make_shared<CubeSignal>(shape);
 }
 
-ObjectModel CreateObjectModel(const Config& c, const Randomness& randomness) {
+namespace {
+
+// A file or collection background whose volumes were not read: it has the geometry, and makes
+// no image.
+class UnreadBackground final : public Background {
+ public:
+  explicit UnreadBackground(std::string name) : name_(std::move(name)) {}
+  void Generate(const ImageKey&, Grid3<double>&, ProgressReporter*) const override {
+    throw Error("the " + name_ + " background's volumes were not read in this process");
+  }
+  std::string Name() const override { return name_; }
+
+ private:
+  std::string name_;
+};
+
+}  // namespace
+
+ObjectModel CreateObjectModel(const Config& c, const Randomness& randomness,
+                              const ImageData& data) {
   const uint64_t seed = randomness.seed;
   const std::string& type = c.GetString("background.type");
   c.RequireOnlySelectedTable("background", "background.type");
@@ -212,7 +231,10 @@ ObjectModel CreateObjectModel(const Config& c, const Randomness& randomness) {
            "study.rng = \"philox\" or background.type = \"white\"");
 
   std::shared_ptr<const Background> background;
-  if (type == "white") {
+  if (!data.read && (type == "collection" || type == "file")) {
+    if (data.extent) extent = *data.extent;
+    background = std::make_shared<UnreadBackground>(type);
+  } else if (type == "white") {
     background = std::make_shared<WhiteNoise>(c.GetFloat("background.white.mean"),
                                               c.GetFloat("background.white.stddev"), seed,
                                               randomness.engine);

@@ -1,8 +1,6 @@
 #include "stereobs/observer/observer_config.h"
 
 #include <cmath>
-#include <initializer_list>
-#include <optional>
 
 #include "stereobs/display/display_config.h"
 #include "stereobs/observer/channels.h"
@@ -116,47 +114,14 @@ ObserverSet CreateObserverSet(const Config& c, uint64_t seed) {
   }
   if (specs.empty()) c.Fail("observer.list", "name at least one observer");
   const ObserverSettings settings = ReadObserverSettings(c);
-  auto uses = [&](std::initializer_list<Kind> kinds, std::optional<View> view = {}) {
-    for (const ObserverSpec& s : specs)
-      for (Kind k : kinds)
-        if (s.kind == k && (!view || s.view == *view)) return true;
-    return false;
-  };
   FeatureMaps maps;
   maps.channels = CreateChannels(c, settings.roi_size);
-  if (uses({Kind::kBinocularCho})) {
-    const std::vector<double>& disparities = c.GetFloatList("observer.disparities");
-    if (disparities.empty()) c.Fail("observer.disparities", "bcho needs at least one disparity");
-    for (size_t i = 0; i < disparities.size(); ++i)
-      for (size_t j = 0; j < i; ++j)
-        if (disparities[i] == disparities[j])
-          c.Fail("observer.disparities",
-                 "disparity " + FormatConfigValue(disparities[i]) + " is listed twice");
-    const Eigen::Index j = maps.channels.cols(), p = maps.channels.rows();
-    maps.binocular_left.resize(p, j * static_cast<Eigen::Index>(disparities.size()));
-    maps.binocular_right.resizeLike(maps.binocular_left);
-    for (size_t d = 0; d < disparities.size(); ++d) {
-      const auto column = static_cast<Eigen::Index>(d) * j;
-      maps.binocular_left.middleCols(column, j) =
-          CreateChannels(c, settings.roi_size, disparities[d] / 2);
-      maps.binocular_right.middleCols(column, j) =
-          CreateChannels(c, settings.roi_size, -disparities[d] / 2);
-    }
-  }
-  const int count = static_cast<int>(c.GetInt("observer.volume_channel_count"));
-  const double width = c.GetFloat("observer.volume_lg_width");
-  if (uses({Kind::kCho}, View::kVolume))
-    maps.volume_channels = LaguerreGaussChannels3d(settings.volume_roi_size, count, width);
-  if (uses({Kind::kMsChoA, Kind::kMsChoB, Kind::kMsChoC}))
-    maps.slice_channels = LaguerreGaussChannels(settings.volume_roi_size, count, width);
-  if (uses({Kind::kNpwe})) {
-    if (settings.roi_size > 64)
-      c.Fail("observer.roi_size", "NPWE's eye filter is built for regions up to 64 pixels");
-    EyeFilterParams e;
-    e.n = c.GetFloat("observer.eye_filter_n");
-    e.c = c.GetFloat("observer.eye_filter_c");
-    e.g = c.GetFloat("observer.eye_filter_g");
-    maps.eye_filter = EyeFilterMatrix(settings.roi_size, PixelsPerDegree(c), e);
+  // Each kind listed builds what it reads, once, for the views it is listed with.
+  for (const ObserverKind* kind : ObserverKinds()) {
+    std::vector<View> views;
+    for (const ObserverSpec& s : specs)
+      if (s.kind == kind) views.push_back(s.view);
+    if (!views.empty()) kind->AddMaps(c, settings, views, maps);
   }
   return ObserverSet(std::move(specs), std::move(maps), settings, seed);
 }

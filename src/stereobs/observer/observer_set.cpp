@@ -8,34 +8,10 @@
 #include "stereobs/stats/snr.h"
 
 namespace stereobs::observer {
-namespace {
-
-struct KindInfo {
-  Kind kind;
-  const char* name;
-  std::vector<View> views;
-};
-
-const std::vector<KindInfo>& Kinds() {
-  static const std::vector<KindInfo> kinds = {
-      {Kind::kHotelling, "hotelling", {View::kStereo, View::kLeft, View::kRight, View::kVolume}},
-      {Kind::kCho, "cho", {View::kStereo, View::kLeft, View::kRight, View::kVolume}},
-      {Kind::kNpw, "npw", {View::kStereo, View::kLeft, View::kRight, View::kVolume}},
-      {Kind::kNpwe, "npwe", {View::kStereo, View::kLeft, View::kRight}},
-      {Kind::kBinocularCho, "bcho", {View::kStereo}},
-      {Kind::kMsChoA, "mscho_a", {View::kVolume}},
-      {Kind::kMsChoB, "mscho_b", {View::kVolume}},
-      {Kind::kMsChoC, "mscho_c", {View::kVolume}},
-  };
-  return kinds;
-}
-
-}  // namespace
-
 std::vector<std::string> ObserverNames() {
   std::vector<std::string> names;
-  for (const KindInfo& k : Kinds())
-    for (View v : k.views) names.push_back(std::string(k.name) + ":" + ViewName(v));
+  for (const ObserverKind* k : ObserverKinds())
+    for (View v : k->views()) names.push_back(k->name() + ":" + ViewName(v));
   return names;
 }
 
@@ -44,15 +20,15 @@ ObserverSpec ParseObserver(const std::string& name) {
   const std::string kind = name.substr(0, colon),
                     view = colon == std::string::npos ? "" : name.substr(colon + 1);
   std::string kinds;
-  for (const KindInfo& k : Kinds()) {
-    kinds += std::string(kinds.empty() ? "" : ", ") + k.name;
-    if (kind != k.name) continue;
+  for (const ObserverKind* k : ObserverKinds()) {
+    kinds += (kinds.empty() ? "" : ", ") + k->name();
+    if (kind != k->name()) continue;
     std::string views;
-    for (View v : k.views) {
+    for (View v : k->views()) {
       views += (views.empty() ? "" : ", ") + ViewName(v);
-      if (view == ViewName(v)) return {name, k.kind, v};
+      if (view == ViewName(v)) return {name, k, v};
     }
-    throw Error("unknown view in observer '" + name + "' (" + k.name + " reads " + views + ")");
+    throw Error("unknown view in observer '" + name + "' (" + k->name() + " reads " + views + ")");
   }
   throw Error("unknown observer '" + name + "' (kinds: " + kinds + ")");
 }
@@ -71,31 +47,10 @@ std::string ViewName(View view) {
   return "?";
 }
 
-std::string KindName(Kind kind) {
-  for (const KindInfo& k : Kinds())
-    if (k.kind == kind) return k.name;
-  return "?";
-}
-
-Rule RuleOf(Kind kind) {
-  switch (kind) {
-    case Kind::kNpw:
-    case Kind::kNpwe:
-      return Rule::kMatched;
-    case Kind::kMsChoA:
-    case Kind::kMsChoB:
-      return Rule::kTwoStage;
-    default:
-      return Rule::kHotelling;
-  }
-}
-
-bool HasInternalNoise(Kind kind) { return kind != Kind::kHotelling && kind != Kind::kNpw; }
-
 ObserverSet::ObserverSet(std::vector<ObserverSpec> specs, Eigen::MatrixXd channels,
                          ObserverSettings settings, uint64_t seed)
-    : ObserverSet(std::move(specs), FeatureMaps{std::move(channels), {}, {}, {}, {}, {}}, settings,
-                  seed) {}
+    : ObserverSet(std::move(specs), FeatureMaps{std::move(channels), {}, {}, {}, {}, {}, {}},
+                  settings, seed) {}
 
 ObserverSet::ObserverSet(std::vector<ObserverSpec> specs, FeatureMaps maps,
                          ObserverSettings settings, uint64_t seed)
@@ -109,41 +64,10 @@ ObserverSet::ObserverSet(std::vector<ObserverSpec> specs, FeatureMaps maps,
   STEREOBS_CHECK(settings_.roi_size > 0 && settings_.volume_roi_size > 0);
   STEREOBS_CHECK(settings_.train_fraction > 0 && settings_.train_fraction < 1);
   STEREOBS_CHECK(settings_.confidence > 0 && settings_.confidence < 1);
-  const int64_t s = settings_.volume_roi_size;
-  bool slices = false;
-  for (const ObserverSpec& spec : specs_) {
-    switch (spec.kind) {
-      case Kind::kCho:
-        if (spec.view == View::kVolume)
-          STEREOBS_CHECK_EQ(maps_.volume_channels.rows(), volume_voxels_);
-        else
-          STEREOBS_CHECK_EQ(maps_.channels.rows(), roi_pixels_);
-        break;
-      case Kind::kBinocularCho:
-        STEREOBS_CHECK_EQ(maps_.binocular_left.rows(), roi_pixels_);
-        STEREOBS_CHECK_EQ(maps_.binocular_right.rows(), roi_pixels_);
-        STEREOBS_CHECK_EQ(maps_.binocular_left.cols(), maps_.binocular_right.cols());
-        break;
-      case Kind::kNpwe:
-        STEREOBS_CHECK_EQ(maps_.eye_filter.rows(), roi_pixels_);
-        STEREOBS_CHECK_EQ(maps_.eye_filter.cols(), roi_pixels_);
-        break;
-      case Kind::kMsChoA:
-      case Kind::kMsChoB:
-      case Kind::kMsChoC:
-        STEREOBS_CHECK_EQ(maps_.slice_channels.rows(), s * s);
-        slices = true;
-        break;
-      default:
-        break;
-    }
-  }
-  if (slices) {
-    // Slice k of the cube (constant z, the viewing direction) is voxels k s^2 .. (k + 1) s^2 - 1.
-    const Eigen::Index j = maps_.slice_channels.cols();
-    slice_block_ = Eigen::MatrixXd::Zero(volume_voxels_, s * j);
-    for (int64_t k = 0; k < s; ++k)
-      slice_block_.block(k * s * s, k * j, s * s, j) = maps_.slice_channels;
+  for (size_t o = 0; o < specs_.size(); ++o) {
+    STEREOBS_CHECK(specs_[o].kind);
+    specs_[o].kind->Complete(maps_, settings_);
+    specs_[o].kind->CheckMaps(maps_, specs_[o].view, settings_);
   }
 }
 
@@ -179,34 +103,15 @@ ImageSplit ObserverSet::Split(int64_t images_per_class) const {
 }
 
 const Eigen::MatrixXd* ObserverSet::EyeMap(size_t o, bool right) const {
-  switch (specs_[o].kind) {
-    case Kind::kCho:
-      return &maps_.channels;
-    case Kind::kBinocularCho:
-      return right ? &maps_.binocular_right : &maps_.binocular_left;
-    default:
-      return nullptr;
-  }
+  return specs_[o].kind->EyeMap(maps_, right);
 }
 
 const Eigen::MatrixXd* ObserverSet::VolumeMap(size_t o) const {
-  switch (specs_[o].kind) {
-    case Kind::kCho:
-      return &maps_.volume_channels;
-    case Kind::kMsChoA:
-    case Kind::kMsChoB:
-    case Kind::kMsChoC:
-      return &slice_block_;
-    default:
-      return nullptr;
-  }
+  return specs_[o].kind->VolumeMap(maps_);
 }
 
-const Eigen::MatrixXd* ObserverSet::ChannelProfiles(size_t o) const {
-  if (specs_[o].kind == Kind::kMsChoA || specs_[o].kind == Kind::kMsChoB ||
-      specs_[o].kind == Kind::kMsChoC)
-    return &maps_.slice_channels;
-  return specs_[o].view == View::kVolume ? VolumeMap(o) : EyeMap(o, false);
+std::vector<const Eigen::MatrixXd*> ObserverSet::ChannelProfiles(size_t o) const {
+  return specs_[o].kind->Profiles(maps_, specs_[o].view);
 }
 
 Eigen::Index ObserverSet::Dimension(size_t o) const {
@@ -231,15 +136,7 @@ Eigen::Index ObserverSet::Dimension(size_t o) const {
 }
 
 Eigen::Index ObserverSet::InvertedDimension(size_t o) const {
-  switch (RuleOf(specs_[o].kind)) {
-    case Rule::kHotelling:
-      return Dimension(o);
-    case Rule::kMatched:
-      return 0;
-    case Rule::kTwoStage:
-      return std::max<Eigen::Index>(slice_features(), slices());
-  }
-  return 0;
+  return specs_[o].kind->InvertedDimension(Dimension(o), maps_, settings_);
 }
 
 bool ObserverSet::NeedsVolume() const {

@@ -22,10 +22,12 @@
 #include <string>
 #include <vector>
 
+#include "stereobs/core/config.h"
+#include "stereobs/stats/moments.h"
+
 namespace stereobs::observer {
 
 enum class View { kStereo, kLeft, kRight, kVolume };
-enum class Kind { kHotelling, kCho, kNpw, kNpwe, kBinocularCho, kMsChoA, kMsChoB, kMsChoC };
 // How the template comes from the features' moments.
 enum class Rule {
   kHotelling,  // K^-1 ds
@@ -33,9 +35,11 @@ enum class Rule {
   kTwoStage,   // slice templates, then a Hotelling observer on the slice statistics
 };
 
+class ObserverKind;
+
 struct ObserverSpec {
   std::string name;
-  Kind kind = Kind::kHotelling;
+  const ObserverKind* kind = nullptr;  // observer/kinds.cpp
   View view = View::kStereo;
 };
 
@@ -43,10 +47,6 @@ struct ObserverSpec {
 std::vector<std::string> ObserverNames();
 ObserverSpec ParseObserver(const std::string& name);
 std::string ViewName(View view);
-std::string KindName(Kind kind);
-Rule RuleOf(Kind kind);
-// Channelized kinds and NPWE take observer.internal_noise.
-bool HasInternalNoise(Kind kind);
 
 struct ObserverInputs {
   Eigen::VectorXd left, right;  // ROI pixels, row by row
@@ -73,7 +73,61 @@ struct FeatureMaps {
   Eigen::MatrixXd slice_channels;   // cube^2 x Js: the msCHO's channels on each depth slice
   // roi^2 x roi^2, symmetric: NPWE's eye filter E as a circular convolution of the ROI.
   Eigen::MatrixXd eye_filter;
+  // cube^3 x (cube Js): the msCHO's volume map, the slice channels on every depth slice (made
+  // from slice_channels by the set).
+  Eigen::MatrixXd slice_block;
 };
+
+struct HotellingTemplate;
+
+// A kind of observer: the inputs it reads, its features (a linear map of its input, or the
+// input itself), the rule that makes its template, and the shapes its channels are written in.
+// Each kind is a type in observer/kinds.cpp, registered in ObserverKinds(); adding one touches
+// that file alone.
+class ObserverKind {
+ public:
+  virtual ~ObserverKind() = default;
+  // "hotelling", and the views it reads.
+  virtual std::string name() const = 0;
+  virtual std::vector<View> views() const = 0;
+  virtual Rule rule() const = 0;
+  // Whether it takes observer.internal_noise; whether it is the ideal linear observer of its
+  // input (the efficiencies' reference).
+  virtual bool internal_noise() const = 0;
+  virtual bool ideal() const { return false; }
+  // What it reads beyond its input, from the configuration, into `maps`, for the views listed
+  // (`views`, once per set): channels, the eye filter. `maps.channels` (the 2D channels of
+  // observer.channels) is already there.
+  virtual void AddMaps(const Config& config, const ObserverSettings& settings,
+                       const std::vector<View>& views, FeatureMaps& maps) const;
+  // What the set makes of the maps it is given (the msCHO's slice block), and the checks that
+  // they hold what the kind reads at `view`.
+  virtual void Complete(FeatureMaps& maps, const ObserverSettings& settings) const;
+  virtual void CheckMaps(const FeatureMaps& maps, View view,
+                         const ObserverSettings& settings) const;
+  // Its linear map of one eye's region (the right's when `right`) or of the volume's cube, one
+  // column per feature; null: the input itself.
+  virtual const Eigen::MatrixXd* EyeMap(const FeatureMaps& maps, bool right) const;
+  virtual const Eigen::MatrixXd* VolumeMap(const FeatureMaps& maps) const;
+  // Its channel profiles as the results show them, each one column per channel over its input
+  // (the binocular CHO's: the left eye's, then the right eye's); none when unchannelized.
+  virtual std::vector<const Eigen::MatrixXd*> Profiles(const FeatureMaps& maps, View view) const;
+  // The shape of one set of profiles in a file, channels first: (J, roi, roi) on pixels,
+  // (J, s, s, s) for 3D channels, (J, s, s) per slice.
+  virtual std::vector<int64_t> ProfileShape(View view, int64_t channels, int64_t roi,
+                                            int64_t cube) const;
+  // The largest covariance its rule inverts, for `dimension` features (0: none).
+  virtual Eigen::Index InvertedDimension(Eigen::Index dimension, const FeatureMaps& maps,
+                                         const ObserverSettings& settings) const;
+  // Its template from its features' training moments.
+  virtual HotellingTemplate Train(const stats::ClassMoments& absent,
+                                  const stats::ClassMoments& present, const std::string& name,
+                                  const FeatureMaps& maps, const ObserverSettings& settings,
+                                  double internal_noise) const = 0;
+};
+
+// Every kind, in the order the configuration lists them.
+const std::vector<const ObserverKind*>& ObserverKinds();
 
 // Which images of each class train and which test: images 0 .. train - 1 train, images
 // first_test .. first_test + test - 1 test.
@@ -116,9 +170,8 @@ class ObserverSet {
   // The template w (on observer o's features) as a template on its input, pixels (left then
   // right for the stereo view) or voxels: sum over features of w_j times the feature's profile.
   Eigen::VectorXd InputTemplate(size_t o, const Eigen::VectorXd& w) const;
-  // Observer o's channel profiles on its input, one column per channel (left eye's for the
-  // binocular CHO, whose right eye's are `maps().binocular_right`); empty for unchannelized ones.
-  const Eigen::MatrixXd* ChannelProfiles(size_t o) const;
+  // Observer o's channel profiles on its input (ObserverKind::Profiles).
+  std::vector<const Eigen::MatrixXd*> ChannelProfiles(size_t o) const;
 
  private:
   // Observer o's map of one eye's ROI or of the volume; null: the input itself.
@@ -127,7 +180,6 @@ class ObserverSet {
 
   std::vector<ObserverSpec> specs_;
   FeatureMaps maps_;
-  Eigen::MatrixXd slice_block_;  // the volume map of the msCHO: slice channels on every slice
   ObserverSettings settings_;
   uint64_t seed_;
   Eigen::Index roi_pixels_, volume_voxels_;

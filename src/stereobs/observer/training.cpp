@@ -53,62 +53,41 @@ TrainingMoments AccumulateTraining(
   return total;
 }
 
-namespace {
-
-// Observer o's template by its kind's rule.
-HotellingTemplate Train(const ObserverSet& set, size_t o, const stats::ClassMoments& absent,
-                        const stats::ClassMoments& present, double internal) {
-  const ObserverSpec& spec = set.spec(o);
-  switch (RuleOf(spec.kind)) {
-    case Rule::kHotelling:
-      return TrainHotelling(absent, present, spec.name, internal);
-    case Rule::kTwoStage:
-      return TrainTwoStage(absent, present, spec.name, set.slices(), spec.kind == Kind::kMsChoB,
-                           internal);
-    case Rule::kMatched:
-      break;
+TrainedObserver TrainObserver(const ObserverSpec& spec, const FeatureMaps& maps,
+                              const ObserverSettings& settings, const stats::ClassMoments& absent,
+                              const stats::ClassMoments& present) {
+  const double internal = spec.kind->internal_noise() ? settings.internal_noise : 0.0;
+  TrainedObserver t;
+  t.trained = spec.kind->Train(absent, present, spec.name, maps, settings, internal);
+  t.covariance = stats::PooledCovariance(absent, present);
+  t.train = {absent.count(), present.count()};
+  if (internal > 0) {
+    // The internal noise n ~ N(0, internal diag K) seen through the template.
+    const Eigen::VectorXd k = t.covariance.diagonal();
+    t.noise_sd = std::sqrt(internal * t.trained.w.cwiseAbs2().dot(k));
   }
-  if (spec.kind == Kind::kNpw)
-    return TrainMatched(
-        absent, present, spec.name, [](const Eigen::VectorXd& ds) { return ds; }, internal);
-  // NPWE: E^T E on each eye's pixels (E symmetric).
-  const Eigen::MatrixXd& e = set.maps().eye_filter;
-  return TrainMatched(
-      absent, present, spec.name,
-      [&](const Eigen::VectorXd& ds) -> Eigen::VectorXd {
-        Eigen::VectorXd w(ds.size());
-        for (Eigen::Index begin = 0; begin < ds.size(); begin += e.rows())
-          w.segment(begin, e.rows()) = e * (e * ds.segment(begin, e.rows()));
-        return w;
-      },
-      internal);
+  return t;
 }
 
-}  // namespace
+double ScoreObserver(const TrainedObserver& o, const Eigen::VectorXd& features, uint64_t seed,
+                     const object::ImageKey& key, size_t draw) {
+  double value = o.trained.w.dot(features);
+  if (o.noise_sd > 0) value += o.noise_sd * InternalNoiseDraw(seed, key, draw);
+  return value;
+}
 
 TrainedObservers::TrainedObservers(const ObserverSet& set, const TrainingMoments& moments)
-    : set_(&set), noise_sd_(set.size(), 0.0) {
+    : set_(&set) {
   constexpr auto kAbsent = object::Hypothesis::kAbsent, kPresent = object::Hypothesis::kPresent;
-  for (size_t o = 0; o < set.size(); ++o) {
-    const stats::ClassMoments &absent = moments.Of(o, kAbsent), &present = moments.Of(o, kPresent);
-    const ObserverSpec& spec = set.spec(o);
-    const double internal = HasInternalNoise(spec.kind) ? set.settings().internal_noise : 0.0;
-    templates_.push_back(Train(set, o, absent, present, internal));
-    covariances_.push_back(stats::PooledCovariance(absent, present));
-    train_.push_back({absent.count(), present.count()});
-    if (internal > 0) {
-      // The internal noise n ~ N(0, internal diag K) seen through the template.
-      const Eigen::VectorXd k = covariances_[o].diagonal();
-      noise_sd_[o] = std::sqrt(internal * templates_[o].w.cwiseAbs2().dot(k));
-    }
-  }
+  for (size_t o = 0; o < set.size(); ++o)
+    observers_.push_back(TrainObserver(set.spec(o), set.maps(), set.settings(),
+                                       moments.Of(o, kAbsent), moments.Of(o, kPresent)));
 }
 
 double TrainedObservers::Statistic(size_t o, const ObserverInputs& inputs,
                                    const object::ImageKey& key) const {
-  double value = templates_[o].w.dot(set_->Features(o, inputs));
-  if (noise_sd_[o] > 0) value += noise_sd_[o] * InternalNoiseDraw(set_->seed(), key, o);
-  return value;
+  // The internal noise is draw o of the image's stream: o is the observer's place in the list.
+  return ScoreObserver(observers_[o], set_->Features(o, inputs), set_->seed(), key, o);
 }
 
 double InternalNoiseDraw(uint64_t seed, const object::ImageKey& key, size_t position) {
@@ -136,7 +115,7 @@ ObserverResult ResultOf(const ObserverSpec& spec, const HotellingTemplate& train
   r.statistic_snr = stats::StatisticSnr(statistics[1], statistics[0]);
   r.auc_from_snr = stats::AucFromSnr(r.statistic_snr);
   r.held_out = stats::HeldOutSnr({&statistics[1], &statistics[0]}, confidence);
-  if (RuleOf(spec.kind) == Rule::kHotelling) {
+  if (spec.kind->rule() == Rule::kHotelling) {
     r.snr =
         stats::EstimateHotellingSnr(trained.d2, r.train[0], r.train[1], r.dimension, confidence);
   } else {
@@ -163,7 +142,7 @@ void SetEfficiencies(std::vector<ObserverResult>& results) {
     r.efficiency_held_out.reset();
     auto squared = [](double a, double b) { return (a / b) * std::abs(a / b); };
     for (const ObserverResult& ideal : results) {
-      if (ideal.spec.kind != Kind::kHotelling || ideal.spec.view != r.spec.view) continue;
+      if (!ideal.spec.kind->ideal() || ideal.spec.view != r.spec.view) continue;
       if (r.snr_correction == SnrCorrection::kHotelling && ideal.snr.snr_corrected > 0)
         r.efficiency_ideal = squared(r.snr.snr_corrected, ideal.snr.snr_corrected);
       if (ideal.held_out.estimate > 0)
@@ -228,14 +207,12 @@ std::vector<ObserverResult> TrainedObservers::Results(Statistics statistics) con
   STEREOBS_CHECK_EQ(statistics.size(), set_->size());
   std::vector<ObserverResult> results;
   for (size_t o = 0; o < set_->size(); ++o) {
-    results.push_back(ResultOf(set_->spec(o), templates_[o], covariances_[o], train_[o],
+    const TrainedObserver& t = observers_[o];
+    results.push_back(ResultOf(set_->spec(o), t.trained, t.covariance, t.train,
                                std::move(statistics[o]), set_->settings().confidence));
-    results.back().input_template = set_->InputTemplate(o, templates_[o].w);
-    if (const Eigen::MatrixXd* profiles = set_->ChannelProfiles(o)) {
+    results.back().input_template = set_->InputTemplate(o, t.trained.w);
+    for (const Eigen::MatrixXd* profiles : set_->ChannelProfiles(o))
       results.back().channels.push_back(*profiles);
-      if (set_->spec(o).kind == Kind::kBinocularCho)
-        results.back().channels.push_back(set_->maps().binocular_right);
-    }
   }
   SetEfficiencies(results);
   return results;

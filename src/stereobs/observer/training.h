@@ -119,6 +119,26 @@ ObserverResult ResultOf(const ObserverSpec& spec, const HotellingTemplate& train
 // runs. Times the observer's noise standard deviation, it is added to the statistic.
 double InternalNoiseDraw(uint64_t seed, const object::ImageKey& key, size_t position);
 
+// One observer, trained: its template by its kind's rule from its features' training moments,
+// the pooled covariance and counts of those features, and its internal noise seen through the
+// template. What TrainedObservers holds for each observer, and what the Python module trains
+// on a user's rows of features.
+struct TrainedObserver {
+  HotellingTemplate trained;
+  Eigen::MatrixXd covariance;
+  std::array<int64_t, 2> train{};
+  double noise_sd = 0;  // 0 without internal noise
+};
+// `spec` trained on `absent` and `present` with `settings` (observer.internal_noise for the
+// kinds that take it) and the kind's maps.
+TrainedObserver TrainObserver(const ObserverSpec& spec, const FeatureMaps& maps,
+                              const ObserverSettings& settings, const stats::ClassMoments& absent,
+                              const stats::ClassMoments& present);
+// Its statistic w^T f of the features of image `key`, plus its internal noise, draw number
+// `draw` of the image's stream.
+double ScoreObserver(const TrainedObserver& o, const Eigen::VectorXd& features, uint64_t seed,
+                     const object::ImageKey& key, size_t draw);
+
 // Sets each result's efficiency against the Hotelling observer of its view among `results`.
 void SetEfficiencies(std::vector<ObserverResult>& results);
 // Sets each Hotelling-rule result's training diagnostic; images_per_class(train) is the
@@ -151,14 +171,11 @@ class TrainedObservers {
   // Each observer's result from its test statistics.
   std::vector<ObserverResult> Results(Statistics statistics) const;
 
-  const HotellingTemplate& Template(size_t o) const { return templates_[o]; }
+  const HotellingTemplate& Template(size_t o) const { return observers_[o].trained; }
 
  private:
   const ObserverSet* set_;
-  std::vector<HotellingTemplate> templates_;
-  std::vector<Eigen::MatrixXd> covariances_;  // pooled, of the training inputs
-  std::vector<std::array<int64_t, 2>> train_;
-  std::vector<double> noise_sd_;  // the internal noise seen through each template
+  std::vector<TrainedObserver> observers_;
 };
 
 }  // namespace stereobs::observer

@@ -368,12 +368,12 @@ EstimationError ErrorOf(const std::vector<double>& estimates, const std::vector<
   return e;
 }
 
-MseDifference CompareMse(const std::vector<double>& ea, const std::vector<double>& ta,
-                         const std::vector<double>& eb, const std::vector<double>& tb, bool paired,
-                         double confidence) {
+Difference CompareMse(const std::vector<double>& ea, const std::vector<double>& ta,
+                      const std::vector<double>& eb, const std::vector<double>& tb, bool paired,
+                      double confidence) {
   STEREOBS_CHECK(ea.size() == ta.size() && eb.size() == tb.size());
   STEREOBS_CHECK(ea.size() >= 2 && eb.size() >= 2);
-  MseDifference d;
+  Difference d;
   d.paired = paired;
   d.confidence = confidence;
   auto squared = [](const std::vector<double>& e, const std::vector<double>& t) {

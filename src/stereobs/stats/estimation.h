@@ -23,6 +23,8 @@
 #include <utility>
 #include <vector>
 
+#include "stereobs/stats/comparison.h"
+
 namespace stereobs::stats {
 
 // A lower bound on an unbiased estimator's standard deviation, with its interval; unbounded
@@ -197,14 +199,8 @@ EstimationError ErrorOf(const std::vector<double>& estimates, const std::vector<
 // a two-sided p-value for "no difference". Paired: both estimated the same images (the same
 // true values), and the per-image differences of squared errors give the variance; unpaired:
 // the variances add.
-struct MseDifference {
-  double estimate = 0, standard_error = 0, ci_low = 0, ci_high = 0, p_value = 1;
-  bool paired = true;
-  double confidence = 0.95;
-};
-MseDifference CompareMse(const std::vector<double>& estimates_a,
-                         const std::vector<double>& truths_a,
-                         const std::vector<double>& estimates_b,
-                         const std::vector<double>& truths_b, bool paired, double confidence);
+Difference CompareMse(const std::vector<double>& estimates_a, const std::vector<double>& truths_a,
+                      const std::vector<double>& estimates_b, const std::vector<double>& truths_b,
+                      bool paired, double confidence);
 
 }  // namespace stereobs::stats

@@ -279,9 +279,9 @@ TEST(Estimation, paired_mse_differences_use_the_per_image_differences) {
   }
   double mean_error = 0;
   for (size_t i = 0; i < a.size(); ++i) mean_error += (a[i] - truth[i]) / 2000;
-  const MseDifference paired = CompareMse(b, truth, a, truth, true, 0.95);
+  const Difference paired = CompareMse(b, truth, a, truth, true, 0.95);
   EXPECT_NEAR(paired.estimate, 0.2 * mean_error + 0.01, 1e-12);
-  const MseDifference unpaired = CompareMse(b, truth, a, truth, false, 0.95);
+  const Difference unpaired = CompareMse(b, truth, a, truth, false, 0.95);
   EXPECT_NEAR(unpaired.estimate, paired.estimate, 1e-12);
   // Per image the difference is 0.2 err_i + 0.01: its standard error is 0.2 sd(err) / sqrt(n),
   // far sharper than independent samples' would be.
@@ -292,7 +292,7 @@ TEST(Estimation, paired_mse_differences_use_the_per_image_differences) {
   EXPECT_LT(paired.ci_low, paired.estimate);
   EXPECT_GT(paired.ci_high, paired.estimate);
   // Identical estimates: exactly no difference.
-  const MseDifference same = CompareMse(a, truth, a, truth, true, 0.95);
+  const Difference same = CompareMse(a, truth, a, truth, true, 0.95);
   EXPECT_EQ(same.estimate, 0);
   EXPECT_EQ(same.p_value, 1);
 }

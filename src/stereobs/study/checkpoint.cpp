@@ -5,25 +5,22 @@
 
 #include "stereobs/core/error.h"
 #include "stereobs/core/files.h"
-#include "stereobs/io/atomic_file.h"
+#include "stereobs/study/partial_file.h"
 
 namespace stereobs::study {
 namespace {
 
 namespace fs = std::filesystem;
 
-constexpr const char* kMagic = "stereobs checkpoint 1\n";
-
 }  // namespace
 
 std::string ReadBinaryFile(const fs::path& path, const std::string& what) {
-  // A state is as large as the memory allows: ReadRegularFile checks that before reading.
+  // As large as the memory allows: ReadRegularFile checks that before reading.
   return ReadRegularFile(path.string(), what, std::numeric_limits<uint64_t>::max());
 }
 
 CheckpointStore::CheckpointStore(fs::path study_dir, const Config& config)
-    : dir_(std::move(study_dir) / kDirectory),
-      identity_(std::string(kMagic) + STEREOBS_VERSION + "\n" + config.ToToml()) {}
+    : dir_(std::move(study_dir) / kDirectory), identity_(PartialIdentity(config.ToToml())) {}
 
 fs::path CheckpointStore::PathOf(size_t point) const {
   char name[32];
@@ -31,34 +28,24 @@ fs::path CheckpointStore::PathOf(size_t point) const {
   return dir_ / name;
 }
 
-void CheckpointStore::Save(size_t point, const PointState& state, double seconds) {
+void CheckpointStore::Save(size_t point, const PointTask& task, const TaskPartial& partial,
+                           double seconds) {
   std::error_code ec;
   fs::create_directories(dir_, ec);
   if (ec) throw Error("cannot create '" + dir_.string() + "': " + ec.message());
-  ByteWriter w;
-  w.PutString(identity_);
-  w.Put<uint64_t>(point);
-  w.Put<double>(seconds);
-  state.Write(w);
-  io::AtomicFile file(PathOf(point).string());
-  file.Write(Seal(w.Take()));
+  PartialFileWriter file(PathOf(point), identity_, point, seconds, task.extent(), partial);
   file.Commit();
 }
 
 std::optional<CheckpointStore::Saved> CheckpointStore::Load(size_t point,
-                                                            const StudyPipeline& pipeline) const {
+                                                            const PointTask& task) const {
   const fs::path path = PathOf(point);
   std::error_code ec;
   if (!fs::exists(fs::symlink_status(path, ec))) return std::nullopt;
-  const std::string bytes = ReadBinaryFile(path, "checkpoint");
-  const std::string what = "the checkpoint '" + path.string() + "'";
-  ByteReader r(Unseal(bytes, what), what);
-  if (r.GetString() != identity_)
-    r.Fail("it was saved by another version of stereobs or for another configuration");
-  if (r.Get<uint64_t>() != point) r.Fail("it is another point's");
-  const double seconds = r.Get<double>();
-  Saved saved{PointState::Read(r, pipeline), seconds};
-  r.ExpectEnd();
+  PartialFileReader file(path, identity_, point);
+  Saved saved{file.ReadPartial(task), file.seconds()};
+  if (!file.ranges().empty()) file.Fail("a checkpoint holds no units of its own");
+  file.ExpectEnd();
   return saved;
 }
 

@@ -1,5 +1,7 @@
 #include "stereobs/study/comparisons.h"
 
+#include "stereobs/study/detection.h"
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -122,6 +124,11 @@ const stats::Resamples& StudyComparisons::ResamplesFor(size_t n1, size_t n0, int
              .first;
   }
   return it->second;
+}
+
+size_t StudyComparisons::AddPoint(size_t index, const SweepPoint& point,
+                                  const PointRecord& record) {
+  return AddPoint(index, point, dynamic_cast<const DetectionRecord&>(record).result());
 }
 
 size_t StudyComparisons::AddPoint(size_t index, const SweepPoint& point,

@@ -29,6 +29,7 @@
 #include "stereobs/core/config.h"
 #include "stereobs/stats/comparison.h"
 #include "stereobs/study/pipeline.h"
+#include "stereobs/study/record.h"
 
 namespace stereobs::study {
 
@@ -50,9 +51,12 @@ struct Comparison {
   std::optional<stats::Difference> auc, snr, gain, efficiency;
 };
 
-class StudyComparisons {
+class StudyComparisons final : public TaskComparisons {
  public:
   explicit StudyComparisons(const Config& config);
+
+  // A detection point's record (study/detection.h).
+  size_t AddPoint(size_t index, const SweepPoint& point, const PointRecord& record) override;
 
   // Compares the point with the reference (or keeps it until the reference finishes) and its
   // observers with each other; returns the position of its first new comparison.
@@ -71,10 +75,10 @@ class StudyComparisons {
   };
   std::vector<Adjusted> AdjustedPValues(size_t* family = nullptr) const;
 
-  nlohmann::json ToJson() const;
-  std::string ToCsv() const;
+  nlohmann::json ToJson() const override;
+  std::string ToCsv() const override;
   // The console lines of comparisons()[first...].
-  std::string Format(size_t first) const;
+  std::string Format(size_t first) const override;
 
  private:
   struct Finished {

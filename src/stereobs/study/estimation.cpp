@@ -15,14 +15,14 @@
 #include "stereobs/io/npy.h"
 #include "stereobs/object/object_config.h"
 #include "stereobs/stats/moments.h"
+#include "stereobs/study/comparisons.h"
 #include "stereobs/study/pipeline.h"
 #include "stereobs/study/results.h"
+#include "stereobs/study/run.h"
 #include "stereobs/study/study_config.h"
 
 namespace stereobs::study {
 namespace {
-
-constexpr int64_t kBatch = 32;  // images rendered at once, then accumulated in index order
 
 const std::vector<std::string> kViews = {"stereo", "left", "right", "volume"};
 
@@ -188,10 +188,10 @@ void CheckVolumeView(const Config& config, const EstimationSettings& s,
 
 }  // namespace
 
-void CheckEstimation(const Config& config) {
-  const EstimationSettings s = ReadEstimationSettings(config);
-  const StudyPipeline pipeline(config.AtPoint(AtValues(s, Centre(s))));
-  CheckVolumeView(config, s, pipeline);
+namespace {
+
+// Each input's image counts against its dimension.
+void CheckCounts(const Config& config, const EstimationSettings& s, const StudyPipeline& pipeline) {
   const observer::ObserverSettings& o = pipeline.observers().settings();
   const auto m = static_cast<int64_t>(s.parameters.size());
   for (const std::string& view : s.views) {
@@ -218,75 +218,217 @@ void CheckEstimation(const Config& config) {
   }
 }
 
-EstimationResult RunEstimation(const Config& config, ProgressReporter* progress,
-                               const std::atomic<bool>* stop) {
-  const EstimationSettings s = ReadEstimationSettings(config);
-  const size_t m = s.parameters.size();
-  const std::vector<double> centre = Centre(s);
-  // The observers read where the signal is at the centre of its ranges.
-  const StudyPipeline pipeline(config.AtPoint(AtValues(s, centre)));
-  CheckVolumeView(config, s, pipeline);
-  const Extent3 extent = pipeline.model().extent();
-  const uint64_t seed = static_cast<uint64_t>(config.GetInt("study.seed"));
-  auto model_at = [&](const std::vector<double>& theta) {
-    return pipeline.model().WithSignal(
-        object::CreateSignal(config.AtPoint(AtValues(s, theta)), extent));
-  };
-  const size_t views = s.views.size();
-  EstimationResult result;
-  for (const EstimationParameter& p : s.parameters) result.parameters.push_back(p.name);
-  result.views.resize(views);
-  result.confidence = s.confidence;
-  for (size_t v = 0; v < views; ++v) result.views[v].view = s.views[v];
+}  // namespace
 
-  // Renders images [begin, end) of the models models(i), in parallel, and hands each image's
-  // views to `add` in index order. False when stopped.
-  auto render = [&](int64_t begin, int64_t end,
-                    const std::function<std::vector<object::ObjectModel>(int64_t)>& models,
-                    const std::function<void(
-                        int64_t, const std::vector<std::vector<Eigen::VectorXd>>&)>& add) {
-    for (int64_t b0 = begin; b0 < end; b0 += kBatch) {
-      if (stop && stop->load()) return false;
-      const int64_t b1 = std::min(end, b0 + kBatch);
-      // [image][setting][view]
-      std::vector<std::vector<std::vector<Eigen::VectorXd>>> batch(static_cast<size_t>(b1 - b0));
-      ParallelFor(b0, b1, [&](int64_t i) {
-        const std::vector<object::ObjectModel> ms = models(i);
-        auto& out = batch[static_cast<size_t>(i - b0)];
-        for (const object::ObjectModel& model : ms) {
-          const observer::ObserverInputs in =
-              pipeline.InputsOf(model, {object::Hypothesis::kPresent, static_cast<uint32_t>(i)});
-          std::vector<Eigen::VectorXd> per_view;
-          for (const std::string& view : s.views) per_view.push_back(ViewOf(in, view));
-          out.push_back(std::move(per_view));
-        }
-        if (progress) progress->Add(static_cast<int64_t>(ms.size()));
-      });
-      for (int64_t i = b0; i < b1; ++i) add(i, batch[static_cast<size_t>(i - b0)]);
-      result.images += (b1 - b0) * static_cast<int64_t>(batch.empty() ? 0 : batch[0].size());
+void CheckEstimation(const Config& config) { EstimationPoint check(config); }
+
+namespace {
+
+enum Phase : size_t { kReference = 0, kTrain = 1, kTest = 2 };
+
+// Reference images rendered per round and rank, then folded in index order.
+constexpr int64_t kBatch = 32;
+
+void WriteMatrices(ByteWriter& w, const std::vector<Eigen::MatrixXd>& ms) {
+  w.Put<uint64_t>(ms.size());
+  for (const Eigen::MatrixXd& m : ms) w.PutMatrix(m);
+}
+
+// An image's inputs: [setting][view], the settings of its phase (the reference parameters and
+// their finite differences; one for a random draw).
+struct ImageUnit final : UnitResult {
+  std::vector<std::vector<Eigen::VectorXd>> x;
+  void Write(ByteWriter& w) const override {
+    w.Put<uint64_t>(x.size());
+    for (const auto& per_view : x) {
+      w.Put<uint64_t>(per_view.size());
+      for (const Eigen::VectorXd& v : per_view) w.PutVector(v);
     }
-    return true;
-  };
+  }
+};
 
-  // 1. The bound at each reference depth, and what the maximum-likelihood estimator's mean
-  // model needs there: the mean, its derivatives and the nuisances' second derivatives. Every
-  // reference depth uses the same backgrounds (images 0..N-1): each bound has its own N
-  // independent images, and the means' common background noise cancels in their differences.
-  const double h = s.step;
-  std::vector<Eigen::MatrixXd> reference_scatter(views);  // summed over the depths
-  std::vector<std::vector<stats::SmoothMeanModel::Reference>> references(views);
-  std::vector<std::vector<stats::FisherInformation>> fisher(views);
+// A test image's estimates of depth, [view][linear, ml] in a row.
+struct EstimatesUnit final : UnitResult {
+  std::vector<double> row;
+  void Write(ByteWriter& w) const override { w.PutArray(row.data(), row.size()); }
+};
+
+struct Estimators final : PhaseContext {
+  std::vector<stats::LinearEstimator> wiener;
+  std::vector<stats::MaximumLikelihoodEstimator> ml;
+};
+
+}  // namespace
+
+// The estimation point's partial: for the reference depths done, each input's Fisher
+// information and mean model reference (the reductions of its images, the images themselves
+// dropped); the moments of the depth in progress; the training images' joint moments and
+// residuals from the mean model; the test images' estimates.
+class EstimationPartial final : public TaskPartial {
+ public:
+  explicit EstimationPartial(const EstimationPoint& point) : point_(point) {
+    const size_t views = point.settings().views.size();
+    plug_in.resize(views);
+    corrected.resize(views);
+    references.resize(views);
+    reference_scatter.resize(views);
+    images.resize(views);
+    derivatives.resize(views);
+    sides.resize(views);
+    joint.resize(views);
+    residuals.resize(views);
+    wiener_estimates.resize(views);
+    ml_estimates.resize(views);
+    truths.resize(point.settings().parameters.size());
+  }
+
+  // Reference depths reduced so far.
+  size_t depths() const {
+    const auto n = point_.settings().images_per_point;
+    if (phase > kReference) return static_cast<size_t>(point_.settings().points);
+    return static_cast<size_t>(done / n);
+  }
+  // The depth in progress holds images.
+  bool in_depth() const { return phase == kReference && done % point_.settings().images_per_point; }
+  bool trained() const { return phase > kTrain || (phase == kTrain && done > 0); }
+
+  void WriteBody(ByteWriter& w) const override {
+    const size_t views = plug_in.size();
+    for (size_t v = 0; v < views; ++v) {
+      WriteMatrices(w, plug_in[v]);
+      WriteMatrices(w, corrected[v]);
+      w.Put<uint64_t>(references[v].size());
+      for (const stats::SmoothMeanModel::Reference& r : references[v]) {
+        w.PutVector(r.mean);
+        w.PutMatrix(r.slope);
+        w.PutMatrix(r.curvature);
+        w.PutMatrix(r.third);
+      }
+      w.PutMatrix(reference_scatter[v]);
+      if (in_depth()) {
+        images[v].Write(w);
+        derivatives[v].Write(w);
+        w.Put<uint64_t>(sides[v].size());
+        for (const auto& side : sides[v]) {
+          w.PutVector(side[0]);
+          w.PutVector(side[1]);
+        }
+      }
+      if (trained()) {
+        joint[v].Write(w);
+        residuals[v].Write(w);
+      }
+      w.PutArray(wiener_estimates[v].data(), wiener_estimates[v].size());
+      w.PutArray(ml_estimates[v].data(), ml_estimates[v].size());
+    }
+    for (const std::vector<double>& t : truths) w.PutArray(t.data(), t.size());
+  }
+
+  void ReadBody(ByteReader& r) override {
+    const size_t views = plug_in.size(), m = truths.size();
+    const size_t depths_done = depths();
+    auto matrices = [&](std::vector<Eigen::MatrixXd>& out) {
+      const uint64_t n = r.Get<uint64_t>();
+      if (n != depths_done) r.Fail("another number of reference depths");
+      out.clear();
+      for (uint64_t k = 0; k < n; ++k) out.push_back(r.GetMatrix());
+    };
+    const int64_t tested = phase > kTest ? point_.settings().test : (phase == kTest ? done : 0);
+    for (size_t v = 0; v < views; ++v) {
+      matrices(plug_in[v]);
+      matrices(corrected[v]);
+      if (r.Get<uint64_t>() != depths_done) r.Fail("another number of references");
+      references[v].clear();
+      for (size_t k = 0; k < depths_done; ++k) {
+        stats::SmoothMeanModel::Reference ref;
+        ref.mean = r.GetVector();
+        ref.slope = r.GetMatrix();
+        ref.curvature = r.GetMatrix();
+        ref.third = r.GetMatrix();
+        references[v].push_back(std::move(ref));
+      }
+      reference_scatter[v] = r.GetMatrix();
+      const auto pv = static_cast<Eigen::Index>(point_.Dimension(v));
+      const auto mi = static_cast<Eigen::Index>(m);
+      if (in_depth()) {
+        images[v] = stats::ClassMoments(pv);
+        derivatives[v] = stats::ClassMoments(pv * mi);
+        images[v].Read(r);
+        derivatives[v].Read(r);
+        if (r.Get<uint64_t>() != m) r.Fail("another number of parameters");
+        sides[v].assign(m, {});
+        for (auto& side : sides[v]) {
+          side[0] = r.GetVector();
+          side[1] = r.GetVector();
+        }
+      }
+      if (trained()) {
+        joint[v] = stats::ClassMoments(mi + pv);
+        residuals[v] = stats::ClassMoments(pv);
+        joint[v].Read(r);
+        residuals[v].Read(r);
+      }
+      wiener_estimates[v] = r.GetArray<double>();
+      ml_estimates[v] = r.GetArray<double>();
+      if (static_cast<int64_t>(wiener_estimates[v].size()) != tested ||
+          static_cast<int64_t>(ml_estimates[v].size()) != tested)
+        r.Fail("estimates of another number of test images");
+    }
+    for (std::vector<double>& t : truths) {
+      t = r.GetArray<double>();
+      if (static_cast<int64_t>(t.size()) != tested) r.Fail("truths of another number of images");
+    }
+    mean_models.clear();
+  }
+
+  // The mean models of every input, from the references (once all depths are done).
+  const std::vector<stats::SmoothMeanModel>& MeanModels() const {
+    if (mean_models.empty())
+      for (size_t v = 0; v < references.size(); ++v)
+        mean_models.emplace_back(point_.reference_depths(), references[v], point_.centre());
+    return mean_models;
+  }
+
+  // [view][reference depth]
+  std::vector<std::vector<Eigen::MatrixXd>> plug_in, corrected;
+  std::vector<std::vector<stats::SmoothMeanModel::Reference>> references;
+  std::vector<Eigen::MatrixXd> reference_scatter;  // summed over the depths
+  // The depth in progress: [view]; sides [view][k]: the sums of the images at nuisance k's
+  // range ends, (+ end) - (- end) and (+ end) + (- end).
+  std::vector<stats::ClassMoments> images, derivatives;
+  std::vector<std::vector<std::array<Eigen::VectorXd, 2>>> sides;
+  std::vector<stats::ClassMoments> joint, residuals;                // [view]
+  std::vector<std::vector<double>> wiener_estimates, ml_estimates;  // [view][test image]
+  std::vector<std::vector<double>> truths;                          // [parameter][test image]
+
+ private:
+  const EstimationPoint& point_;
+  mutable std::vector<stats::SmoothMeanModel> mean_models;
+};
+
+EstimationPoint::EstimationPoint(const Config& config, const ImageData& data)
+    : config_(config),
+      settings_(ReadEstimationSettings(config)),
+      centre_(Centre(settings_)),
+      // The observers read where the signal is at the centre of its ranges.
+      pipeline_(config.AtPoint(AtValues(settings_, centre_)), data),
+      seed_(static_cast<uint64_t>(config.GetInt("study.seed"))) {
+  CheckVolumeView(config, settings_, pipeline_);
+  CheckCounts(config, settings_, pipeline_);
+  const EstimationSettings& s = settings_;
+  const size_t m = s.parameters.size();
   for (int64_t j = 0; j < s.points; ++j) {
-    std::vector<double> theta = centre;
+    std::vector<double> theta = centre_;
     theta[0] = s.parameters[0].lo + (s.parameters[0].hi - s.parameters[0].lo) *
                                         static_cast<double>(j) / static_cast<double>(s.points - 1);
-    result.reference_depths.push_back(theta[0]);
-    std::vector<object::ObjectModel> models = {model_at(theta)};
+    reference_depths_.push_back(theta[0]);
+    if (!data.read) continue;
+    std::vector<object::ObjectModel> models = {ModelAt(theta)};
     for (size_t k = 0; k < m; ++k)
       for (double sign : {1.0, -1.0}) {
         std::vector<double> t = theta;
-        t[k] += sign * h;
-        models.push_back(model_at(t));
+        t[k] += sign * s.step;
+        models.push_back(ModelAt(t));
       }
     // The mean model needs each nuisance across its range: the images at its ends too, unless
     // they are the +- h ones already.
@@ -296,88 +438,297 @@ EstimationResult RunEstimation(const Config& config, ProgressReporter* progress,
         for (double sign : {1.0, -1.0}) {
           std::vector<double> t = theta;
           t[k] += sign * s.parameters[k].half_width();
-          models.push_back(model_at(t));
+          models.push_back(ModelAt(t));
         }
     STEREOBS_CHECK_EQ(models.size(), ModelsPerReferenceImage(s));
-    std::vector<stats::ClassMoments> images, derivatives;
-    // [view][k]: the sums of the images at nuisance k's range ends, (+ end) - (- end) and
-    // (+ end) + (- end).
-    std::vector<std::vector<std::array<Eigen::VectorXd, 2>>> sides(
-        views, std::vector<std::array<Eigen::VectorXd, 2>>(m));
-    for (size_t v = 0; v < views; ++v) {
-      images.emplace_back(0);
-      derivatives.emplace_back(0);
+    reference_models_.push_back(std::move(models));
+  }
+  plan_ = EstimationPlan(s);
+}
+
+object::ObjectModel EstimationPoint::ModelAt(const std::vector<double>& theta) const {
+  return pipeline_.model().WithSignal(object::CreateSignal(
+      config_.AtPoint(AtValues(settings_, theta)), pipeline_.model().extent()));
+}
+
+std::vector<double> EstimationPoint::Draw(int64_t index) const {
+  const RandomStream stream{seed_, Stream::kEstimationDraws, 0, static_cast<uint32_t>(index)};
+  const size_t m = settings_.parameters.size();
+  std::vector<double> theta(m);
+  for (size_t k = 0; k < m; ++k)
+    theta[k] = settings_.parameters[k].lo +
+               (settings_.parameters[k].hi - settings_.parameters[k].lo) * stream.UniformAt(k);
+  return theta;
+}
+
+TaskPlan EstimationPlan(const EstimationSettings& s) {
+  TaskPlan plan;
+  const auto models = static_cast<int64_t>(ModelsPerReferenceImage(s));
+  plan.phases.push_back(
+      {"reference", s.points * s.images_per_point, 1, models, false, kBatch, true});
+  plan.phases.push_back({"train", s.train, 1, 1, false, kBatch, true});
+  plan.phases.push_back({"test", s.test, 1, 1, true, kBatch, true});
+  plan.passes = {{"train", kReference, kTest}, {"test", kTest, kTest + 1}};
+  return plan;
+}
+
+std::unique_ptr<TaskPartial> EstimationPoint::NewPartial() const {
+  return std::make_unique<EstimationPartial>(*this);
+}
+
+std::string EstimationPoint::ContextBytes(size_t phase, const TaskPartial& folded) const {
+  STEREOBS_CHECK_EQ(phase, size_t{kTest});
+  ByteWriter w;
+  folded.Write(w);
+  return w.Take();
+}
+
+std::unique_ptr<PhaseContext> EstimationPoint::MakeContext(size_t phase,
+                                                           std::string_view bytes) const {
+  STEREOBS_CHECK_EQ(phase, size_t{kTest});
+  EstimationPartial p(*this);
+  ByteReader r(bytes, "the estimation's training");
+  p.Read(r, plan_);
+  r.ExpectEnd();
+  const EstimationSettings& s = settings_;
+  const auto m = static_cast<int>(s.parameters.size());
+  std::vector<std::pair<double, double>> ranges;
+  for (const EstimationParameter& q : s.parameters) ranges.emplace_back(q.lo, q.hi);
+  auto e = std::make_unique<Estimators>();
+  for (size_t v = 0; v < s.views.size(); ++v) {
+    try {
+      e->wiener.push_back(
+          stats::TrainLinearEstimator(p.joint[v].mean(), p.joint[v].Covariance(), m));
+      // The reference depths' scatters, averaged: they share their backgrounds, so together
+      // they count as the N - 1 degrees of freedom of one depth.
+      e->ml.emplace_back(
+          p.MeanModels()[v], ranges,
+          (p.residuals[v].scatter() + p.reference_scatter[v] / static_cast<double>(s.points)) /
+              static_cast<double>(MlDof()));
+    } catch (const Error& err) {
+      throw Error("estimation, input '" + s.views[v] + "': " + err.what() +
+                  "; raise estimation.train_images or shrink observer.roi_size");
     }
-    const bool done = render(
-        0, s.images_per_point, [&](int64_t) { return models; },
-        [&](int64_t, const std::vector<std::vector<Eigen::VectorXd>>& x) {
-          for (size_t v = 0; v < views; ++v) {
-            const Eigen::Index p = x[0][v].size();
-            if (images[v].dimension() == 0) {
-              images[v] = stats::ClassMoments(p);
-              derivatives[v] = stats::ClassMoments(p * static_cast<Eigen::Index>(m));
-              for (auto& side : sides[v])
-                side = {Eigen::VectorXd::Zero(p), Eigen::VectorXd::Zero(p)};
-            }
-            images[v].Add(x[0][v]);
-            Eigen::VectorXd d(p * static_cast<Eigen::Index>(m));
-            for (size_t k = 0; k < m; ++k) {
-              d.segment(static_cast<Eigen::Index>(k) * p, p) =
-                  (x[1 + 2 * k][v] - x[2 + 2 * k][v]) / (2 * h);
-              if (k > 0) {
-                sides[v][k][0] += x[ends[k]][v] - x[ends[k] + 1][v];
-                sides[v][k][1] += x[ends[k]][v] + x[ends[k] + 1][v];
-              }
-            }
-            derivatives[v].Add(d);
-          }
-        });
-    if (!done) {
-      result.complete = false;
-      return result;
-    }
-    const auto n = static_cast<double>(s.images_per_point);
-    for (size_t v = 0; v < views; ++v) {
-      const Eigen::Index p = images[v].dimension();
-      const Eigen::MatrixXd d_mean = Eigen::Map<const Eigen::MatrixXd>(
-          derivatives[v].mean().data(), p, static_cast<Eigen::Index>(m));
-      std::vector<std::vector<Eigen::MatrixXd>> scatter(m, std::vector<Eigen::MatrixXd>(m));
-      for (size_t a = 0; a < m; ++a)
-        for (size_t b = 0; b < m; ++b)
-          scatter[a][b] = derivatives[v].scatter().block(static_cast<Eigen::Index>(a) * p,
-                                                         static_cast<Eigen::Index>(b) * p, p, p);
-      ViewEstimation& out = result.views[v];
-      out.dimension = p;
-      try {
-        const stats::FisherInformation f =
-            stats::FisherFromImages(d_mean, scatter, s.images_per_point, images[v].Covariance(),
-                                    s.images_per_point - 1, s.confidence);
-        out.depth_alone.push_back(f.Alone(0));
-        out.depth_marginal.push_back(f.Marginal(0));
-        out.information.push_back(f.corrected());
-        fisher[v].push_back(f);
-      } catch (const Error& e) {
-        throw Error("estimation, input '" + s.views[v] + "' at depth " +
-                    FormatConfigValue(theta[0]) + ": " + e.what() +
-                    "; raise estimation.images_per_point or shrink observer.roi_size");
+  }
+  return e;
+}
+
+int64_t EstimationPoint::Dimension(size_t v) const {
+  const observer::ObserverSettings& o = pipeline_.observers().settings();
+  const std::string& view = settings_.views[v];
+  const int64_t roi = o.roi_size * o.roi_size;
+  if (view == "volume") return o.volume_roi_size * o.volume_roi_size * o.volume_roi_size;
+  return view == "stereo" ? 2 * roi : roi;
+}
+
+int64_t EstimationPoint::MlDof() const {
+  return (settings_.train - 1) + (settings_.images_per_point - 1);
+}
+
+std::vector<std::unique_ptr<UnitResult>> EstimationPoint::Run(size_t phase,
+                                                              const PhaseContext* context,
+                                                              const std::vector<int64_t>& units,
+                                                              ProgressReporter* progress,
+                                                              const std::atomic<bool>* stop) const {
+  const EstimationSettings& s = settings_;
+  auto views_of = [&](const object::ObjectModel& model, int64_t image) {
+    const observer::ObserverInputs in =
+        pipeline_.InputsOf(model, {object::Hypothesis::kPresent, static_cast<uint32_t>(image)});
+    std::vector<Eigen::VectorXd> per_view;
+    for (const std::string& view : s.views) per_view.push_back(ViewOf(in, view));
+    return per_view;
+  };
+  const int64_t first_train = s.images_per_point, first_test = first_train + s.train;
+  std::vector<std::unique_ptr<UnitResult>> out(units.size());
+  auto stopped = [&] { return stop && stop->load(); };
+  ParallelFor(0, static_cast<int64_t>(units.size()), [&](int64_t k) {
+    if (stopped()) return;
+    const int64_t u = units[static_cast<size_t>(k)];
+    if (phase == kTest) {
+      const auto* e = static_cast<const Estimators*>(context);
+      STEREOBS_CHECK(e);
+      const std::vector<Eigen::VectorXd> x =
+          views_of(ModelAt(Draw(first_test + u)), first_test + u);
+      auto r = std::make_unique<EstimatesUnit>();
+      for (size_t v = 0; v < x.size(); ++v) {
+        r->row.push_back(e->wiener[v](x[v])[0]);
+        r->row.push_back(e->ml[v](x[v])[0]);
       }
-      if (reference_scatter[v].size() == 0) reference_scatter[v] = Eigen::MatrixXd::Zero(p, p);
-      reference_scatter[v] += images[v].scatter();
-      stats::SmoothMeanModel::Reference ref;
-      ref.mean = images[v].mean();
-      ref.slope = d_mean;
-      // The cubic through the means at the range ends u = +- w with the slope D at the centre:
-      // C = (mu(w) + mu(-w) - 2 mu) / w^2, E = 3 (mu(w) - mu(-w) - 2 w D) / w^3.
-      ref.curvature = Eigen::MatrixXd::Zero(p, static_cast<Eigen::Index>(m));
-      ref.third = Eigen::MatrixXd::Zero(p, static_cast<Eigen::Index>(m));
-      for (size_t k = 1; k < m; ++k) {
-        const auto col = static_cast<Eigen::Index>(k);
-        const double w = s.parameters[k].half_width();
-        ref.curvature.col(col) = (sides[v][k][1] / n - 2 * ref.mean) / (w * w);
-        ref.third.col(col) = 3 * (sides[v][k][0] / n - 2 * w * d_mean.col(col)) / (w * w * w);
-      }
-      references[v].push_back(std::move(ref));
+      out[static_cast<size_t>(k)] = std::move(r);
+      if (progress) progress->Add(1);
+      return;
     }
+    auto r = std::make_unique<ImageUnit>();
+    if (phase == kReference) {
+      const auto j = static_cast<size_t>(u / s.images_per_point);
+      const int64_t image = u % s.images_per_point;
+      for (const object::ObjectModel& model : reference_models_[j])
+        r->x.push_back(views_of(model, image));
+    } else {
+      r->x.push_back(views_of(ModelAt(Draw(first_train + u)), first_train + u));
+    }
+    if (progress) progress->Add(static_cast<int64_t>(r->x.size()));
+    out[static_cast<size_t>(k)] = std::move(r);
+  });
+  if (stopped()) out.clear();
+  return out;
+}
+
+std::unique_ptr<UnitResult> EstimationPoint::ReadUnit(size_t phase, ByteReader& r) const {
+  const size_t views = settings_.views.size();
+  if (phase == kTest) {
+    auto e = std::make_unique<EstimatesUnit>();
+    e->row = r.GetArray<double>();
+    if (e->row.size() != 2 * views) r.Fail("estimates of another number of inputs");
+    return e;
+  }
+  auto u = std::make_unique<ImageUnit>();
+  const uint64_t settings = r.Get<uint64_t>();
+  const uint64_t expected = phase == kReference ? ModelsPerReferenceImage(settings_) : 1;
+  if (settings != expected) r.Fail("an image of another number of settings");
+  for (uint64_t k = 0; k < settings; ++k) {
+    if (r.Get<uint64_t>() != views) r.Fail("an image of another number of inputs");
+    std::vector<Eigen::VectorXd> per_view;
+    for (size_t v = 0; v < views; ++v) per_view.push_back(r.GetVector());
+    u->x.push_back(std::move(per_view));
+  }
+  return u;
+}
+
+void EstimationPoint::Fold(size_t phase, int64_t unit, const UnitResult& result,
+                           TaskPartial& partial) const {
+  auto& p = static_cast<EstimationPartial&>(partial);
+  const EstimationSettings& s = settings_;
+  const size_t m = s.parameters.size(), views = s.views.size();
+  if (phase == kTest) {
+    const std::vector<double>& row = static_cast<const EstimatesUnit&>(result).row;
+    const std::vector<double> theta = Draw(s.images_per_point + s.train + unit);
+    for (size_t k = 0; k < m; ++k) p.truths[k].push_back(theta[k]);
+    for (size_t v = 0; v < views; ++v) {
+      p.wiener_estimates[v].push_back(row[2 * v]);
+      p.ml_estimates[v].push_back(row[2 * v + 1]);
+    }
+    return;
+  }
+  const std::vector<std::vector<Eigen::VectorXd>>& x = static_cast<const ImageUnit&>(result).x;
+  if (phase == kTrain) {
+    const std::vector<double> theta = Draw(s.images_per_point + unit);
+    const Eigen::VectorXd t =
+        Eigen::Map<const Eigen::VectorXd>(theta.data(), static_cast<Eigen::Index>(theta.size()));
+    const std::vector<stats::SmoothMeanModel>& mean_models = p.MeanModels();
+    for (size_t v = 0; v < views; ++v) {
+      const Eigen::Index p_v = x[0][v].size();
+      if (unit == 0) {
+        p.joint[v] = stats::ClassMoments(static_cast<Eigen::Index>(m) + p_v);
+        p.residuals[v] = stats::ClassMoments(p_v);
+      }
+      Eigen::VectorXd z(static_cast<Eigen::Index>(m) + p_v);
+      for (size_t k = 0; k < m; ++k) z[static_cast<Eigen::Index>(k)] = theta[k];
+      z.tail(p_v) = x[0][v];
+      p.joint[v].Add(z);
+      p.residuals[v].Add(x[0][v] - mean_models[v].Mean(t));
+    }
+    return;
+  }
+  // A reference image: its views at the reference parameters, the finite differences in each
+  // parameter and the nuisances' range ends.
+  const int64_t image = unit % s.images_per_point;
+  const auto j = static_cast<size_t>(unit / s.images_per_point);
+  const double h = s.step;
+  const std::vector<size_t> ends = EndModels(s);
+  for (size_t v = 0; v < views; ++v) {
+    const Eigen::Index pv = x[0][v].size();
+    if (image == 0) {
+      p.images[v] = stats::ClassMoments(pv);
+      p.derivatives[v] = stats::ClassMoments(pv * static_cast<Eigen::Index>(m));
+      p.sides[v].assign(m, {Eigen::VectorXd::Zero(pv), Eigen::VectorXd::Zero(pv)});
+    }
+    p.images[v].Add(x[0][v]);
+    Eigen::VectorXd d(pv * static_cast<Eigen::Index>(m));
+    for (size_t k = 0; k < m; ++k) {
+      d.segment(static_cast<Eigen::Index>(k) * pv, pv) =
+          (x[1 + 2 * k][v] - x[2 + 2 * k][v]) / (2 * h);
+      if (k > 0) {
+        p.sides[v][k][0] += x[ends[k]][v] - x[ends[k] + 1][v];
+        p.sides[v][k][1] += x[ends[k]][v] + x[ends[k] + 1][v];
+      }
+    }
+    p.derivatives[v].Add(d);
+  }
+  if (image + 1 < s.images_per_point) return;
+  // The depth's last image: its bound and its reference of the mean model, and the images'
+  // moments dropped.
+  const auto n = static_cast<double>(s.images_per_point);
+  for (size_t v = 0; v < views; ++v) {
+    const Eigen::Index pv = p.images[v].dimension();
+    const Eigen::MatrixXd d_mean = Eigen::Map<const Eigen::MatrixXd>(
+        p.derivatives[v].mean().data(), pv, static_cast<Eigen::Index>(m));
+    std::vector<std::vector<Eigen::MatrixXd>> scatter(m, std::vector<Eigen::MatrixXd>(m));
+    for (size_t a = 0; a < m; ++a)
+      for (size_t b = 0; b < m; ++b)
+        scatter[a][b] = p.derivatives[v].scatter().block(static_cast<Eigen::Index>(a) * pv,
+                                                         static_cast<Eigen::Index>(b) * pv, pv, pv);
+    try {
+      const stats::FisherInformation f =
+          stats::FisherFromImages(d_mean, scatter, s.images_per_point, p.images[v].Covariance(),
+                                  s.images_per_point - 1, s.confidence);
+      p.plug_in[v].push_back(f.plug_in());
+      p.corrected[v].push_back(f.corrected());
+    } catch (const Error& e) {
+      throw Error("estimation, input '" + s.views[v] + "' at depth " +
+                  FormatConfigValue(reference_depths_[j]) + ": " + e.what() +
+                  "; raise estimation.images_per_point or shrink observer.roi_size");
+    }
+    if (p.reference_scatter[v].size() == 0) p.reference_scatter[v] = Eigen::MatrixXd::Zero(pv, pv);
+    p.reference_scatter[v] += p.images[v].scatter();
+    stats::SmoothMeanModel::Reference ref;
+    ref.mean = p.images[v].mean();
+    ref.slope = d_mean;
+    // The cubic through the means at the range ends u = +- w with the slope D at the centre:
+    // C = (mu(w) + mu(-w) - 2 mu) / w^2, E = 3 (mu(w) - mu(-w) - 2 w D) / w^3.
+    ref.curvature = Eigen::MatrixXd::Zero(pv, static_cast<Eigen::Index>(m));
+    ref.third = Eigen::MatrixXd::Zero(pv, static_cast<Eigen::Index>(m));
+    for (size_t k = 1; k < m; ++k) {
+      const auto col = static_cast<Eigen::Index>(k);
+      const double w = s.parameters[k].half_width();
+      ref.curvature.col(col) = (p.sides[v][k][1] / n - 2 * ref.mean) / (w * w);
+      ref.third.col(col) = 3 * (p.sides[v][k][0] / n - 2 * w * d_mean.col(col)) / (w * w * w);
+    }
+    p.references[v].push_back(std::move(ref));
+    p.images[v] = stats::ClassMoments(0);
+    p.derivatives[v] = stats::ClassMoments(0);
+    p.sides[v].clear();
+  }
+}
+
+EstimationResult EstimationPoint::Result(const TaskPartial& partial) const {
+  const auto& p = static_cast<const EstimationPartial&>(partial);
+  STEREOBS_CHECK(p.Complete(plan_));
+  const EstimationSettings& s = settings_;
+  const size_t views = s.views.size();
+  EstimationResult result;
+  for (const EstimationParameter& q : s.parameters) result.parameters.push_back(q.name);
+  result.reference_depths = reference_depths_;
+  result.confidence = s.confidence;
+  result.images = plan_.Images();
+  result.truths = p.truths;
+  std::vector<std::vector<stats::FisherInformation>> fisher(views);
+  result.views.resize(views);
+  for (size_t v = 0; v < views; ++v) {
+    ViewEstimation& out = result.views[v];
+    out.view = s.views[v];
+    out.dimension = p.references[v].front().mean.size();
+    for (size_t j = 0; j < p.plug_in[v].size(); ++j) {
+      const stats::FisherInformation f(p.plug_in[v][j], p.corrected[v][j], s.images_per_point - 1,
+                                       out.dimension, s.confidence);
+      out.depth_alone.push_back(f.Alone(0));
+      out.depth_marginal.push_back(f.Marginal(0));
+      out.information.push_back(f.corrected());
+      fisher[v].push_back(f);
+    }
+    out.ml_dof = MlDof();
+    out.wiener_estimates = p.wiener_estimates[v];
+    out.ml_estimates = p.ml_estimates[v];
   }
   // The stereo pair's bound against each eye's, depth by depth.
   for (size_t e = 0; e < views; ++e)
@@ -390,86 +741,6 @@ EstimationResult RunEstimation(const Config& config, ProgressReporter* progress,
               stats::MarginalBoundRatio(fisher[st][j], fisher[e][j], 0, s.confidence));
         result.stereo_gain.push_back(std::move(gain));
       }
-  std::vector<stats::SmoothMeanModel> mean_models;
-  for (size_t v = 0; v < views; ++v)
-    mean_models.emplace_back(result.reference_depths, references[v], centre);
-
-  // 2. The linear estimator, trained on images with random parameters; the same images'
-  // residuals from the mean model give the maximum-likelihood estimator its covariance, from
-  // backgrounds independent of each other and of the reference images.
-  auto draw = [&](int64_t index) {
-    const RandomStream stream{seed, Stream::kEstimationDraws, 0, static_cast<uint32_t>(index)};
-    std::vector<double> theta(m);
-    for (size_t k = 0; k < m; ++k)
-      theta[k] =
-          s.parameters[k].lo + (s.parameters[k].hi - s.parameters[k].lo) * stream.UniformAt(k);
-    return theta;
-  };
-  const int64_t first_train = s.images_per_point, first_test = first_train + s.train;
-  std::vector<stats::ClassMoments> joint, residuals;
-  const bool trained = render(
-      first_train, first_test,
-      [&](int64_t i) { return std::vector<object::ObjectModel>{model_at(draw(i))}; },
-      [&](int64_t i, const std::vector<std::vector<Eigen::VectorXd>>& x) {
-        const std::vector<double> theta = draw(i);
-        const Eigen::VectorXd t = Eigen::Map<const Eigen::VectorXd>(
-            theta.data(), static_cast<Eigen::Index>(theta.size()));
-        for (size_t v = 0; v < views; ++v) {
-          const Eigen::Index p = x[0][v].size();
-          if (joint.size() <= v) {
-            joint.emplace_back(static_cast<Eigen::Index>(m) + p);
-            residuals.emplace_back(p);
-          }
-          Eigen::VectorXd z(static_cast<Eigen::Index>(m) + p);
-          for (size_t k = 0; k < m; ++k) z[static_cast<Eigen::Index>(k)] = theta[k];
-          z.tail(p) = x[0][v];
-          joint[v].Add(z);
-          residuals[v].Add(x[0][v] - mean_models[v].Mean(t));
-        }
-      });
-  if (!trained) {
-    result.complete = false;
-    return result;
-  }
-  std::vector<stats::LinearEstimator> wiener;
-  std::vector<stats::MaximumLikelihoodEstimator> ml;
-  std::vector<std::pair<double, double>> ranges;
-  for (const EstimationParameter& p : s.parameters) ranges.emplace_back(p.lo, p.hi);
-  for (size_t v = 0; v < views; ++v) {
-    try {
-      wiener.push_back(
-          stats::TrainLinearEstimator(joint[v].mean(), joint[v].Covariance(), static_cast<int>(m)));
-      // The reference depths' scatters, averaged: they share their backgrounds, so together
-      // they count as the N - 1 degrees of freedom of one depth.
-      const int64_t dof = (s.train - 1) + (s.images_per_point - 1);
-      result.views[v].ml_dof = dof;
-      ml.emplace_back(
-          mean_models[v], ranges,
-          (residuals[v].scatter() + reference_scatter[v] / static_cast<double>(s.points)) /
-              static_cast<double>(dof));
-    } catch (const Error& e) {
-      throw Error("estimation, input '" + s.views[v] + "': " + e.what() +
-                  "; raise estimation.train_images or shrink observer.roi_size");
-    }
-  }
-
-  // 3. Both estimators on held-out images.
-  result.truths.assign(m, {});
-  const bool tested = render(
-      first_test, first_test + s.test,
-      [&](int64_t i) { return std::vector<object::ObjectModel>{model_at(draw(i))}; },
-      [&](int64_t i, const std::vector<std::vector<Eigen::VectorXd>>& x) {
-        const std::vector<double> theta = draw(i);
-        for (size_t k = 0; k < m; ++k) result.truths[k].push_back(theta[k]);
-        for (size_t v = 0; v < views; ++v) {
-          result.views[v].wiener_estimates.push_back(wiener[v](x[0][v])[0]);
-          result.views[v].ml_estimates.push_back(ml[v](x[0][v])[0]);
-        }
-      });
-  if (!tested) {
-    result.complete = false;
-    return result;
-  }
   const std::vector<double>& depth = result.truths[0];
   for (ViewEstimation& out : result.views) {
     out.wiener = stats::ErrorOf(out.wiener_estimates, depth);
@@ -493,6 +764,27 @@ EstimationResult RunEstimation(const Config& config, ProgressReporter* progress,
     }
   }
   return result;
+}
+
+std::unique_ptr<PointRecord> EstimationPoint::Finish(const TaskPartial& partial) const {
+  return std::make_unique<EstimationRecord>(Result(partial));
+}
+
+void EstimationPoint::CheckMemory(int threads, uint64_t extra) const {
+  pipeline_.CheckMemory(threads, extra);
+}
+
+EstimationResult RunEstimation(const Config& config, ProgressReporter* progress,
+                               const std::atomic<bool>* stop) {
+  const EstimationPoint task(config);
+  LocalCommunicator local;
+  std::unique_ptr<TaskPartial> state = task.NewPartial();
+  if (!AdvancePoint(task, local, *state, {progress, stop, {}, 0})) {
+    EstimationResult r;
+    r.complete = false;
+    return r;
+  }
+  return task.Result(*state);
 }
 
 double Efficiency(const ViewEstimation& v, size_t j) {
@@ -640,12 +932,6 @@ nlohmann::json ErrorJson(const stats::EstimationError& e) {
 
 namespace {
 
-nlohmann::json DifferenceJson(const stats::MseDifference& d) {
-  return {{"mse_difference", d.estimate}, {"standard_error", d.standard_error},
-          {"ci", {d.ci_low, d.ci_high}},  {"p_value", d.p_value},
-          {"paired", d.paired},           {"confidence", d.confidence}};
-}
-
 const ViewEstimation* FindView(const EstimationResult& r, const std::string& view) {
   for (const ViewEstimation& v : r.views)
     if (v.view == view) return &v;
@@ -671,192 +957,242 @@ std::vector<EstimationComparison> CompareWithinPoint(const EstimationResult& r, 
   return out;
 }
 
-bool RunEstimationStudy(const Config& config, const std::string& dir, int threads,
-                        ProgressReporter* progress, const std::atomic<bool>* stop,
-                        const std::function<void(size_t, const EstimationResult&)>& on_point) {
+namespace {
+
+constexpr const char* kCsvColumns =
+    "parameters,input,dimension,reference_depth,bound_alone,bound_alone_ci_low,"
+    "bound_alone_ci_high,bound_others_unknown,bound_others_unknown_ci_low,"
+    "bound_others_unknown_ci_high,rmse_linear,bias_linear,rmse_ml,bias_ml,efficiency_ml,stereo_"
+    "ratio,"
+    "stereo_ratio_ci_low,stereo_ratio_ci_high\n";
+
+class EstimationKind final : public Task {
+ public:
+  std::string name() const override { return "estimation"; }
+  TaskPlan Plan(const Config& c) const override {
+    return EstimationPlan(ReadEstimationSettings(c));
+  }
+  void Check(const Config& c) const override { CheckEstimation(c); }
+  std::unique_ptr<PointTask> Build(const Config& c, ImageData data) const override {
+    return std::make_unique<EstimationPoint>(c, data);
+  }
+  std::unique_ptr<TaskComparisons> NewComparisons(const Config& c) const override {
+    return std::make_unique<EstimationComparisons>(c);
+  }
+  std::string TableFile() const override { return "estimation.csv"; }
+  std::string TableHeader(const Config& c) const override {
+    std::string csv = "point,";
+    for (const Sweep& sw : c.sweeps()) csv += sw.key + ",";
+    return csv + kCsvColumns;
+  }
+  nlohmann::json TaskJson() const override { return "estimation"; }
+};
+
+}  // namespace
+
+const Task& EstimationTask() {
+  static const EstimationKind kind;
+  return kind;
+}
+
+std::vector<std::string> EstimationRecord::TableRows(size_t index, const SweepPoint& point) const {
+  const EstimationResult& r = result_;
+  std::vector<std::string> rows;
+  const std::string label = PointLabel(point);
+  for (const ViewEstimation& v : r.views)
+    for (size_t j = 0; j < r.reference_depths.size(); ++j) {
+      const stats::BoundRatio* g = GainOf(r, v.view, j);
+      std::string row = std::to_string(index);
+      auto field = [&row](const std::string& text) {
+        row += ',';
+        row += text;
+      };
+      for (const auto& [key, value] : point) field(CsvNumber(value));
+      field('"' + label + '"');
+      field(v.view);
+      field(std::to_string(v.dimension));
+      field(CsvNumber(r.reference_depths[j]));
+      for (const stats::CramerRaoBound* b : {&v.depth_alone[j], &v.depth_marginal[j]}) {
+        field(b->bounded ? CsvNumber(b->std_dev) : std::string("unbounded"));
+        field(CsvNumber(b->ci_low));
+        field(b->ci_high_unbounded ? std::string("inf") : CsvNumber(b->ci_high));
+      }
+      field(CsvNumber(v.wiener_by_depth[j].rmse));
+      field(CsvNumber(v.wiener_by_depth[j].bias));
+      field(CsvNumber(v.ml_by_depth[j].rmse));
+      field(CsvNumber(v.ml_by_depth[j].bias));
+      field(CsvNumber(Efficiency(v, j)));
+      if (g && g->defined) {
+        field(CsvNumber(g->ratio));
+        field(CsvNumber(g->ci_low));
+        field(g->ci_high_unbounded ? std::string("inf") : CsvNumber(g->ci_high));
+      } else {
+        field("");
+        field("");
+        field("");
+      }
+      row += '\n';
+      rows.push_back(std::move(row));
+    }
+  return rows;
+}
+
+nlohmann::json EstimationRecord::Write(const std::filesystem::path& dir, const std::string& name,
+                                       size_t, const SweepPoint&, const Config&) const {
   namespace fs = std::filesystem;
-  const auto start = std::chrono::steady_clock::now();
-  const std::vector<SweepPoint> points = config.SweepPoints();
-  nlohmann::json done = nlohmann::json::array();
-  std::string csv = "point,";
-  for (const Sweep& sw : config.sweeps()) csv += sw.key + ",";
-  csv +=
-      "parameters,input,dimension,reference_depth,bound_alone,bound_alone_ci_low,"
-      "bound_alone_ci_high,bound_others_unknown,bound_others_unknown_ci_low,"
-      "bound_others_unknown_ci_high,rmse_linear,bias_linear,rmse_ml,bias_ml,efficiency_ml,stereo_"
-      "ratio,"
-      "stereo_ratio_ci_low,stereo_ratio_ci_high\n";
-  int64_t images = 0;
-  std::vector<EstimationResult> finished;
-  nlohmann::json within = nlohmann::json::array(), between = nlohmann::json::array();
-  const double confidence = config.GetFloat("observer.confidence");
-  auto save = [&](bool complete, const std::string& stopped) {
-    nlohmann::json sweeps = nlohmann::json::array();
-    for (const Sweep& sw : config.sweeps())
-      sweeps.push_back({{"key", sw.key}, {"values", sw.values}});
-    nlohmann::json doc;
-    doc["software"] = {{"name", "stereobs"}, {"version", STEREOBS_VERSION}};
-    doc["task"] = "estimation";
-    doc["complete"] = complete;
-    if (!stopped.empty()) doc["stopped"] = stopped;
-    doc["points_total"] = points.size();
-    doc["images"] = images;
-    doc["seconds"] =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    doc["threads"] = threads;
-    doc["saved_at"] = UtcNow();
-    doc["sweep"] = sweeps;
-    doc["points"] = done;
-    doc["failed_points"] = nlohmann::json::array();
-    doc["comparisons"] = {{"within_points", within}, {"between_points", between}};
-    doc["config"] = io::ConfigToJson(config);
-    doc["config_toml"] = config.ToToml();
-    io::WriteTextFile((fs::path(dir) / "estimation.csv").string(), csv);
-    io::WriteJson((fs::path(dir) / "results.json").string(), doc);
+  const EstimationResult& r = result_;
+  auto npy = [&](const std::string& file, const std::vector<double>& v) {
+    io::WriteNpy((fs::path(dir) / name / file).string(), v, {static_cast<int64_t>(v.size())});
+    return std::string(name).append("/").append(file);
   };
-  save(false, "");
-  for (size_t index = 0; index < points.size(); ++index) {
-    const SweepPoint& point = points[index];
-    const EstimationResult r = RunEstimation(config.AtPoint(point), progress, stop);
-    images += r.images;
-    if (!r.complete) {
-      save(false, "stopped");
-      return false;
-    }
-    const std::string name = PointDirectory(index);
-    std::error_code ec;
-    fs::create_directories(fs::path(dir) / name, ec);
-    if (ec) throw Error("cannot create '" + (fs::path(dir) / name).string() + "': " + ec.message());
-    auto npy = [&](const std::string& file, const std::vector<double>& v) {
-      io::WriteNpy((fs::path(dir) / name / file).string(), v, {static_cast<int64_t>(v.size())});
-      return std::string(name).append("/").append(file);
-    };
-    nlohmann::json truths = nlohmann::json::object();
-    for (size_t k = 0; k < r.parameters.size(); ++k)
-      truths[r.parameters[k]] =
-          npy(std::string("truth_").append(r.parameters[k]).append(".npy"), r.truths[k]);
-    nlohmann::json inputs = nlohmann::json::array();
-    const std::string label = PointLabel(point);
-    for (const ViewEstimation& v : r.views) {
-      nlohmann::json bounds = nlohmann::json::array();
-      for (size_t j = 0; j < r.reference_depths.size(); ++j) {
-        nlohmann::json info = nlohmann::json::array();
-        for (Eigen::Index a = 0; a < v.information[j].rows(); ++a) {
-          nlohmann::json row = nlohmann::json::array();
-          for (Eigen::Index b = 0; b < v.information[j].cols(); ++b)
-            row.push_back(v.information[j](a, b));
-          info.push_back(row);
-        }
-        nlohmann::json ml = ErrorJson(v.ml_by_depth[j]);
-        ml["efficiency"] = Efficiency(v, j);
-        const stats::BoundRatio* g = GainOf(r, v.view, j);
-        const nlohmann::json gain = g ? RatioJson(*g) : nlohmann::json(nullptr);
-        bounds.push_back({{"depth", r.reference_depths[j]},
-                          {"alone", BoundJson(v.depth_alone[j])},
-                          {"others_unknown", BoundJson(v.depth_marginal[j])},
-                          {"information", info},
-                          {"linear", ErrorJson(v.wiener_by_depth[j])},
-                          {"ml", ml},
-                          {"stereo_gain", gain}});
-        std::string row = std::to_string(index);
-        auto field = [&row](const std::string& text) {
-          row += ',';
-          row += text;
-        };
-        for (const auto& [key, value] : point) field(CsvNumber(value));
-        field('"' + label + '"');
-        field(v.view);
-        field(std::to_string(v.dimension));
-        field(CsvNumber(r.reference_depths[j]));
-        for (const stats::CramerRaoBound* b : {&v.depth_alone[j], &v.depth_marginal[j]}) {
-          field(b->bounded ? CsvNumber(b->std_dev) : std::string("unbounded"));
-          field(CsvNumber(b->ci_low));
-          field(b->ci_high_unbounded ? std::string("inf") : CsvNumber(b->ci_high));
-        }
-        field(CsvNumber(v.wiener_by_depth[j].rmse));
-        field(CsvNumber(v.wiener_by_depth[j].bias));
-        field(CsvNumber(v.ml_by_depth[j].rmse));
-        field(CsvNumber(v.ml_by_depth[j].bias));
-        field(CsvNumber(Efficiency(v, j)));
-        if (g && g->defined) {
-          field(CsvNumber(g->ratio));
-          field(CsvNumber(g->ci_low));
-          field(g->ci_high_unbounded ? std::string("inf") : CsvNumber(g->ci_high));
-        } else {
-          field("");
-          field("");
-          field("");
-        }
-        row += '\n';
-        csv += row;
+  nlohmann::json truths = nlohmann::json::object();
+  for (size_t k = 0; k < r.parameters.size(); ++k)
+    truths[r.parameters[k]] =
+        npy(std::string("truth_").append(r.parameters[k]).append(".npy"), r.truths[k]);
+  nlohmann::json inputs = nlohmann::json::array();
+  for (const ViewEstimation& v : r.views) {
+    nlohmann::json bounds = nlohmann::json::array();
+    for (size_t j = 0; j < r.reference_depths.size(); ++j) {
+      nlohmann::json info = nlohmann::json::array();
+      for (Eigen::Index a = 0; a < v.information[j].rows(); ++a) {
+        nlohmann::json row = nlohmann::json::array();
+        for (Eigen::Index b = 0; b < v.information[j].cols(); ++b)
+          row.push_back(v.information[j](a, b));
+        info.push_back(row);
       }
-      inputs.push_back(
-          {{"input", v.view},
-           {"dimension", v.dimension},
-           {"bound", bounds},
-           {"linear", ErrorJson(v.wiener)},
-           {"ml", ErrorJson(v.ml)},
-           {"ml_covariance_dof", v.ml_dof},
-           {"estimates",
-            {{"linear", npy(std::string("estimates_").append(v.view).append("_linear.npy"),
-                            v.wiener_estimates)},
-             {"ml",
-              npy(std::string("estimates_").append(v.view).append("_ml.npy"), v.ml_estimates)}}}});
+      nlohmann::json ml = ErrorJson(v.ml_by_depth[j]);
+      ml["efficiency"] = Efficiency(v, j);
+      const stats::BoundRatio* g = GainOf(r, v.view, j);
+      const nlohmann::json gain = g ? RatioJson(*g) : nlohmann::json(nullptr);
+      bounds.push_back({{"depth", r.reference_depths[j]},
+                        {"alone", BoundJson(v.depth_alone[j])},
+                        {"others_unknown", BoundJson(v.depth_marginal[j])},
+                        {"information", info},
+                        {"linear", ErrorJson(v.wiener_by_depth[j])},
+                        {"ml", ml},
+                        {"stereo_gain", gain}});
     }
-    done.push_back({{"index", index},
-                    {"parameters", Parameters(point)},
-                    {"label", label},
-                    {"directory", name},
-                    {"images", r.images},
-                    {"estimation",
-                     {{"parameters", r.parameters},
-                      {"reference_depths", r.reference_depths},
-                      {"truths", truths},
-                      {"inputs", inputs}}}});
-    nlohmann::json gains = nlohmann::json::array();
-    for (const StereoGain& g : r.stereo_gain) {
-      nlohmann::json by_depth = nlohmann::json::array();
-      for (size_t j = 0; j < g.by_depth.size(); ++j) {
-        nlohmann::json one = RatioJson(g.by_depth[j]);
-        one["depth"] = r.reference_depths[j];
-        by_depth.push_back(one);
+    inputs.push_back(
+        {{"input", v.view},
+         {"dimension", v.dimension},
+         {"bound", bounds},
+         {"linear", ErrorJson(v.wiener)},
+         {"ml", ErrorJson(v.ml)},
+         {"ml_covariance_dof", v.ml_dof},
+         {"estimates",
+          {{"linear", npy(std::string("estimates_").append(v.view).append("_linear.npy"),
+                          v.wiener_estimates)},
+           {"ml",
+            npy(std::string("estimates_").append(v.view).append("_ml.npy"), v.ml_estimates)}}}});
+  }
+  nlohmann::json gains = nlohmann::json::array();
+  for (const StereoGain& g : r.stereo_gain) {
+    nlohmann::json by_depth = nlohmann::json::array();
+    for (size_t j = 0; j < g.by_depth.size(); ++j) {
+      nlohmann::json one = RatioJson(g.by_depth[j]);
+      one["depth"] = r.reference_depths[j];
+      by_depth.push_back(one);
+    }
+    gains.push_back({{"eye", g.eye}, {"by_depth", by_depth}});
+  }
+  return {{"estimation",
+           {{"parameters", r.parameters},
+            {"reference_depths", r.reference_depths},
+            {"truths", truths},
+            {"inputs", inputs},
+            {"stereo_gain", gains}}}};
+}
+
+std::string EstimationRecord::ConsoleTable(const SweepPoint& point) const {
+  const std::string label = PointLabel(point);
+  return (label.empty() ? "" : "\npoint: " + label) + FormatEstimationTable(result_);
+}
+
+void EstimationRecord::Check() const {
+  for (const ViewEstimation& v : result_.views)
+    for (const auto* estimates : {&v.wiener_estimates, &v.ml_estimates})
+      for (double e : *estimates)
+        if (!std::isfinite(e))
+          throw Error("input '" + v.view + "': an estimate is not a finite number (" +
+                      std::to_string(e) + "): the estimator degenerated; see docs/estimation.md");
+}
+
+EstimationComparisons::EstimationComparisons(const Config& config)
+    : points_(config.SweepPoints()),
+      reference_(StudyComparisons(config).reference()),
+      confidence_(config.GetFloat("observer.confidence")) {}
+
+size_t EstimationComparisons::AddPoint(size_t index, const SweepPoint&, const PointRecord& record) {
+  const EstimationResult& r = dynamic_cast<const EstimationRecord&>(record).result();
+  const size_t first = comparisons_.size();
+  for (const EstimationComparison& c : CompareWithinPoint(r, confidence_))
+    comparisons_.push_back({false, index, 0, c.a, c.b, c.estimator, "", c.difference});
+  if (index == reference_) {
+    reference_result_ = r;
+    for (auto& [k, waiting] : waiting_) CompareWithReference(k, waiting);
+    waiting_.clear();
+  } else if (reference_result_) {
+    CompareWithReference(index, r);
+  } else {
+    waiting_.emplace(index, r);
+  }
+  return first;
+}
+
+void EstimationComparisons::CompareWithReference(size_t index, const EstimationResult& r) {
+  const EstimationResult& ref = *reference_result_;
+  // Paired when the swept keys that differ keep the test images the same (as detection's
+  // comparisons pair them: study/comparisons.h), and so their true parameters.
+  std::string unpaired;
+  const SweepPoint& a = points_[index];
+  const SweepPoint& b = points_[reference_];
+  for (size_t i = 0; i < a.size(); ++i)
+    if (a[i].second != b[i].second && !KeepsImagesPaired(a[i].first)) unpaired = a[i].first;
+  const bool paired = unpaired.empty() && ref.truths == r.truths;
+  for (const ViewEstimation& v : r.views)
+    if (const ViewEstimation* w = FindView(ref, v.view))
+      for (const char* estimator : {"linear", "ml"}) {
+        const bool linear = std::string(estimator) == "linear";
+        comparisons_.push_back(
+            {true, index, reference_, v.view, v.view, estimator, unpaired,
+             stats::CompareMse(linear ? v.wiener_estimates : v.ml_estimates, r.truths[0],
+                               linear ? w->wiener_estimates : w->ml_estimates, ref.truths[0],
+                               paired, confidence_)});
       }
-      gains.push_back({{"eye", g.eye}, {"by_depth", by_depth}});
-    }
-    done.back()["estimation"]["stereo_gain"] = gains;
-    for (const EstimationComparison& c : CompareWithinPoint(r, confidence)) {
-      nlohmann::json j = DifferenceJson(c.difference);
-      j["point"] = index;
+}
+
+nlohmann::json EstimationComparisons::ToJson() const {
+  std::vector<double> p;
+  for (const Entry& e : comparisons_) p.push_back(e.difference.p_value);
+  const std::vector<double> holm = stats::HolmAdjusted(p);
+  nlohmann::json within = nlohmann::json::array(), between = nlohmann::json::array();
+  for (size_t i = 0; i < comparisons_.size(); ++i) {
+    const Entry& c = comparisons_[i];
+    const stats::Difference& d = c.difference;
+    nlohmann::json j = {{"mse_difference", d.estimate},
+                        {"standard_error", d.standard_error},
+                        {"ci", {d.ci_low, d.ci_high}},
+                        {"p_value", d.p_value},
+                        {"p_holm", holm[i]},
+                        {"paired", d.paired},
+                        {"confidence", d.confidence},
+                        {"point", c.point},
+                        {"estimator", c.estimator}};
+    if (c.between_points) {
+      j["reference_point"] = c.other_point;
+      j["input"] = c.a;
+      if (!c.unpaired_because.empty()) j["unpaired_because"] = c.unpaired_because;
+      between.push_back(j);
+    } else {
       j["a"] = c.a;
       j["b"] = c.b;
-      j["estimator"] = c.estimator;
       within.push_back(j);
     }
-    // Each point against the first, input by input: paired when both drew the same true
-    // parameters for the same test images (a sweep that leaves the ranges alone).
-    if (!finished.empty()) {
-      const EstimationResult& ref = finished.front();
-      const bool paired = ref.truths == r.truths;
-      for (const ViewEstimation& v : r.views)
-        if (const ViewEstimation* w = FindView(ref, v.view))
-          for (const char* estimator : {"linear", "ml"}) {
-            const bool linear = std::string(estimator) == "linear";
-            nlohmann::json j = DifferenceJson(stats::CompareMse(
-                linear ? v.wiener_estimates : v.ml_estimates, r.truths[0],
-                linear ? w->wiener_estimates : w->ml_estimates, ref.truths[0], paired, confidence));
-            j["point"] = index;
-            j["reference_point"] = 0;
-            j["input"] = v.view;
-            j["estimator"] = estimator;
-            between.push_back(j);
-          }
-    }
-    finished.push_back(r);
-    save(false, "");
-    if (on_point) on_point(index, r);
   }
-  save(true, "");
-  return true;
+  return {{"within_points", within},
+          {"between_points", between},
+          {"hypotheses", comparisons_.size()},
+          {"adjustment", "holm"}};
 }
 
 }  // namespace stereobs::study

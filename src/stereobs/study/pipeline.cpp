@@ -15,7 +15,7 @@
 #include "stereobs/render/volume_sampler.h"
 #include "stereobs/stats/planning.h"
 #include "stereobs/study/comparisons.h"
-#include "stereobs/study/estimation.h"
+#include "stereobs/study/detection.h"
 #include "stereobs/study/run.h"
 #include "stereobs/study/study_config.h"
 
@@ -39,10 +39,9 @@ void CheckConfig(const Config& config) {
     const Config c = config.AtPoint(point);
     // Each task's own checks, as `run` makes them before its first image: the stages, the
     // regions of interest, the split, the signal; the estimation task's settings and counts.
-    if (IsEstimation(c))
-      CheckEstimation(c);
-    else
-      StudyPipeline check(c);
+    const Task& task = TaskOf(c);
+    task.Plan(c);
+    task.Check(c);
   }
 }
 
@@ -90,9 +89,9 @@ void StudyPipeline::CheckMemory(int threads, uint64_t extra) const {
                 "study.images_per_class or --threads");
 }
 
-StudyPipeline::StudyPipeline(const Config& c)
+StudyPipeline::StudyPipeline(const Config& c, const object::ImageData& data)
     : randomness_(ReadRandomness(c)),
-      model_(object::CreateObjectModel(c, randomness_)),
+      model_(object::CreateObjectModel(c, randomness_, data)),
       render_(render::CreateRenderSetup(c, model_.extent())),
       display_(display::CreateDisplayModel(c, randomness_.seed)),
       observers_(observer::CreateObserverSet(c, randomness_.seed)),
@@ -180,11 +179,9 @@ ExamplePair StudyPipeline::Example(const object::ImageKey& key) const {
   ExamplePair e;
   e.shown = display_.Apply(rendered, key);
   e.units = display_.Units();
-  if (display_.params().luminance || display_.params().profile) {
-    const io::PngScale range = io::OwnRange(e.shown.left, e.shown.right);
-    e.png_scale = range.scale;
-    e.png_offset = range.offset;
-  }
+  const io::PngScale range = display_.PngScaleOf(e.shown);
+  e.png_scale = range.scale;
+  e.png_offset = range.offset;
   return e;
 }
 
@@ -301,27 +298,49 @@ observer::Statistics StudyPipeline::NewStatistics() const {
                               {std::vector<double>(n_test), std::vector<double>(n_test)});
 }
 
+std::vector<double> StudyPipeline::TestImage(const observer::TrainedObservers& trained,
+                                             int64_t t) const {
+  std::vector<double> row(2 * observers_.size());
+  for (object::Hypothesis h : kClasses) {
+    const object::ImageKey key{h, static_cast<uint32_t>(split_.first_test + t)};
+    const observer::ObserverInputs in = Inputs(key);
+    for (size_t o = 0; o < observers_.size(); ++o)
+      row[2 * o + static_cast<size_t>(h)] = trained.Statistic(o, in, key);
+  }
+  return row;
+}
+
 bool StudyPipeline::Test(const observer::TrainedObservers& trained, int64_t begin, int64_t end,
                          observer::Statistics& statistics, ProgressReporter* progress,
                          const std::atomic<bool>* stop) const {
   auto stopped = [&] { return stop && stop->load(); };
   ParallelFor(begin, end, [&](int64_t t) {
     if (stopped()) return;
-    for (object::Hypothesis h : kClasses) {
-      const object::ImageKey key{h, static_cast<uint32_t>(split_.first_test + t)};
-      const observer::ObserverInputs in = Inputs(key);
-      for (size_t o = 0; o < observers_.size(); ++o)
-        statistics[o][static_cast<size_t>(h)][static_cast<size_t>(t)] =
-            trained.Statistic(o, in, key);
-      if (progress) progress->Add(1);
-    }
+    const std::vector<double> row = TestImage(trained, t);
+    for (size_t o = 0; o < observers_.size(); ++o)
+      for (size_t h = 0; h < 2; ++h) statistics[o][h][static_cast<size_t>(t)] = row[2 * o + h];
+    if (progress) progress->Add(2);
   });
   return !stopped();
 }
 
+std::vector<std::string> StudyPipeline::BackgroundDraws() const {
+  std::vector<std::string> draws;
+  const object::Background& background = model_.background();
+  if (background.DrawOf({object::Hypothesis::kAbsent, 0}).empty()) return draws;
+  for (object::Hypothesis h : kClasses)
+    for (int64_t i = 0; i < images_per_class_; ++i) {
+      const object::ImageKey key{h, static_cast<uint32_t>(i)};
+      draws.push_back(std::string(object::HypothesisName(h)) + "," + std::to_string(i) + ",\"" +
+                      background.DrawOf(key) + "\"");
+    }
+  return draws;
+}
+
 StudyResult StudyPipeline::Finish(const TrainingPartial& total,
                                   const observer::TrainedObservers& trained,
-                                  observer::Statistics statistics) const {
+                                  observer::Statistics statistics,
+                                  std::vector<std::string> background_draws) const {
   StudyResult result;
   result.roi = roi_;
   result.signal_pixel_x = signal_px_;
@@ -340,15 +359,7 @@ StudyResult StudyPipeline::Finish(const TrainingPartial& total,
       });
     });
   }
-  const object::Background& background = model_.background();
-  if (!background.DrawOf({object::Hypothesis::kAbsent, 0}).empty())
-    for (object::Hypothesis h : kClasses)
-      for (int64_t i = 0; i < images_per_class_; ++i) {
-        const object::ImageKey key{h, static_cast<uint32_t>(i)};
-        result.background_draws.push_back(std::string(object::HypothesisName(h)) + "," +
-                                          std::to_string(i) + ",\"" + background.DrawOf(key) +
-                                          "\"");
-      }
+  result.background_draws = std::move(background_draws);
 
   Diagnostics& d = result.diagnostics;
   d.pixel_mean = total.left_absent.mean().mean();
@@ -371,17 +382,17 @@ StudyResult StudyPipeline::Finish(const TrainingPartial& total,
 }
 
 StudyResult StudyPipeline::Run(ProgressReporter* progress, const std::atomic<bool>* stop) const {
-  // The rounds of a run on one process (study/run.h): training groups folded in index order,
-  // then the test images, each in its own slot. Neither depends on the thread count.
+  // The rounds of a run on one process (study/run.h), as the study loop runs the detection
+  // task: neither the training fold nor the test statistics depend on the thread count.
   LocalCommunicator local;
-  PointState state = PointState::Fresh(*this);
-  const auto trained = AdvancePoint(*this, local, state, {progress, stop, {}, 0});
-  if (!trained) {
+  const DetectionPoint task(*this);
+  std::unique_ptr<TaskPartial> state = task.NewPartial();
+  if (!AdvancePoint(task, local, *state, {progress, stop, {}, 0})) {
     StudyResult r;
     r.complete = false;
     return r;
   }
-  return Finish(state.training, *trained, std::move(state.statistics));
+  return task.Result(*state);
 }
 
 }  // namespace stereobs::study

@@ -109,7 +109,9 @@ void CheckConfig(const Config& config);
 
 class StudyPipeline {
  public:
-  explicit StudyPipeline(const Config& config);
+  // With data.read false, no volume is read (study/task.h ImageData): the pipeline finishes a
+  // point from its partial, and makes no image.
+  explicit StudyPipeline(const Config& config, const object::ImageData& data = {});
 
   // With `stop`, returns early (complete = false) once it is set.
   StudyResult Run(ProgressReporter* progress = nullptr,
@@ -137,11 +139,18 @@ class StudyPipeline {
   bool Test(const observer::TrainedObservers& trained, int64_t begin, int64_t end,
             observer::Statistics& statistics, ProgressReporter* progress,
             const std::atomic<bool>* stop) const;
+  // Test image t of both classes: each observer's statistics, [observer][class] in a row.
+  std::vector<double> TestImage(const observer::TrainedObservers& trained, int64_t t) const;
   // Statistics [observer][class][test image], zero, for every test image.
   observer::Statistics NewStatistics() const;
-  // The point's result from the fold of every training group and every test statistic.
+  // What each image drew beyond its random voxels (StudyResult::background_draws); reads the
+  // collection's volumes.
+  std::vector<std::string> BackgroundDraws() const;
+  // The point's result from the fold of every training group, every test statistic and the
+  // images' draws.
   StudyResult Finish(const TrainingPartial& training, const observer::TrainedObservers& trained,
-                     observer::Statistics statistics) const;
+                     observer::Statistics statistics,
+                     std::vector<std::string> background_draws) const;
   // The inputs of one image, for tests.
   observer::ObserverInputs Inputs(const object::ImageKey& key,
                                   ClipCounts* clipping = nullptr) const;

@@ -16,41 +16,14 @@
 #include "stereobs/io/npy.h"
 #include "stereobs/io/png.h"
 #include "stereobs/io/stereo_images.h"
+#include "stereobs/study/record.h"
 #include "stereobs/study/study_config.h"
+#include "stereobs/study/task.h"
 
 namespace stereobs::study {
 namespace {
 
 namespace fs = std::filesystem;
-
-// summary.csv's columns after the point and one per swept key: each SNR named for what it is.
-constexpr const char* kCsvColumns =
-    "parameters,observer,dimension,snr_ideal_plug_in,snr_ideal_corrected,snr_ideal_ci_low,"
-    "snr_ideal_ci_high,snr_held_out,snr_held_out_ci_low,snr_held_out_ci_high,auc_held_out,"
-    "auc_held_out_ci_low,auc_held_out_ci_high,auc_gaussian_from_held_out_snr,snr_correction,"
-    "efficiency_ideal,efficiency_held_out\n";
-
-void WriteMatrix(const fs::path& npy, const fs::path& png, const Eigen::MatrixXd& m) {
-  std::vector<double> values(static_cast<size_t>(m.size()));
-  for (Eigen::Index r = 0; r < m.rows(); ++r)
-    for (Eigen::Index c = 0; c < m.cols(); ++c)
-      values[static_cast<size_t>(r * m.cols() + c)] = m(r, c);
-  io::WriteNpy(npy.string(), values, {m.rows(), m.cols()});
-  // Gray from -max|K| (black) through 0 (mid gray) to +max|K| (white).
-  const double scale = std::max(1e-300, m.cwiseAbs().maxCoeff());
-  Image<uint8_t> img(m.cols(), m.rows());
-  for (Eigen::Index r = 0; r < m.rows(); ++r)
-    for (Eigen::Index c = 0; c < m.cols(); ++c)
-      img(c, r) = static_cast<uint8_t>(std::lround(127.5 + 127.5 * m(r, c) / scale));
-  io::WritePngGray(png.string(), img);
-}
-
-std::string FileName(const std::string& observer) {
-  std::string file = observer;
-  for (char& ch : file)
-    if (ch == ':') ch = '_';
-  return file;
-}
 
 }  // namespace
 
@@ -99,77 +72,7 @@ std::string UtcNow() {
   return b;
 }
 
-namespace {
-
-void WriteTestStatistics(const fs::path& dir, size_t index, const std::string& label,
-                         const StudyResult& result) {
-  const auto n = [&](int h) { return result.observers.front().statistics[h].size(); };
-  auto case_id = [&](int h, size_t k) {
-    return std::string(h ? "present_" : "absent_") +
-           std::to_string(result.first_test + static_cast<int64_t>(k));
-  };
-  // One row per test image: its class and every observer's statistic.
-  std::string csv = "case,truth";
-  for (const ObserverResult& r : result.observers) {
-    csv += ',';
-    csv += r.spec.name;
-  }
-  csv += "\n";
-  for (int h = 0; h < 2; ++h)
-    for (size_t k = 0; k < n(h); ++k) {
-      csv += case_id(h, k);
-      csv += ',';
-      csv += std::to_string(h);
-      for (const ObserverResult& r : result.observers) {
-        csv += ',';
-        csv += CsvNumber(r.statistics[h][k]);
-      }
-      csv += '\n';
-    }
-  io::WriteTextFile((dir / "test_statistics.csv").string(), csv);
-  // iMRMC's input: a free-text description with the experiment's size, then "BEGIN DATA:" and
-  // rows reader,case,modality,score; the truth rows have reader -1 and modality 0. Readers are
-  // the observers' kinds and modalities their inputs, so that stereo against one eye is a
-  // comparison of modalities read by the same readers.
-  std::vector<std::string> readers, modalities;
-  for (const ObserverResult& r : result.observers) {
-    const std::string kind = observer::KindName(r.spec.kind),
-                      view = observer::ViewName(r.spec.view);
-    if (std::find(readers.begin(), readers.end(), kind) == readers.end()) readers.push_back(kind);
-    if (std::find(modalities.begin(), modalities.end(), view) == modalities.end())
-      modalities.push_back(view);
-  }
-  std::string imrmc = "stereobs " STEREOBS_VERSION ": the test statistics of point " +
-                      std::to_string(index) + (label.empty() ? "" : " (" + label + ")") +
-                      "; readers are the model observers' kinds, modalities their inputs, cases "
-                      "the test images (truth 1: signal present)\n";
-  imrmc += "N0=" + std::to_string(n(0)) + "\nN1=" + std::to_string(n(1)) +
-           "\nNR=" + std::to_string(readers.size()) + "\nNM=" + std::to_string(modalities.size()) +
-           "\n\nBEGIN DATA:\n";
-  for (int h = 0; h < 2; ++h)
-    for (size_t k = 0; k < n(h); ++k) {
-      imrmc += "-1,";
-      imrmc += case_id(h, k);
-      imrmc += ",0,";
-      imrmc += std::to_string(h);
-      imrmc += '\n';
-    }
-  for (const ObserverResult& r : result.observers)
-    for (int h = 0; h < 2; ++h)
-      for (size_t k = 0; k < n(h); ++k) {
-        imrmc += observer::KindName(r.spec.kind);
-        imrmc += ',';
-        imrmc += case_id(h, k);
-        imrmc += ',';
-        imrmc += observer::ViewName(r.spec.view);
-        imrmc += ',';
-        imrmc += CsvNumber(r.statistics[h][k]);
-        imrmc += '\n';
-      }
-  io::WriteTextFile((dir / "test_statistics.imrmc").string(), imrmc);
-}
-
-}  // namespace
+namespace {}  // namespace
 
 std::string CsvNumber(double v) {
   // The shortest digits that read back as the same double: 0.0005, not 0.00050000000000000001.
@@ -257,14 +160,18 @@ void CheckFinite(const StudyResult& result) {
     throw Error("the pixel covariance is not finite: the statistics degenerated");
 }
 
-static const char* CorrectionName(observer::SnrCorrection c) {
+namespace {
+
+const char* CorrectionName(observer::SnrCorrection c) {
   return c == observer::SnrCorrection::kHotelling ? "hotelling" : "held-out";
 }
+
+}  // namespace
 
 nlohmann::json ObserverJson(const ObserverResult& r) {
   nlohmann::json o = {{"name", r.spec.name},
                       {"view", observer::ViewName(r.spec.view)},
-                      {"kind", observer::KindName(r.spec.kind)},
+                      {"kind", r.spec.kind->name()},
                       {"dimension", r.dimension},
                       {"train", {{"absent", r.train[0]}, {"present", r.train[1]}}},
                       {"test", {{"absent", r.test[0]}, {"present", r.test[1]}}},
@@ -310,7 +217,8 @@ StudyResults::StudyResults(fs::path dir, const Config& config, int threads)
       threads_(threads),
       total_points_(config.SweepPoints().size()),
       start_(std::chrono::steady_clock::now()),
-      comparisons_(config) {
+      task_(TaskOf(config)),
+      comparisons_(task_.NewComparisons(config)) {
   // A profile is a file beside the configuration: its contents, as the study began with them,
   // belong to the record.
   if (const std::string& name = config.GetString("display.profile"); !name.empty()) {
@@ -319,151 +227,27 @@ StudyResults::StudyResults(fs::path dir, const Config& config, int threads)
   }
 }
 
-size_t StudyResults::AddPoint(size_t index, const SweepPoint& point, const StudyResult& result,
-                              const ExamplePair& example, double seconds) {
-  CheckFinite(result);
+size_t StudyResults::AddPoint(size_t index, const SweepPoint& point, const PointRecord& record,
+                              double seconds) {
+  record.Check();
   const std::string name = PointDirectory(index);
   const fs::path pdir = dir_ / name;
   std::error_code ec;
   fs::create_directories(pdir, ec);
   if (ec) throw Error("cannot create '" + pdir.string() + "': " + ec.message());
-  const std::string label = PointLabel(point);
-  const std::string units = example.units;
-
-  const int64_t roi = result.roi[0].size;
-  auto as_images = [&](const Eigen::VectorXd& v, const std::string& file) {
-    // Both ROIs' pixels, left then right, as a (2, roi, roi) array; one eye's as (roi, roi).
-    const std::vector<double> values(v.data(), v.data() + v.size());
-    std::vector<int64_t> shape = {roi, roi};
-    if (v.size() == 2 * roi * roi) shape.insert(shape.begin(), 2);
-    io::WriteNpy((dir_ / file).string(), values, shape);
-    return file;
-  };
-  const int64_t cube = config_.GetInt("observer.volume_roi_size");
-  auto input_images = [&](const ObserverResult& r, const Eigen::VectorXd& v,
-                          const std::string& file) {
-    if (r.spec.view != observer::View::kVolume) return as_images(v, file);
-    const std::vector<double> values(v.data(), v.data() + v.size());
-    io::WriteNpy((dir_ / file).string(), values, {cube, cube, cube});  // [z][y][x]
-    return file;
-  };
-  const std::string mean_signal =
-      as_images(result.diagnostics.mean_signal, name + "/mean_signal.npy");
-  nlohmann::json observers = nlohmann::json::array();
-  for (const ObserverResult& r : result.observers) {
-    const std::string file = FileName(r.spec.name);
-    const std::string absent = name + "/statistics_" + file + "_absent.npy";
-    const std::string present = name + "/statistics_" + file + "_present.npy";
-    io::WriteNpy((dir_ / absent).string(), r.statistics[0],
-                 {static_cast<int64_t>(r.statistics[0].size())});
-    io::WriteNpy((dir_ / present).string(), r.statistics[1],
-                 {static_cast<int64_t>(r.statistics[1].size())});
-    observers.push_back(ObserverJson(r));
-    observers.back()["statistics"] = {{"absent", absent}, {"present", present}};
-    // The template as images, where its inputs are pixels; the Hotelling observer's as before.
-    if (r.spec.kind == observer::Kind::kHotelling && r.spec.view != observer::View::kVolume)
-      observers.back()["template"] = as_images(r.template_w, name + "/template_" + file + ".npy");
-    else
-      observers.back()["template"] =
-          input_images(r, r.input_template, name + "/template_" + file + ".npy");
-    if (!r.channels.empty()) {
-      // (J, roi, roi) on pixels, (J, s, s, s) for 3D channels, (J, s, s) per slice; the binocular
-      // CHO's as (2, J D, roi, roi), left eye's then right eye's.
-      // The shape from what the observer reads, not from the row count (a cube of 4^3 voxels
-      // has as many rows as an 8 x 8 region).
-      const int64_t rows = r.channels[0].rows(), j = r.channels[0].cols();
-      const bool slices = r.spec.kind == observer::Kind::kMsChoA ||
-                          r.spec.kind == observer::Kind::kMsChoB ||
-                          r.spec.kind == observer::Kind::kMsChoC;
-      std::vector<int64_t> shape = {j, roi, roi};
-      if (r.spec.view == observer::View::kVolume)
-        shape = slices ? std::vector<int64_t>{j, cube, cube}
-                       : std::vector<int64_t>{j, cube, cube, cube};
-      int64_t per_channel = 1;
-      for (size_t k = 1; k < shape.size(); ++k) per_channel *= shape[k];
-      STEREOBS_CHECK_EQ(per_channel, rows);
-      if (r.channels.size() == 2) shape.insert(shape.begin(), 2);
-      std::vector<double> values;
-      for (const Eigen::MatrixXd& m : r.channels)
-        for (int64_t c = 0; c < m.cols(); ++c)
-          values.insert(values.end(), m.col(c).data(), m.col(c).data() + m.rows());
-      const std::string channels = name + "/channels_" + file + ".npy";
-      io::WriteNpy((dir_ / channels).string(), values, shape);
-      observers.back()["channels"] = channels;
-    }
-    std::string row = std::to_string(index);
-    for (const auto& [key, value] : point) {
-      row += ',';
-      row += CsvNumber(value);
-    }
-    row += ",\"" + label + "\"," + r.spec.name + "," + std::to_string(r.dimension);
-    for (double v : {r.snr.snr, r.snr.snr_corrected, r.snr.ci_low, r.snr.ci_high,
-                     r.held_out.estimate, r.held_out.ci_low, r.held_out.ci_high, r.auc.auc,
-                     r.auc.ci_low, r.auc.ci_high, r.auc_from_snr}) {
-      row += ',';
-      row += CsvNumber(v);
-    }
-    row += std::string(",") + CorrectionName(r.snr_correction) + ",";
-    if (r.efficiency_ideal) row += CsvNumber(*r.efficiency_ideal);
-    row += ',';
-    if (r.efficiency_held_out) row += CsvNumber(*r.efficiency_held_out);
-    row += '\n';
-    csv_rows_.push_back(std::move(row));
-  }
-  WriteTestStatistics(pdir, index, label, result);
-  const Diagnostics& d = result.diagnostics;
-  WriteMatrix(pdir / "covariance_left.npy", pdir / "covariance_left.png", d.left_covariance);
-  WriteMatrix(pdir / "covariance_stereo.npy", pdir / "covariance_stereo.png", d.stereo_covariance);
-  io::WriteStereoPngs((pdir / "example_").string(), example.shown.left, example.shown.right,
-                      example.png_scale, example.png_offset);
-  points_.push_back({{"index", index},
-                     {"parameters", Parameters(point)},
-                     {"label", label},
-                     {"directory", name},
-                     {"images", result.images},
-                     {"seconds", seconds},
-                     {"roi",
-                      {{"left", {result.roi[0].x0, result.roi[0].y0, result.roi[0].size}},
-                       {"right", {result.roi[1].x0, result.roi[1].y0, result.roi[1].size}}}},
-                     {"signal_pixel",
-                      {{"left", {result.signal_pixel_x[0], result.signal_pixel_y[0]}},
-                       {"right", {result.signal_pixel_x[1], result.signal_pixel_y[1]}}}},
-                     {"observers", observers},
-                     {"diagnostics",
-                      {{"volume_mean", d.volume_mean},
-                       {"volume_variance", d.volume_variance},
-                       {"volume_units", "gray level"},
-                       {"pixel_mean", d.pixel_mean},
-                       {"pixel_variance", d.pixel_variance},
-                       {"pixel_units", units},
-                       {"covariance_left", name + "/covariance_left.npy"},
-                       {"covariance_stereo", name + "/covariance_stereo.npy"},
-                       {"mean_signal", mean_signal},
-                       {"clipped_voxels", d.clipped_voxels},
-                       {"counted_voxels", d.counted_voxels},
-                       {"clipped_fraction", ClippedFraction(d)},
-                       {"clamped_pixels", d.clamped_pixels},
-                       {"shown_pixels", d.shown_pixels}}},
-                     {"example",
-                      {{"left", name + "/example_left.png"},
-                       {"right", name + "/example_right.png"},
-                       {"side_by_side_cross", name + "/example_side_by_side_cross.png"},
-                       {"side_by_side_parallel", name + "/example_side_by_side_parallel.png"},
-                       {"anaglyph", name + "/example_anaglyph.png"},
-                       {"png_scale", example.png_scale},
-                       {"units", units}}}});
-  if (const std::string w = PointWarning(point, result); !w.empty()) warnings_.push_back(w);
-  if (!result.background_draws.empty()) {
-    std::string csv = "class,index,draw\n";
-    for (const std::string& line : result.background_draws) csv += line + "\n";
-    io::WriteTextFile((pdir / "backgrounds.csv").string(), csv);
-    points_.back()["background_draws"] = name + "/backgrounds.csv";
-  }
-  points_.back()["test_statistics"] = {{"csv", name + "/test_statistics.csv"},
-                                       {"imrmc", name + "/test_statistics.imrmc"}};
+  nlohmann::json entry = record.Write(dir_, name, index, point, config_);
+  entry["index"] = index;
+  entry["parameters"] = Parameters(point);
+  entry["label"] = PointLabel(point);
+  entry["directory"] = name;
+  entry["images"] = record.images();
+  entry["seconds"] = seconds;
+  points_.push_back(std::move(entry));
+  for (std::string& row : record.TableRows(index, point)) table_rows_.push_back(std::move(row));
+  if (const std::string w = record.Warning(point); !w.empty()) warnings_.push_back(w);
   finished_.push_back(index);
-  images_ += result.images;
-  const size_t first = comparisons_.AddPoint(index, point, result);
+  images_ += record.images();
+  const size_t first = comparisons_->AddPoint(index, point, record);
   Save(false);
   return first;
 }
@@ -481,6 +265,7 @@ void StudyResults::Save(bool complete, const std::string& stopped) {
   for (const Sweep& s : config_.sweeps()) sweeps.push_back({{"key", s.key}, {"values", s.values}});
   nlohmann::json doc;
   doc["software"] = {{"name", "stereobs"}, {"version", STEREOBS_VERSION}};
+  if (const nlohmann::json task = task_.TaskJson(); !task.is_null()) doc["task"] = task;
   doc["complete"] = complete;
   if (!stopped.empty()) doc["stopped"] = stopped;
   doc["points_total"] = total_points_;
@@ -495,18 +280,17 @@ void StudyResults::Save(bool complete, const std::string& stopped) {
   doc["sweep"] = sweeps;
   doc["points"] = points_;
   doc["warnings"] = warnings_;
-  doc["comparisons"] = comparisons_.ToJson();
+  doc["comparisons"] = comparisons_->ToJson();
   doc["config"] = io::ConfigToJson(config_);
   doc["config_toml"] = config_.ToToml();
   if (!display_profile_.is_null()) doc["display_profile"] = display_profile_;
-  // summary.csv first: results.json, the record of what is finished, never names more than
-  // the files beside it hold.
-  std::string csv = "point,";
-  for (const Sweep& s : config_.sweeps()) csv += s.key + ",";
-  csv += kCsvColumns;
-  for (const std::string& row : csv_rows_) csv += row;
-  io::WriteTextFile((dir_ / "summary.csv").string(), csv);
-  io::WriteTextFile((dir_ / "comparisons.csv").string(), comparisons_.ToCsv());
+  // The table first: results.json, the record of what is finished, never names more than the
+  // files beside it hold.
+  std::string csv = task_.TableHeader(config_);
+  for (const std::string& row : table_rows_) csv += row;
+  io::WriteTextFile((dir_ / task_.TableFile()).string(), csv);
+  if (const std::string c = comparisons_->ToCsv(); !c.empty())
+    io::WriteTextFile((dir_ / "comparisons.csv").string(), c);
   io::WriteJson((dir_ / "results.json").string(), doc);
 }
 

@@ -1,24 +1,28 @@
-// A study's results as files: results.json, summary.csv, and each sweep point's statistics,
-// covariance matrices and example pair under points/NNN/. Every file is written atomically
-// (io/atomic_file.h), and results.json and summary.csv are rewritten after every finished or
-// failed point, marked "complete": false until the run ends, so that whatever stops a run
-// leaves every finished point on disk.
+// A study's results as files, for any task (study/task.h): results.json, the task's table
+// (summary.csv, estimation.csv), comparisons.csv, and each sweep point's files under points/NNN/
+// (its record's: statistics, covariance matrices and example pair for detection). Every file is
+// written atomically (io/atomic_file.h), and results.json and summary.csv are rewritten after every
+// finished or failed point, marked "complete": false until the run ends, so that whatever stops a
+// run leaves every finished point on disk.
 //
 //   StudyResults results(out.path(), config, threads);
 //   results.Save(false);                              // an empty, incomplete study at once
-//   results.AddPoint(0, point, result, example, seconds);
+//   results.AddPoint(0, point, record, seconds);
 //   results.Save(true);
 #pragma once
 
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "stereobs/core/config.h"
 #include "stereobs/study/comparisons.h"
 #include "stereobs/study/pipeline.h"
+#include "stereobs/study/record.h"
+#include "stereobs/study/task.h"
 
 namespace stereobs::study {
 
@@ -54,10 +58,9 @@ class StudyResults {
  public:
   StudyResults(std::filesystem::path dir, const Config& config, int threads);
 
-  // Writes the point's files, records it and its comparisons, and saves results.json,
-  // summary.csv and comparisons.csv. Returns the position of its first new comparison.
-  size_t AddPoint(size_t index, const SweepPoint& point, const StudyResult& result,
-                  const ExamplePair& example, double seconds);
+  // Writes the point's files, records it and its comparisons, and saves results.json, the
+  // task's table and comparisons.csv. Returns the position of its first new comparison.
+  size_t AddPoint(size_t index, const SweepPoint& point, const PointRecord& record, double seconds);
   // Records a point that failed with `error`, and saves.
   void AddFailure(size_t index, const SweepPoint& point, const std::string& error);
   // Rewrites results.json and summary.csv. `stopped` says why a run ended early.
@@ -70,7 +73,7 @@ class StudyResults {
   size_t failed() const { return failed_.size(); }
   int64_t images() const { return images_; }
   const std::filesystem::path& dir() const { return dir_; }
-  const StudyComparisons& comparisons() const { return comparisons_; }
+  const TaskComparisons& comparisons() const { return *comparisons_; }
 
  private:
   std::filesystem::path dir_;
@@ -83,8 +86,9 @@ class StudyResults {
   std::vector<size_t> finished_;
   nlohmann::json failed_ = nlohmann::json::array();
   std::vector<std::string> warnings_;
-  std::vector<std::string> csv_rows_;
-  StudyComparisons comparisons_;
+  std::vector<std::string> table_rows_;
+  const Task& task_;
+  std::unique_ptr<TaskComparisons> comparisons_;
   nlohmann::json display_profile_;  // the profile's record, read once; null without one
   int64_t images_ = 0;
 };

@@ -3,10 +3,10 @@
 // (study/results.h); a point that fails with an Error is recorded and the run goes on; a stop
 // request ends the run after the round of images in progress.
 //
-// A point runs in rounds (AdvancePoint): each round, every rank of the communicator trains its
-// share of the next training groups, or scores its share of the next test images, and rank 0
-// folds the groups and places the statistics in index order. The results are the same bytes
-// on any number of ranks and threads. Between rounds, rank 0 may checkpoint the point's state
+// The loop is the same for every task (study/task.h): a point runs in rounds (AdvancePoint):
+// each round, every rank of the communicator runs its share of the next units of the task's
+// phase, and rank 0 folds their results in unit order. The results are the same bytes on any
+// number of ranks and threads. Between rounds, rank 0 may checkpoint the point's partial
 // (study/checkpoint.h), from which a resumed run goes on as if never stopped.
 //
 //   const int64_t images = CheckStudy(config, threads);   // before any output is opened
@@ -24,58 +24,50 @@
 #include "stereobs/core/config.h"
 #include "stereobs/core/progress.h"
 #include "stereobs/study/communicator.h"
-#include "stereobs/study/pipeline.h"
 #include "stereobs/study/results.h"
+#include "stereobs/study/task.h"
 
 namespace stereobs::study {
 
 class CheckpointStore;
 
-// Builds every sweep point's pipeline and checks its memory on `threads` threads (an Error
-// naming the keys when it would not fit); returns the images the whole study processes.
+// Builds every sweep point's task and checks its memory on `threads` threads (an Error naming
+// the keys when it would not fit); returns the images the whole study processes.
 int64_t CheckStudy(const Config& config, int threads);
-
-// How far a point has got: the fold of its first training groups, and the statistics of its
-// first test images. Rank 0 holds it; it is what a checkpoint saves.
-struct PointState {
-  TrainingPartial training;         // the fold of groups [0, training.groups)
-  int64_t tested = 0;               // test images [0, tested) are scored
-  observer::Statistics statistics;  // [observer][class][test image]
-
-  static PointState Fresh(const StudyPipeline& pipeline);
-  bool trained(const StudyPipeline& p) const { return training.groups == p.TrainingGroups(); }
-  bool done(const StudyPipeline& p) const { return trained(p) && tested == p.split().test; }
-  void Write(ByteWriter& w) const;
-  // An Error when the bytes are not a state of this pipeline's point.
-  static PointState Read(ByteReader& r, const StudyPipeline& pipeline);
-};
-
-// Test statistics [observer][class][begin .. end) as bytes, and back into the same slots (an
-// Error when the bytes hold another range).
-void WriteStatistics(ByteWriter& w, const observer::Statistics& s, int64_t begin, int64_t end);
-void ReadStatistics(ByteReader& r, observer::Statistics& s, int64_t begin, int64_t end);
 
 // Training groups each rank trains per round: observer's batch of 8, or one per thread.
 int64_t GroupsPerRound();
-// Test images each rank scores per round: enough to keep its threads busy, few enough that
-// progress and checkpoints stay fresh.
-inline constexpr int64_t kTestChunk = 256;
 
 struct PointControl {
   ProgressReporter* progress = nullptr;  // rank 0's, for the whole job
   const std::atomic<bool>* stop = nullptr;
   // Called at rank 0 between rounds, at most every `checkpoint_seconds`, and when stopped.
-  std::function<void(const PointState&)> checkpoint;
+  std::function<void(const TaskPartial&)> checkpoint;
   double checkpoint_seconds = 300;
 };
 
 // Runs the rest of a point over `comm`'s ranks from `state` (rank 0's: fresh, or read from a
-// checkpoint). Returns the trained observers when done (state complete at rank 0), null when a
-// stop request seen by any rank ended it between rounds. An Error on any rank is a
-// CollectiveError on all.
-std::unique_ptr<observer::TrainedObservers> AdvancePoint(const StudyPipeline& pipeline,
-                                                         Communicator& comm, PointState& state,
-                                                         const PointControl& control);
+// checkpoint or a shard; other ranks' is not used). Returns true when done (rank 0's state
+// complete), false when a stop request seen by any rank ended it between rounds. An Error on
+// any rank is a CollectiveError on all.
+//
+// Each round of a phase deals its next units round-robin: rank r runs units base + r,
+// base + r + ranks, ... The results reach rank 0 and are folded in unit order (small results
+// in one message per rank, large ones unit by unit), so the partial is the same bits on any
+// number of ranks and threads. A phase that needs a context gets it from rank 0's fold of the
+// phases before, broadcast as bytes.
+bool AdvancePoint(const PointTask& task, Communicator& comm, TaskPartial& state,
+                  const PointControl& control);
+
+// Units [begin, end) of `phase` in this process, handed to `each` in unit order (with their
+// results, before they are folded), in rounds of the phase's units_per_round; false when
+// stopped. What a shard of an array job runs.
+bool RunUnits(const PointTask& task, size_t phase, const PhaseContext* context, int64_t begin,
+              int64_t end, ProgressReporter* progress, const std::atomic<bool>* stop,
+              const std::function<void(int64_t, const UnitResult&)>& each);
+
+// The images of the whole study, from its plans alone.
+int64_t StudyImages(const Config& config);
 
 // What the caller hears after each point.
 struct PointOutcome {
@@ -94,11 +86,9 @@ struct RunSettings {
   double checkpoint_seconds = 300;
 };
 
-// Rank 0's end of point k: its result from the fold of every training group and every test
-// statistic, checked, with its example pair, recorded in `results` (a failed point when any of
-// it is an Error). Returns what the caller shows.
-PointOutcome RecordPoint(const StudyPipeline& pipeline, const observer::TrainedObservers& trained,
-                         const TrainingPartial& training, observer::Statistics statistics, size_t k,
+// Rank 0's end of point k: its record from its complete partial, checked and recorded in
+// `results` (a failed point when any of it is an Error). Returns what the caller shows.
+PointOutcome RecordPoint(const PointTask& task, const TaskPartial& partial, size_t k,
                          const SweepPoint& point, StudyResults& results, double seconds);
 // A point that failed with `error`, recorded in `results`.
 PointOutcome RecordFailure(size_t k, const SweepPoint& point, const std::string& error,

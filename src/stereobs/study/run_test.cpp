@@ -13,6 +13,8 @@
 #include "stereobs/core/bytes.h"
 #include "stereobs/core/test_support.h"
 #include "stereobs/study/checkpoint.h"
+#include "stereobs/study/detection.h"
+#include "stereobs/study/estimation.h"
 #include "stereobs/study/study_config.h"
 
 namespace stereobs::study {
@@ -86,10 +88,70 @@ std::vector<std::string> Small(std::vector<std::string> extra = {}) {
   return s;
 }
 
-std::string Bytes(const PointState& s) {
+// A small estimation study: two inputs, an offset nuisance, few images.
+std::vector<std::string> SmallEstimation(std::vector<std::string> extra = {}) {
+  std::vector<std::string> s = Small(
+      {"study.task=estimation", "signal.type=gaussian", "signal.size=2", "signal.amplitude=200",
+       "observer.roi_size=3", "estimation.depth_range=[5.0, 9.0]", "estimation.points=3",
+       "estimation.step=0.5", "estimation.images_per_point=60", "estimation.train_images=70",
+       "estimation.test_images=50", "estimation.views=[\"stereo\", \"left\"]"});
+  s.insert(s.end(), extra.begin(), extra.end());
+  return s;
+}
+
+std::string Bytes(const TaskPartial& s) {
   ByteWriter w;
   s.Write(w);
   return w.Take();
+}
+
+// Rank 0's partial after AdvancePoint on `n` thread-ranks.
+std::string PartialOnRanks(const PointTask& task, int n) {
+  ThreadRanks ranks(n);
+  std::vector<std::unique_ptr<TaskPartial>> states(static_cast<size_t>(n));
+  std::vector<std::thread> threads;
+  for (int r = 0; r < n; ++r)
+    threads.emplace_back([&, r] {
+      ThreadRanks::Comm comm(&ranks, r);
+      states[static_cast<size_t>(r)] = task.NewPartial();
+      EXPECT_TRUE(AdvancePoint(task, comm, *states[static_cast<size_t>(r)], {}));
+      if (r > 0) {
+        EXPECT_GT(comm.bytes_sent(), 0u);
+      }
+    });
+  for (std::thread& t : threads) t.join();
+  EXPECT_TRUE(states[0]->Complete(task.plan()));
+  return Bytes(*states[0]);
+}
+
+// A stop between rounds (after 1, 3, 5 checkpoints) leaves a partial that a later AdvancePoint
+// finishes to the same bytes as one that never stopped.
+void ExpectResumesToTheSameBytes(const PointTask& task) {
+  LocalCommunicator local;
+  std::unique_ptr<TaskPartial> whole = task.NewPartial();
+  ASSERT_TRUE(AdvancePoint(task, local, *whole, {}));
+  for (int stop_after : {1, 3, 5}) {
+    std::atomic<bool> stop{false};
+    int checkpoints = 0;
+    std::unique_ptr<TaskPartial> state = task.NewPartial();
+    PointControl control;
+    control.stop = &stop;
+    control.checkpoint_seconds = 0;  // after every round
+    std::string saved;
+    control.checkpoint = [&](const TaskPartial& s) {
+      saved = Bytes(s);
+      if (++checkpoints == stop_after) stop = true;
+    };
+    EXPECT_FALSE(AdvancePoint(task, local, *state, control));
+    // What was checkpointed reads back and goes on.
+    ByteReader r(saved, "the saved state");
+    std::unique_ptr<TaskPartial> again = task.NewPartial();
+    again->Read(r, task.plan());
+    r.ExpectEnd();
+    EXPECT_LT(again->Images(task.plan()), whole->Images(task.plan()));
+    ASSERT_TRUE(AdvancePoint(task, local, *again, {}));
+    EXPECT_EQ(Bytes(*again), Bytes(*whole)) << "stopped after " << stop_after << " rounds";
+  }
 }
 
 TEST(Bytes, round_trip_and_refuse_what_was_not_written) {
@@ -112,68 +174,52 @@ TEST(Bytes, round_trip_and_refuse_what_was_not_written) {
             std::string::npos);
 }
 
-// Rank 0's state after AdvancePoint on n thread-ranks is the same bytes as one process's, and
+// Rank 0's partial after AdvancePoint on n thread-ranks is the same bytes as one process's, and
 // gives the same result as StudyPipeline::Run.
 TEST(AdvancePoint, is_the_same_bytes_on_one_two_and_three_ranks) {
   const StudyPipeline pipeline(LoadConfig(std::nullopt, Small()));
-  std::string expected;
-  for (int n : {1, 2, 3}) {
-    ThreadRanks ranks(n);
-    std::vector<std::optional<PointState>> states(static_cast<size_t>(n));
-    std::vector<std::thread> threads;
-    for (int r = 0; r < n; ++r)
-      threads.emplace_back([&, r] {
-        ThreadRanks::Comm comm(&ranks, r);
-        states[static_cast<size_t>(r)] = PointState::Fresh(pipeline);
-        EXPECT_TRUE(AdvancePoint(pipeline, comm, *states[static_cast<size_t>(r)], {}));
-        if (r > 0) {
-          EXPECT_GT(comm.bytes_sent(), 0u);
-        }
-      });
-    for (std::thread& t : threads) t.join();
-    ASSERT_TRUE(states[0]->done(pipeline));
-    if (expected.empty()) expected = Bytes(*states[0]);
-    EXPECT_EQ(Bytes(*states[0]), expected) << n << " ranks";
-    if (n == 3) {
-      const StudyResult run = pipeline.Run();
-      const observer::TrainedObservers trained = pipeline.Train(states[0]->training);
-      const StudyResult got =
-          pipeline.Finish(states[0]->training, trained, std::move(states[0]->statistics));
-      for (size_t o = 0; o < run.observers.size(); ++o) {
-        EXPECT_EQ(got.observers[o].statistics, run.observers[o].statistics);
-        EXPECT_EQ(got.observers[o].snr.snr, run.observers[o].snr.snr);
-      }
-      EXPECT_EQ(got.diagnostics.stereo_covariance, run.diagnostics.stereo_covariance);
-    }
+  const DetectionPoint task(pipeline);
+  const std::string one = PartialOnRanks(task, 1);
+  for (int n : {2, 3}) EXPECT_EQ(PartialOnRanks(task, n), one) << n << " ranks";
+  ByteReader r(one, "the partial");
+  std::unique_ptr<TaskPartial> partial = task.NewPartial();
+  partial->Read(r, task.plan());
+  const StudyResult run = pipeline.Run();
+  const StudyResult got = task.Result(*partial);
+  for (size_t o = 0; o < run.observers.size(); ++o) {
+    EXPECT_EQ(got.observers[o].statistics, run.observers[o].statistics);
+    EXPECT_EQ(got.observers[o].snr.snr, run.observers[o].snr.snr);
   }
+  EXPECT_EQ(got.diagnostics.stereo_covariance, run.diagnostics.stereo_covariance);
 }
 
-// A stop between rounds leaves a state a later AdvancePoint finishes, to the same bytes.
+// The estimation task over the same loop: the same bytes on any number of ranks, and the same
+// result as RunEstimation in one process.
+TEST(AdvancePoint, estimation_is_the_same_bytes_on_one_two_and_three_ranks) {
+  const Config config = LoadConfig(std::nullopt, SmallEstimation());
+  const EstimationPoint task(config);
+  const std::string one = PartialOnRanks(task, 1);
+  for (int n : {2, 3}) EXPECT_EQ(PartialOnRanks(task, n), one) << n << " ranks";
+  ByteReader r(one, "the partial");
+  std::unique_ptr<TaskPartial> partial = task.NewPartial();
+  partial->Read(r, task.plan());
+  const EstimationResult got = task.Result(*partial), run = RunEstimation(config);
+  ASSERT_EQ(got.views.size(), 2u);
+  for (size_t v = 0; v < got.views.size(); ++v) {
+    EXPECT_EQ(got.views[v].ml_estimates, run.views[v].ml_estimates);
+    EXPECT_EQ(got.views[v].wiener_estimates, run.views[v].wiener_estimates);
+    EXPECT_EQ(got.views[v].depth_marginal[1].std_dev, run.views[v].depth_marginal[1].std_dev);
+  }
+  EXPECT_EQ(got.truths, run.truths);
+}
+
 TEST(AdvancePoint, goes_on_from_a_stopped_state_to_the_same_bytes) {
   const StudyPipeline pipeline(LoadConfig(std::nullopt, Small()));
-  LocalCommunicator local;
-  PointState whole = PointState::Fresh(pipeline);
-  ASSERT_TRUE(AdvancePoint(pipeline, local, whole, {}));
-  for (int stop_after : {1, 3, 5}) {
-    std::atomic<bool> stop{false};
-    int checkpoints = 0;
-    PointState state = PointState::Fresh(pipeline);
-    PointControl control;
-    control.stop = &stop;
-    control.checkpoint_seconds = 0;  // after every round
-    std::string saved;
-    control.checkpoint = [&](const PointState& s) {
-      saved = Bytes(s);
-      if (++checkpoints == stop_after) stop = true;
-    };
-    EXPECT_FALSE(AdvancePoint(pipeline, local, state, control));
-    // What was checkpointed reads back and goes on.
-    ByteReader r(saved, "the saved state");
-    PointState again = PointState::Read(r, pipeline);
-    EXPECT_LT(again.tested + again.training.groups, whole.tested + pipeline.TrainingGroups());
-    ASSERT_TRUE(AdvancePoint(pipeline, local, again, {}));
-    EXPECT_EQ(Bytes(again), Bytes(whole)) << "stopped after " << stop_after << " rounds";
-  }
+  ExpectResumesToTheSameBytes(DetectionPoint(pipeline));
+}
+
+TEST(AdvancePoint, estimation_goes_on_from_a_stopped_state_to_the_same_bytes) {
+  ExpectResumesToTheSameBytes(EstimationPoint(LoadConfig(std::nullopt, SmallEstimation())));
 }
 
 // An Error on one rank is a CollectiveError on every rank, naming that rank.
@@ -200,15 +246,16 @@ TEST(CheckpointStore, refuses_another_configuration_and_damage) {
   const std::filesystem::path dir = std::filesystem::path(STEREOBS_TEST_TMP) / "checkpoints";
   std::filesystem::remove_all(dir);
   const Config config = LoadConfig(std::nullopt, Small());
-  const StudyPipeline pipeline(config);
+  const StudyPipeline study(config);
+  const DetectionPoint pipeline(study);
   CheckpointStore store(dir, config);
   EXPECT_FALSE(store.Load(0, pipeline));
-  PointState state = PointState::Fresh(pipeline);
-  store.Save(0, state, 1.5);
+  std::unique_ptr<TaskPartial> state = pipeline.NewPartial();
+  store.Save(0, pipeline, *state, 1.5);
   const auto back = store.Load(0, pipeline);
   ASSERT_TRUE(back);
   EXPECT_EQ(back->seconds, 1.5);
-  EXPECT_EQ(Bytes(back->state), Bytes(state));
+  EXPECT_EQ(Bytes(*back->partial), Bytes(*state));
 
   const Config other = LoadConfig(std::nullopt, Small({"study.seed=9"}));
   CheckpointStore elsewhere(dir, other);
@@ -228,10 +275,11 @@ TEST(CheckpointStore, every_damaged_byte_truncation_or_extension_is_refused) {
   const std::filesystem::path dir = std::filesystem::path(STEREOBS_TEST_TMP) / "checkpoint_damage";
   std::filesystem::remove_all(dir);
   const Config config = LoadConfig(std::nullopt, Small());
-  const StudyPipeline pipeline(config);
+  const StudyPipeline study(config);
+  const DetectionPoint pipeline(study);
   CheckpointStore store(dir, config);
-  PointState state = PointState::Fresh(pipeline);
-  store.Save(0, state, 2.0);
+  std::unique_ptr<TaskPartial> state = pipeline.NewPartial();
+  store.Save(0, pipeline, *state, 2.0);
   const std::filesystem::path file = store.dir() / "point-000.state";
   std::string good;
   {
@@ -257,7 +305,7 @@ TEST(CheckpointStore, every_damaged_byte_truncation_or_extension_is_refused) {
       refused(bad, "byte " + std::to_string(at));
     }
   }
-  for (size_t at = good.size() - 24; at < good.size(); ++at) {  // every byte of the seal
+  for (size_t at = good.size() - 24; at < good.size(); ++at) {  // the last piece's end
     std::string bad = good;
     bad[at] = static_cast<char>(bad[at] ^ 0x10);
     refused(bad, "seal byte " + std::to_string(at));
@@ -275,7 +323,8 @@ TEST(CheckpointStore, a_checkpoint_that_is_not_a_regular_file_is_an_error_not_a_
   const std::filesystem::path dir = std::filesystem::path(STEREOBS_TEST_TMP) / "checkpoint_kinds";
   std::filesystem::remove_all(dir);
   const Config config = LoadConfig(std::nullopt, Small());
-  const StudyPipeline pipeline(config);
+  const StudyPipeline study(config);
+  const DetectionPoint pipeline(study);
   CheckpointStore store(dir, config);
   std::filesystem::create_directories(store.dir());
   const std::filesystem::path file = store.dir() / "point-000.state";

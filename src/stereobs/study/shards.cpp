@@ -15,7 +15,8 @@
 #include "stereobs/core/memory.h"
 #include "stereobs/io/atomic_file.h"
 #include "stereobs/io/config_json.h"
-#include "stereobs/study/checkpoint.h"
+#include "stereobs/study/partial_file.h"
+#include "stereobs/study/record.h"
 #include "stereobs/study/study_config.h"
 
 namespace stereobs::study {
@@ -23,30 +24,20 @@ namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
-using Pass = ShardSpec::Pass;
 
 constexpr const char* kManifest = "shard.json";
 
-std::string Identity(const std::string& config_toml) {
-  return std::string("stereobs shard 1\n") + STEREOBS_VERSION + "\n" + config_toml;
-}
-
-std::string QuotedPath(const fs::path& p) {
-  std::string s = "'";
-  s += p.string();
-  s += '\'';
-  return s;
-}
-
-std::string PointFile(size_t k, const char* extension) {
+std::string PointFile(size_t k) {
   char name[40];
-  std::snprintf(name, sizeof name, "point-%03zu.%s", k, extension);
+  std::snprintf(name, sizeof name, "point-%03zu.partial", k);
   return name;
 }
 
+bool ByPoints(const ShardSpec& s) { return s.pass == kPointsPass; }
+
 // Whether the shard works on point k: by points, the points k mod N = K - 1; else all.
 bool Runs(const ShardSpec& s, size_t k) {
-  return s.pass != Pass::kPoints || static_cast<int>(k % s.count) == s.index - 1;
+  return !ByPoints(s) || static_cast<int>(k % s.count) == s.index - 1;
 }
 
 // Shard K's part [begin, end) of `total` things.
@@ -68,10 +59,10 @@ void WriteManifest(const fs::path& dir, const Manifest& m) {
   for (const auto& [k, error] : m.failed) failed.push_back({{"index", k}, {"error", error}});
   for (const auto& [k, s] : m.seconds) done.push_back({{"index", k}, {"seconds", s}});
   const nlohmann::json doc = {
-      {"kind", "stereobs shard"},      {"software", {{"name", "stereobs"}, {"version", m.version}}},
-      {"shard", m.spec.index},         {"shards", m.spec.count},
-      {"pass", PassName(m.spec.pass)}, {"complete", m.complete},
-      {"finished_points", done},       {"failed_points", failed},
+      {"kind", "stereobs shard"},    {"software", {{"name", "stereobs"}, {"version", m.version}}},
+      {"shard", m.spec.index},       {"shards", m.spec.count},
+      {"pass", m.spec.pass},         {"complete", m.complete},
+      {"finished_points", done},     {"failed_points", failed},
       {"config_toml", m.config_toml}};
   io::WriteTextFile((dir / kManifest).string(), doc.dump(2) + "\n");
 }
@@ -98,8 +89,8 @@ Manifest ReadManifest(const std::string& dir) {
       m.spec = ParseShard(shard, pass);
     } catch (const Error&) {
       throw Error("'" + path.string() + "' is not a valid shard manifest: its shard " + shard +
-                  " (pass \"" + pass + "\") is not K/N with 1 <= K <= N and a pass of points, " +
-                  "train or test; run the shard again");
+                  " (pass \"" + pass + "\") is not K/N with 1 <= K <= N and a pass; run the " +
+                  "shard again");
     }
     m.complete = doc.at("complete").get<bool>();
     m.config_toml = doc.at("config_toml").get<std::string>();
@@ -116,12 +107,13 @@ Manifest ReadManifest(const std::string& dir) {
 
 std::string Describe(const Manifest& m) {
   return "shard '" + m.dir.string() + "' (" + std::to_string(m.spec.index) + "/" +
-         std::to_string(m.spec.count) + ", pass " + PassName(m.spec.pass) + ")";
+         std::to_string(m.spec.count) + ", pass " + m.spec.pass + ")";
 }
 
 // Checks that `shards` are the N complete shards of one study and of `pass`, of this version
 // of stereobs; returns them ordered by shard number.
-std::vector<Manifest> CheckShardSet(std::vector<Manifest> shards, const std::vector<Pass>& passes,
+std::vector<Manifest> CheckShardSet(std::vector<Manifest> shards,
+                                    const std::vector<std::string>& passes,
                                     const std::string& what) {
   if (shards.empty()) throw Error("no " + what + " given");
   const Manifest& first = shards.front();
@@ -158,125 +150,84 @@ std::vector<Manifest> CheckShardSet(std::vector<Manifest> shards, const std::vec
   return shards;
 }
 
-// A shard's file of point k (checked to exist, read when `read`).
-std::string ReadPointFile(const Manifest& m, size_t k, const char* extension, bool read = true) {
-  const fs::path path = m.dir / PointFile(k, extension);
+// Shard m's file of point k, opened and its header checked.
+PartialFileReader OpenPointFile(const Manifest& m, size_t k) {
+  if (auto f = m.failed.find(k); f != m.failed.end()) throw Error(f->second);
+  const fs::path path = m.dir / PointFile(k);
   std::error_code ec;
   if (!fs::exists(fs::symlink_status(path, ec)))
     throw Error(Describe(m) + " lacks '" + path.filename().string() + "' of point " +
                 std::to_string(k));
-  return read ? ReadBinaryFile(path, "shard file") : std::string();
+  return PartialFileReader(path, PartialIdentity(m.config_toml), k);
 }
 
-// A point's training groups from every training shard, folded in index order.
-// Reads a file piece by piece into a buffer kept between pieces: a training shard's file is
-// hundreds of MiB, one group's moments at a time.
-class PieceReader {
- public:
-  PieceReader(const fs::path& path, std::string what)
-      : left_(RequireRegularFile(path.string(), "shard file")),
-        in_(path, std::ios::binary),
-        what_(std::move(what)) {
-    if (!in_) throw Error("cannot read " + what_);
+// The pass named `name` of `plan`; an Error listing the passes when there is none.
+const TaskPass& PassOf(const TaskPlan& plan, const std::string& name, const std::string& task) {
+  std::string names = kPointsPass;
+  for (const TaskPass& p : plan.passes) {
+    if (p.name == name) return p;
+    names += ", " + p.name;
   }
-  // The next piece, checked against its checksum, valid until the next call.
-  std::string_view Next() {
-    uint64_t n = 0, sum = 0;
-    Read(&n, sizeof n);
-    if (n > left_) Fail("a piece longer than the bytes left");
-    RequireMemory(n, what_, "free memory");
-    buffer_.resize(n);
-    Read(buffer_.data(), n);
-    Read(&sum, sizeof sum);
-    if (Checksum64(buffer_) != sum) Fail("a piece's checksum does not match its contents");
-    return buffer_;
-  }
-  void ExpectEnd() {
-    if (in_.peek() != std::char_traits<char>::eof()) Fail("more bytes than expected");
-  }
-  [[noreturn]] void Fail(const std::string& why) const {
-    throw Error(what_ + " is damaged or from another version of stereobs: " + why);
-  }
-  const std::string& what() const { return what_; }
-
- private:
-  void Read(void* to, uint64_t n) {
-    if (n > left_) Fail("it ends early");
-    in_.read(static_cast<char*>(to), static_cast<std::streamsize>(n));
-    if (static_cast<uint64_t>(in_.gcount()) != n) Fail("it ends early");
-    left_ -= n;
-  }
-  uint64_t left_;  // the file's bytes not yet read
-  std::ifstream in_;
-  std::string what_;
-  std::string buffer_;
-};
-
-// Writes `w`'s bytes as one piece: its length, the bytes and their checksum.
-void WritePiece(io::AtomicFile& file, const ByteWriter& w) {
-  const uint64_t n = w.bytes().size(), sum = Checksum64(w.bytes());
-  file.Write(&n, sizeof n);
-  file.Write(w.bytes());
-  file.Write(&sum, sizeof sum);
+  throw Error("--pass '" + name + "' is not a pass of the " + task + " task (" + names + ")");
 }
 
-// A point's training groups from every training shard, folded in index order.
-TrainingPartial FoldTraining(const std::vector<Manifest>& training, size_t k,
-                             const StudyPipeline& pipeline) {
-  TrainingPartial total = pipeline.NewPartial(), scratch = pipeline.NewPartial();
-  for (const Manifest& m : training) {
-    if (auto f = m.failed.find(k); f != m.failed.end()) throw Error(f->second);
-    const fs::path path = m.dir / PointFile(k, "train");
-    ReadPointFile(m, k, "train", /*read=*/false);
-    PieceReader file(path, QuotedPath(path));
-    ByteReader r(file.Next(), file.what());
-    if (r.GetString() != Identity(m.config_toml) || r.Get<uint64_t>() != k)
-      r.Fail("it is not this shard's point " + std::to_string(k));
-    const int64_t g0 = r.Get<int64_t>(), g1 = r.Get<int64_t>();
-    if (g0 != total.groups || g1 < g0 || g1 > pipeline.TrainingGroups())
-      r.Fail("its training groups do not follow the previous shard's");
-    for (int64_t g = g0; g < g1; ++g) {
-      ByteReader group(file.Next(), file.what());
-      scratch.Read(group);
-      group.ExpectEnd();
-      if (scratch.groups != 1) file.Fail("not one group's moments");
-      total.Merge(scratch);
+// Point k's partial from the files of one pass's shards (in shard order): the fold they began
+// from (the same in every file), then the units of each of the pass's phases, shard after shard,
+// in unit order. `seconds` gains the time each shard spent on the point.
+std::unique_ptr<TaskPartial> FoldShards(const std::vector<Manifest>& shards, size_t k,
+                                        const TaskPass& pass, const PointTask& task,
+                                        std::vector<PartialFileReader>& files, double* seconds) {
+  std::unique_ptr<TaskPartial> total;
+  std::string begun;
+  std::vector<std::vector<UnitRange>> ranges;
+  for (size_t s = 0; s < shards.size(); ++s) {
+    PartialFileReader& file = files[s];
+    if (seconds) {
+      if (!shards[s].seconds.count(k))
+        throw Error(Describe(shards[s]) + " did not finish point " + std::to_string(k));
+      *seconds += shards[s].seconds.at(k);
     }
-    file.ExpectEnd();
+    std::unique_ptr<TaskPartial> p = file.ReadPartial(task);
+    if (p->phase != pass.first || p->done != 0) file.Fail("it did not begin where its pass begins");
+    ByteWriter again;
+    p->Write(again);
+    if (!total) {
+      total = std::move(p);
+      begun = again.Take();
+    } else if (again.bytes() != begun) {
+      file.Fail("it began from another fold than shard 1's: the shards did not run alike");
+    }
+    ranges.push_back(file.ranges());
   }
-  if (total.groups != pipeline.TrainingGroups()) throw Error("the training shards miss groups");
+  for (size_t phase = pass.first; phase < pass.end; ++phase) {
+    for (size_t s = 0; s < shards.size(); ++s) {
+      const std::vector<UnitRange>& r = ranges[s];
+      const size_t at = phase - pass.first;
+      if (r.size() != pass.end - pass.first || r[at].phase != phase || r[at].begin != total->done)
+        files[s].Fail("its units do not follow the previous shard's");
+      for (int64_t u = r[at].begin; u < r[at].end; ++u) {
+        const auto unit = files[s].NextUnit(task, phase);
+        task.Fold(phase, u, *unit, *total);
+        total->done = u + 1;
+      }
+    }
+    if (total->done != task.plan().phases[phase].units())
+      throw Error("the shards miss units of point " + std::to_string(k) + "'s " +
+                  task.plan().phases[phase].name + " phase");
+    total->phase = phase + 1;
+    total->done = 0;
+  }
+  for (PartialFileReader& f : files) f.ExpectEnd();
   return total;
 }
 
-// A state file: the point's whole training fold and the statistics of test images [t0, t1).
-void WriteState(const fs::path& dir, const std::string& identity, size_t k,
-                const TrainingPartial& training, const observer::Statistics& statistics, int64_t t0,
-                int64_t t1) {
-  ByteWriter w;
-  w.PutString(identity);
-  w.Put<uint64_t>(k);
-  w.Put<int64_t>(t0);
-  w.Put<int64_t>(t1);
-  training.Write(w);
-  WriteStatistics(w, statistics, t0, t1);
-  io::AtomicFile file((dir / PointFile(k, "state")).string());
-  file.Write(Seal(w.Take()));
-  file.Commit();
+std::vector<PartialFileReader> OpenPointFiles(const std::vector<Manifest>& shards, size_t k) {
+  std::vector<PartialFileReader> files;
+  for (const Manifest& m : shards) files.push_back(OpenPointFile(m, k));
+  return files;
 }
 
 }  // namespace
-
-std::string PassName(Pass pass) {
-  switch (pass) {
-    case Pass::kPoints:
-      return "points";
-    case Pass::kTrain:
-      return "train";
-    case Pass::kTest:
-      return "test";
-  }
-  return "";
-}
 
 ShardSpec ParseShard(const std::string& shard, const std::string& pass) {
   ShardSpec s;
@@ -286,101 +237,101 @@ ShardSpec ParseShard(const std::string& shard, const std::string& pass) {
     throw Error("--shard '" + shard + "' is not K/N with 1 <= K <= N (e.g. 3/8)");
   s.index = k;
   s.count = n;
-  if (pass == "points")
-    s.pass = Pass::kPoints;
-  else if (pass == "train")
-    s.pass = Pass::kTrain;
-  else if (pass == "test")
-    s.pass = Pass::kTest;
-  else
+  // Every task names its passes from these (study/task.h TaskPlan::passes).
+  if (pass != kPointsPass && pass != "train" && pass != "test")
     throw Error("--pass '" + pass + "' is not points, train or test");
+  s.pass = pass;
   return s;
 }
 
 int64_t ShardImages(const Config& config, const ShardSpec& spec) {
+  const Task& task = TaskOf(config);
   int64_t images = 0;
   const std::vector<SweepPoint> points = config.SweepPoints();
   for (size_t k = 0; k < points.size(); ++k) {
     if (!Runs(spec, k)) continue;
-    const StudyPipeline p(config.AtPoint(points[k]));
-    if (spec.pass == Pass::kPoints) images += p.ImagesPerRun();
-    if (spec.pass == Pass::kTrain) {
-      const auto [g0, g1] = PartOf(p.TrainingGroups(), spec);
-      images += p.GroupImages(g0, g1);
+    const TaskPlan plan = task.Plan(config.AtPoint(points[k]));
+    if (ByPoints(spec)) {
+      images += plan.Images();
+      continue;
     }
-    if (spec.pass == Pass::kTest) {
-      const auto [t0, t1] = PartOf(p.split().test, spec);
-      images += 2 * (t1 - t0);
+    const TaskPass& pass = PassOf(plan, spec.pass, task.name());
+    for (size_t phase = pass.first; phase < pass.end; ++phase) {
+      const auto [u0, u1] = PartOf(plan.phases[phase].units(), spec);
+      images += plan.phases[phase].Images(u0, u1);
     }
   }
   return images;
 }
 
 bool RunShard(const Config& config, const ShardSpec& spec, const fs::path& dir,
-              const std::vector<std::string>& training_dirs, ProgressReporter* progress,
+              const std::vector<std::string>& before_dirs, ProgressReporter* progress,
               const std::atomic<bool>* stop) {
-  auto stopped = [&] { return stop && stop->load(); };
+  const Task& kind = TaskOf(config);
   Manifest manifest;
   manifest.spec = spec;
   manifest.version = STEREOBS_VERSION;
   manifest.config_toml = config.ToToml();
-  const std::string identity = Identity(manifest.config_toml);
-  std::vector<Manifest> training;
-  if (spec.pass == Pass::kTest) {
-    std::vector<Manifest> read;
-    for (const std::string& d : training_dirs) read.push_back(ReadManifest(d));
-    training = CheckShardSet(std::move(read), {Pass::kTrain}, "training shards (--training)");
-    if (training.front().config_toml != manifest.config_toml)
-      throw Error("the training shards ran another configuration than this test shard's");
-  } else if (!training_dirs.empty()) {
-    throw Error("--training is for --pass test only");
+  const std::string identity = PartialIdentity(manifest.config_toml);
+  const std::vector<SweepPoint> points = config.SweepPoints();
+  // The pass and the one before it, from the first point's plan (every point has the same).
+  std::vector<Manifest> before;
+  if (!ByPoints(spec)) {
+    const TaskPlan plan = kind.Plan(config.AtPoint(points.front()));
+    const TaskPass& pass = PassOf(plan, spec.pass, kind.name());
+    if (pass.first > 0) {
+      const TaskPass& previous = *(&pass - 1);
+      std::vector<Manifest> read;
+      for (const std::string& d : before_dirs) read.push_back(ReadManifest(d));
+      before = CheckShardSet(std::move(read), {previous.name},
+                             "shards of the pass before (--training, pass " + previous.name + ")");
+      if (before.front().config_toml != manifest.config_toml)
+        throw Error("the shards of the pass before ran another configuration than this shard's");
+    } else if (!before_dirs.empty()) {
+      throw Error("--training is for the passes after the first (" + pass.name + " is the first)");
+    }
+  } else if (!before_dirs.empty()) {
+    throw Error("--training is for the passes after the first, not for --pass points");
   }
   WriteManifest(dir, manifest);
 
-  const std::vector<SweepPoint> points = config.SweepPoints();
   for (size_t k = 0; k < points.size(); ++k) {
     if (!Runs(spec, k)) continue;
     const auto start = Clock::now();
     try {
-      const StudyPipeline pipeline(config.AtPoint(points[k]));
-      const int64_t groups = pipeline.TrainingGroups(), batch = GroupsPerRound();
-      if (spec.pass == Pass::kTrain) {
-        // The header, then each group's moments as a piece of its own.
-        const auto [g0, g1] = PartOf(groups, spec);
-        io::AtomicFile file((dir / PointFile(k, "train")).string());
-        ByteWriter header;
-        header.PutString(identity);
-        header.Put<uint64_t>(k);
-        header.Put<int64_t>(g0);
-        header.Put<int64_t>(g1);
-        WritePiece(file, header);
-        std::string buffer;
-        for (int64_t g = g0; g < g1; g += batch) {
-          const auto parts = pipeline.TrainGroups(g, std::min(g1, g + batch), progress, stop);
-          if (stopped()) return false;
-          for (const TrainingPartial& p : parts) {
-            ByteWriter w(std::move(buffer));
-            p.Write(w);
-            WritePiece(file, w);
-            buffer = w.Take();
-          }
-        }
-        file.Commit();
-      } else if (spec.pass == Pass::kPoints) {
+      const std::unique_ptr<PointTask> task = kind.Build(config.AtPoint(points[k]));
+      const TaskPlan& plan = task->plan();
+      if (ByPoints(spec)) {
         // The whole point, as one process runs it.
         LocalCommunicator local;
-        PointState state = PointState::Fresh(pipeline);
-        if (!AdvancePoint(pipeline, local, state, {progress, stop, {}, 0})) return false;
-        WriteState(dir, identity, k, state.training, state.statistics, 0, state.tested);
+        std::unique_ptr<TaskPartial> state = task->NewPartial();
+        if (!AdvancePoint(*task, local, *state, {progress, stop, {}, 0})) return false;
+        PartialFileWriter file(dir / PointFile(k), identity, k, 0, task->extent(), *state);
+        file.Commit();
       } else {
-        const TrainingPartial total = FoldTraining(training, k, pipeline);
-        const auto [t0, t1] = PartOf(pipeline.split().test, spec);
-        const observer::TrainedObservers trained = pipeline.Train(total);
-        observer::Statistics statistics = pipeline.NewStatistics();
-        for (int64_t t = t0; t < t1; t += kTestChunk)
-          if (!pipeline.Test(trained, t, std::min(t1, t + kTestChunk), statistics, progress, stop))
+        const TaskPass& pass = PassOf(plan, spec.pass, kind.name());
+        std::unique_ptr<TaskPartial> begun;
+        if (pass.first == 0) {
+          begun = task->NewPartial();
+        } else {
+          std::vector<PartialFileReader> files = OpenPointFiles(before, k);
+          begun = FoldShards(before, k, *(&pass - 1), *task, files, nullptr);
+        }
+        std::vector<UnitRange> ranges;
+        for (size_t phase = pass.first; phase < pass.end; ++phase) {
+          const auto [u0, u1] = PartOf(plan.phases[phase].units(), spec);
+          ranges.push_back({phase, u0, u1});
+        }
+        PartialFileWriter file(dir / PointFile(k), identity, k, 0, task->extent(), *begun, ranges);
+        for (const UnitRange& r : ranges) {
+          std::unique_ptr<PhaseContext> context;
+          if (plan.phases[r.phase].needs_context && r.begin < r.end)
+            context = task->MakeContext(r.phase, task->ContextBytes(r.phase, *begun));
+          if (!RunUnits(*task, r.phase, context.get(), r.begin, r.end, progress, stop,
+                        [&](int64_t, const UnitResult& result) { file.Add(result); }))
             return false;
-        WriteState(dir, identity, k, total, statistics, t0, t1);
+        }
+        file.Commit();
       }
       manifest.seconds[k] = std::chrono::duration<double>(Clock::now() - start).count();
     } catch (const Error& e) {
@@ -393,11 +344,26 @@ bool RunShard(const Config& config, const ShardSpec& spec, const fs::path& dir,
   return true;
 }
 
-Config ReadShardConfig(const std::vector<std::string>& dirs) {
+namespace {
+
+// The shards to merge: by points, or the last pass's of the study's task.
+std::vector<Manifest> MergeSet(const std::vector<std::string>& dirs) {
   std::vector<Manifest> read;
   for (const std::string& d : dirs) read.push_back(ReadManifest(d));
-  const std::vector<Manifest> shards =
-      CheckShardSet(std::move(read), {Pass::kPoints, Pass::kTest}, "shards to merge");
+  std::vector<std::string> passes = {kPointsPass};
+  if (!read.empty()) {
+    Config config(StudySchema());
+    config.MergeString(read.front().config_toml, Describe(read.front()));
+    const TaskPlan plan = TaskOf(config).Plan(config.AtPoint(config.SweepPoints().front()));
+    if (!plan.passes.empty()) passes.push_back(plan.passes.back().name);
+  }
+  return CheckShardSet(std::move(read), passes, "shards to merge (by points, or of the last pass)");
+}
+
+}  // namespace
+
+Config ReadShardConfig(const std::vector<std::string>& dirs) {
+  const std::vector<Manifest> shards = MergeSet(dirs);
   Config config(StudySchema());
   config.MergeString(shards.front().config_toml, Describe(shards.front()));
   return config;
@@ -405,59 +371,37 @@ Config ReadShardConfig(const std::vector<std::string>& dirs) {
 
 void MergeShards(const std::vector<std::string>& dirs, const Config& config, StudyResults& results,
                  const std::function<void(const PointOutcome&)>& on_point) {
-  std::vector<Manifest> read;
-  for (const std::string& d : dirs) read.push_back(ReadManifest(d));
-  const std::vector<Manifest> shards =
-      CheckShardSet(std::move(read), {Pass::kPoints, Pass::kTest}, "shards to merge");
-  const bool by_points = shards.front().spec.pass == Pass::kPoints;
+  const std::vector<Manifest> shards = MergeSet(dirs);
+  const bool by_points = ByPoints(shards.front().spec);
   const int n = shards.front().spec.count;
+  const Task& kind = TaskOf(config);
   const std::vector<SweepPoint> points = config.SweepPoints();
   for (size_t k = 0; k < points.size(); ++k) {
-    double seconds = 0;
     PointOutcome outcome;
     try {
-      const StudyPipeline pipeline(config.AtPoint(points[k]));
-      std::vector<const Manifest*> holders;
+      std::vector<Manifest> holders;
       if (by_points)
-        holders.push_back(&shards[k % static_cast<size_t>(n)]);
+        holders.push_back(shards[k % static_cast<size_t>(n)]);
       else
-        for (const Manifest& m : shards) holders.push_back(&m);
-      std::optional<TrainingPartial> total;
-      std::string training_bytes;
-      observer::Statistics statistics = pipeline.NewStatistics();
-      int64_t next = 0;  // the first test image no shard has given yet
-      for (const Manifest* m : holders) {
-        if (auto f = m->failed.find(k); f != m->failed.end()) throw Error(f->second);
-        if (!m->seconds.count(k))
-          throw Error(Describe(*m) + " did not finish point " + std::to_string(k));
-        seconds += m->seconds.at(k);
-        const std::string bytes = ReadPointFile(*m, k, "state");
-        const std::string what = QuotedPath(m->dir / PointFile(k, "state"));
-        ByteReader r(Unseal(bytes, what), what);
-        if (r.GetString() != Identity(m->config_toml) || r.Get<uint64_t>() != k)
-          r.Fail("it is not this shard's point " + std::to_string(k));
-        const int64_t t0 = r.Get<int64_t>(), t1 = r.Get<int64_t>();
-        if (t0 != next || t1 < t0 || t1 > pipeline.split().test)
-          r.Fail("its test images do not follow the previous shard's");
-        TrainingPartial p = pipeline.NewPartial();
-        p.Read(r);
-        ByteWriter again;
-        p.Write(again);
-        if (!total) {
-          total = std::move(p);
-          training_bytes = again.Take();
-        } else if (again.bytes() != training_bytes) {
-          r.Fail("its training moments differ from shard 1's: the shards did not train alike");
-        }
-        ReadStatistics(r, statistics, t0, t1);
-        r.ExpectEnd();
-        next = t1;
+        holders = shards;
+      std::vector<PartialFileReader> files = OpenPointFiles(holders, k);
+      // The point as the shards saw it, without its image data: the finish reads none.
+      const std::unique_ptr<PointTask> task =
+          kind.Build(config.AtPoint(points[k]), ImageData{false, files.front().extent()});
+      double seconds = 0;
+      std::unique_ptr<TaskPartial> total;
+      if (by_points) {
+        if (!holders.front().seconds.count(k))
+          throw Error(Describe(holders.front()) + " did not finish point " + std::to_string(k));
+        seconds = holders.front().seconds.at(k);
+        total = files.front().ReadPartial(*task);
+        if (!total->Complete(task->plan()) || !files.front().ranges().empty())
+          files.front().Fail("it does not hold the finished point");
+        files.front().ExpectEnd();
+      } else {
+        total = FoldShards(holders, k, task->plan().passes.back(), *task, files, &seconds);
       }
-      if (next != pipeline.split().test)
-        throw Error("the shards miss test images of point " + std::to_string(k));
-      const observer::TrainedObservers trained = pipeline.Train(*total);
-      outcome = RecordPoint(pipeline, trained, *total, std::move(statistics), k, points[k], results,
-                            seconds);
+      outcome = RecordPoint(*task, *total, k, points[k], results, seconds);
     } catch (const Error& e) {
       outcome = RecordFailure(k, points[k], e.what(), results);
     }

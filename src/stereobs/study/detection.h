@@ -1,0 +1,100 @@
+// The detection task (study.task = "detection", the paper's): is the signal there? Each
+// observer's SNR and AUC with their intervals, from templates trained on the signal-present and
+// signal-absent training images and tested on held-out ones (study/pipeline.h).
+//
+// Its phases (study/task.h):
+//   example  1 unit: the example stereo pair as displayed, and what each image's background
+//            drew (a collection's volume and sub-volume): the finish needs no image data;
+//   train    training groups of observer::kTrainingGroup images of each class, each group's
+//            moments folded in group order (large results: one group per message);
+//   test     test images, each giving every observer's statistic of both classes; its context
+//            is the templates, trained from the fold of every group's moments.
+// Shard passes: "train" (example and train), "test".
+//
+//   const DetectionPoint point(pipeline);
+//   StudyResult r = point.Result(partial);
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "stereobs/study/pipeline.h"
+#include "stereobs/study/record.h"
+#include "stereobs/study/task.h"
+
+namespace stereobs::study {
+
+const Task& DetectionTask();
+
+// A detection point's partial: its example, its draws, the fold of its training groups and its
+// test statistics.
+class DetectionPartial final : public TaskPartial {
+ public:
+  explicit DetectionPartial(const StudyPipeline& pipeline);
+  void WriteBody(ByteWriter& w) const override;
+  void ReadBody(ByteReader& r) override;
+  // The test images scored so far.
+  int64_t tested() const;
+
+  ExamplePair example;
+  std::vector<std::string> draws;
+  TrainingPartial training;
+  observer::Statistics statistics;  // [observer][class][test image]
+
+ private:
+  const StudyPipeline& pipeline_;
+};
+
+class DetectionPoint final : public PointTask {
+ public:
+  // Over a pipeline that outlives it, or one of its own.
+  explicit DetectionPoint(const StudyPipeline& pipeline);
+  explicit DetectionPoint(std::unique_ptr<StudyPipeline> pipeline);
+
+  const TaskPlan& plan() const override { return plan_; }
+  std::unique_ptr<TaskPartial> NewPartial() const override;
+  std::string ContextBytes(size_t phase, const TaskPartial& folded) const override;
+  std::unique_ptr<PhaseContext> MakeContext(size_t phase, std::string_view bytes) const override;
+  std::vector<std::unique_ptr<UnitResult>> Run(size_t phase, const PhaseContext* context,
+                                               const std::vector<int64_t>& units,
+                                               ProgressReporter* progress,
+                                               const std::atomic<bool>* stop) const override;
+  std::unique_ptr<UnitResult> ReadUnit(size_t phase, ByteReader& r) const override;
+  void Fold(size_t phase, int64_t unit, const UnitResult& result,
+            TaskPartial& partial) const override;
+  std::unique_ptr<PointRecord> Finish(const TaskPartial& partial) const override;
+  void CheckMemory(int threads, uint64_t extra) const override;
+  Extent3 extent() const override { return pipeline_.model().extent(); }
+
+  // The point's result from its complete partial.
+  StudyResult Result(const TaskPartial& partial) const;
+  const StudyPipeline& pipeline() const { return pipeline_; }
+
+ private:
+  std::unique_ptr<StudyPipeline> owned_;
+  const StudyPipeline& pipeline_;
+  TaskPlan plan_;
+};
+
+// A finished detection point: its result and example pair, as results.json and the point's
+// files hold them.
+class DetectionRecord final : public PointRecord {
+ public:
+  DetectionRecord(StudyResult result, ExamplePair example)
+      : result_(std::move(result)), example_(std::move(example)) {}
+  void Check() const override;
+  nlohmann::json Write(const std::filesystem::path& dir, const std::string& name, size_t index,
+                       const SweepPoint& point, const Config& config) const override;
+  std::vector<std::string> TableRows(size_t index, const SweepPoint& point) const override;
+  std::string ConsoleTable(const SweepPoint& point) const override;
+  std::string Warning(const SweepPoint& point) const override;
+  int64_t images() const override { return result_.images; }
+  const StudyResult& result() const { return result_; }
+
+ private:
+  StudyResult result_;
+  ExamplePair example_;
+};
+
+}  // namespace stereobs::study
