@@ -50,31 +50,10 @@ void BuildReport(const std::string& dir, bool required) {
   }
 }
 
-// DIR/results.json, parsed; `missing` says what the command needs it for.
-nlohmann::json ReadResults(const std::string& dir, const std::string& missing) {
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw Error("'" + dir + "' is not a directory");
-  const fs::path results = fs::path(dir) / "results.json";
-  if (!fs::exists(fs::symlink_status(results, ec)))
-    throw Error("'" + dir + "' holds no " + missing);
-  nlohmann::json doc;
-  try {
-    doc =
-        nlohmann::json::parse(ReadRegularFile(results.string(), "results file", kMaxTextFileBytes));
-  } catch (const nlohmann::json::exception& e) {
-    throw Error("'" + results.string() + "' cannot be read as a study's results: " +
-                io::JsonErrorInWords(e) + "; run the study again with --force");
-  }
-  if (!doc.is_object() || !doc.contains("points") || !doc["points"].is_array() ||
-      !doc.contains("config_toml") || !doc["config_toml"].is_string())
-    throw Error("'" + results.string() + "' is not a stereobs study");
-  return doc;
-}
-
 // A study directory `report` can read: results.json there, parseable, and complete.
 void CheckStudyDirectory(const std::string& dir) {
-  const nlohmann::json doc =
-      ReadResults(dir, "study (no results.json); run 'stereobs run --out " + dir + "' first");
+  const nlohmann::json doc = study::ReadResults(
+      dir, "study (no results.json); run 'stereobs run --out " + dir + "' first");
   if (!doc.value("complete", false))
     throw Error("the study in '" + dir + "' is incomplete (" +
                 std::to_string(doc["points"].size()) + " points finished" +
@@ -95,7 +74,7 @@ struct RunOptions {
 
 // The configuration of the stopped study in `dir`, from its results.json.
 Config ResumedConfig(const std::string& dir) {
-  const nlohmann::json doc = ReadResults(dir, "study to resume (no results.json)");
+  const nlohmann::json doc = study::ReadResults(dir, "study to resume (no results.json)");
   const fs::path path = fs::path(dir) / "results.json";
   const std::string version = doc.value("software", nlohmann::json::object()).value("version", "");
   if (version != STEREOBS_VERSION)

@@ -9,6 +9,7 @@
 
 #include "stereobs/core/check.h"
 #include "stereobs/core/error.h"
+#include "stereobs/core/files.h"
 #include "stereobs/core/memory.h"
 #include "stereobs/display/profile.h"
 #include "stereobs/io/atomic_file.h"
@@ -73,6 +74,26 @@ std::string UtcNow() {
 }
 
 namespace {}  // namespace
+
+nlohmann::json ReadResults(const std::string& dir, const std::string& missing) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw Error("'" + dir + "' is not a directory");
+  const fs::path results = fs::path(dir) / "results.json";
+  if (!fs::exists(fs::symlink_status(results, ec)))
+    throw Error("'" + dir + "' holds no " + missing);
+  nlohmann::json doc;
+  try {
+    doc =
+        nlohmann::json::parse(ReadRegularFile(results.string(), "results file", kMaxTextFileBytes));
+  } catch (const nlohmann::json::exception& e) {
+    throw Error("'" + results.string() + "' cannot be read as a study's results: " +
+                io::JsonErrorInWords(e) + "; run the study again with --force");
+  }
+  if (!doc.is_object() || !doc.contains("points") || !doc["points"].is_array() ||
+      !doc.contains("config_toml") || !doc["config_toml"].is_string())
+    throw Error("'" + results.string() + "' is not a stereobs study");
+  return doc;
+}
 
 std::string CsvNumber(double v) {
   // The shortest digits that read back as the same double: 0.0005, not 0.00050000000000000001.

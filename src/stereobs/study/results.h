@@ -54,6 +54,11 @@ std::string PointWarning(const SweepPoint& point, const StudyResult& result);
 // An observer's entry of results.json, without its files (statistics, template).
 nlohmann::json ObserverJson(const ObserverResult& result);
 
+// DIR/results.json as StudyResults wrote it, parsed and checked to be a study's (points and
+// config_toml), for any task; an Error in words otherwise. `missing` says what the caller
+// needs it for ("study to resume").
+nlohmann::json ReadResults(const std::string& dir, const std::string& missing);
+
 class StudyResults {
  public:
   StudyResults(std::filesystem::path dir, const Config& config, int threads);
