@@ -53,5 +53,6 @@ void AddReportCommand(CLI::App& app);
 void AddMergeCommand(CLI::App& app);
 void AddDisplayProfileCommand(CLI::App& app);
 void AddPlanCommand(CLI::App& app);
+void AddMrmcCommand(CLI::App& app);
 
 }  // namespace stereobs::app

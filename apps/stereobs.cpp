@@ -86,6 +86,7 @@ int main(int argc, char** argv) {
   stereobs::app::AddMergeCommand(app);
   stereobs::app::AddDisplayProfileCommand(app);
   stereobs::app::AddPlanCommand(app);
+  stereobs::app::AddMrmcCommand(app);
   stereobs::ProgressReporter::SetEnabled(rank == 0);
   if (argc >= 2 && argv[1][0] != '-') {
     bool known = false;

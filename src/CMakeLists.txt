@@ -50,6 +50,7 @@ add_library(stereobs
   stereobs/stats/comparison.cpp
   stereobs/stats/estimation.cpp
   stereobs/stats/moments.cpp
+  stereobs/stats/mrmc.cpp
   stereobs/stats/planning.cpp
   stereobs/stats/snr.cpp
   stereobs/study/comparisons.cpp

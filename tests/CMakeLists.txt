@@ -6,7 +6,8 @@ foreach(area core object render display observer stats io study)
   target_link_libraries(${area}_tests PRIVATE stereobs stereobs_warnings GTest::gtest_main)
   target_include_directories(${area}_tests SYSTEM PRIVATE ${RANDOM123_INCLUDE_DIR})
   target_compile_definitions(${area}_tests PRIVATE
-    STEREOBS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+    STEREOBS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
+    STEREOBS_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data")
   gtest_discover_tests(${area}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
 

@@ -496,3 +496,11 @@ foreach(case detection estimation)
                    ${PROJECT_SOURCE_DIR} ${TMP} ${case})
   set_tests_properties(cli.report_in_a_browser.${case} PROPERTIES TIMEOUT 600)
 endforeach()
+
+# Multi-reader multi-case analysis (docs/mrmc.md): published data and a study's observers.
+foreach(case van_dyke_gives_the_published_analysis model_observers_of_a_study_are_readers
+             incomplete_readings_are_refused_in_words)
+  add_test(NAME cli.mrmc.${case}
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mrmc.py ${STEREOBS_BIN}
+                   ${TMP}/mrmc ${case})
+endforeach()
