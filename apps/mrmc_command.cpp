@@ -7,6 +7,7 @@
 
 #include "commands.h"
 #include "stereobs/core/error.h"
+#include "stereobs/io/atomic_file.h"
 #include "stereobs/io/config_json.h"
 #include "stereobs/io/output_directory.h"
 #include "stereobs/stats/mrmc.h"
@@ -121,7 +122,7 @@ std::string Table(const stats::MrmcAnalysis& a, const stats::Readings& r) {
 // docs/mrmc.md), of readings as CSV (reader,modality,case,truth,rating) or iMRMC input.
 void AddMrmcCommand(CLI::App& app) {
   struct Options {
-    std::string readings, out;
+    std::string readings, out, csv, imrmc;
     bool force = false;
     double confidence = 0.95;
   };
@@ -137,12 +138,20 @@ void AddMrmcCommand(CLI::App& app) {
       ->required();
   command->add_option("--out", o->out, "Write DIR/mrmc.json");
   command->add_flag("--force", o->force, "Replace DIR if it holds an analysis");
+  command->add_option("--csv", o->csv,
+                      "Also write the readings to this file as reader,modality,case,truth,rating");
+  command->add_option("--imrmc", o->imrmc, "Also write the readings to this file as iMRMC input");
   command->add_option("--confidence", o->confidence, "Of the intervals (default 0.95)")
       ->check(CLI::Range(0.5, 0.9999));
   command->final_callback([o] {
     const stats::Readings r = stats::ReadReadings(o->readings);
     const stats::MrmcAnalysis a = stats::AnalyzeMrmc(r, o->confidence);
     std::fputs(Table(a, r).c_str(), stdout);
+    if (!o->csv.empty()) io::WriteTextFile(o->csv, stats::ReadingsCsv(r));
+    if (!o->imrmc.empty())
+      io::WriteTextFile(
+          o->imrmc,
+          stats::ReadingsImrmc(r, "stereobs " STEREOBS_VERSION ": the readings of " + o->readings));
     if (o->out.empty()) return;
     io::OutputDirectory out = io::OutputDirectory::Open(o->out, o->force);
     io::WriteJson((out.path() / "mrmc.json").string(), AnalysisJson(a, r, o->readings));

@@ -37,6 +37,11 @@ def case_van_dyke_gives_the_published_analysis():
     assert abs(d["ci"][0] + 0.08796) < 5e-6 and abs(d["ci"][1] - 0.00036) < 5e-6, d
     f = a["fixed_readers_random_cases"]
     assert abs(f["value"] - 5.48) < 0.005 and abs(f["p_value"] - 0.0193) < 5e-5, f
+    # Exported in either layout, the readings give the same table again.
+    csv, imrmc = os.path.join(TMP, "again.csv"), os.path.join(TMP, "again.imrmc")
+    first = run(["mrmc", os.path.join(DATA, "VanDyke.csv"), "--csv", csv, "--imrmc", imrmc])
+    for again in (csv, imrmc):
+        assert run(["mrmc", again]).stdout == first.stdout, again
 
 
 def case_model_observers_of_a_study_are_readers():

@@ -6,6 +6,7 @@
 #include <boost/math/distributions/students_t.hpp>
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -143,6 +144,63 @@ Readings ParseReadings(const std::string& text, const std::string& what) {
 
 Readings ReadReadings(const std::string& path) {
   return ParseReadings(ReadRegularFile(path, "readings file", kMaxTextFileBytes), "'" + path + "'");
+}
+
+namespace {
+
+std::string Shortest(double v) {
+  char b[32];
+  const std::to_chars_result r = std::to_chars(b, b + sizeof b, v);
+  return std::string(b, r.ptr);
+}
+
+}  // namespace
+
+std::string ReadingsCsv(const Readings& r) {
+  std::string out = "reader,modality,case,truth,rating\n";
+  for (size_t j = 0; j < r.readers.size(); ++j)
+    for (size_t m = 0; m < r.modalities.size(); ++m)
+      for (size_t k = 0; k < r.cases.size(); ++k) {
+        out += r.readers[j];
+        out += ',';
+        out += r.modalities[m];
+        out += ',';
+        out += r.cases[k];
+        out += ',';
+        out += std::to_string(r.truth[k]);
+        out += ',';
+        out += Shortest(r.rating[m][j][k]);
+        out += '\n';
+      }
+  return out;
+}
+
+std::string ReadingsImrmc(const Readings& r, const std::string& description) {
+  size_t present = 0;
+  for (int t : r.truth) present += t == 1;
+  std::string out = description + "\nN0=" + std::to_string(r.truth.size() - present) +
+                    "\nN1=" + std::to_string(present) + "\nNR=" + std::to_string(r.readers.size()) +
+                    "\nNM=" + std::to_string(r.modalities.size()) + "\n\nBEGIN DATA:\n";
+  for (size_t k = 0; k < r.cases.size(); ++k) {
+    out += "-1,";
+    out += r.cases[k];
+    out += ",truth,";
+    out += std::to_string(r.truth[k]);
+    out += '\n';
+  }
+  for (size_t j = 0; j < r.readers.size(); ++j)
+    for (size_t m = 0; m < r.modalities.size(); ++m)
+      for (size_t k = 0; k < r.cases.size(); ++k) {
+        out += r.readers[j];
+        out += ',';
+        out += r.cases[k];
+        out += ',';
+        out += r.modalities[m];
+        out += ',';
+        out += Shortest(r.rating[m][j][k]);
+        out += '\n';
+      }
+  return out;
 }
 
 double EmpiricalAuc(const std::vector<double>& present, const std::vector<double>& absent) {

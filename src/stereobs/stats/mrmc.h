@@ -9,6 +9,7 @@
 //   a.random.p;                                  // readers and cases random
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -28,6 +29,11 @@ struct Readings {
 // the file and line when a reading is missing, repeated, or not a number.
 Readings ReadReadings(const std::string& path);
 Readings ParseReadings(const std::string& text, const std::string& what);
+
+// The readings as the CSV and as the iMRMC file ReadReadings reads, in the order they are held
+// (ratings with the shortest digits that read back as the same double).
+std::string ReadingsCsv(const Readings& readings);
+std::string ReadingsImrmc(const Readings& readings, const std::string& description);
 
 // The test of "no difference between the modalities" and each pair's difference with its
 // interval, under one model of what varies.

@@ -80,6 +80,20 @@ TEST(Mrmc, test_size_and_coverage_hold_for_readers_with_no_difference) {
   EXPECT_LE(covered, 394);
 }
 
+// Written as CSV and as iMRMC and read back, the readings are the same, and so is the analysis.
+TEST(Mrmc, readings_written_in_either_layout_read_back_the_same) {
+  const Readings r = ReadReadings(kVanDyke + ".csv");
+  for (const std::string& text : {ReadingsCsv(r), ReadingsImrmc(r, "Van Dyke, again")}) {
+    const Readings back = ParseReadings(text, "the written readings");
+    EXPECT_EQ(back.readers, r.readers);
+    EXPECT_EQ(back.modalities, r.modalities);
+    EXPECT_EQ(back.cases, r.cases);
+    EXPECT_EQ(back.truth, r.truth);
+    EXPECT_EQ(back.rating, r.rating);
+    EXPECT_EQ(AnalyzeMrmc(back, 0.95).random.p_value, AnalyzeMrmc(r, 0.95).random.p_value);
+  }
+}
+
 TEST(Mrmc, incomplete_or_repeated_readings_are_errors_naming_the_line) {
   EXPECT_NE(ErrorOf([] {
               ParseReadings("reader,modality,case,truth,rating\n0,0,1,0,1\n0,0,1,0,2\n", "x");
