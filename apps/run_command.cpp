@@ -133,6 +133,7 @@ void RunShardCommand(const RunOptions& o, StopOnSignals& stop) {
       study::RunShard(config, spec, out.path(), o.training, &progress, &stop.flag());
   progress.Done();
   if (!complete) {
+    stop.KeepUntilExit();
     const int signal = stop.signal() ? stop.signal() : SIGTERM;
     std::fprintf(stderr, "stereobs: shard %s stopped by %s; run it again\n", o.shard.c_str(),
                  SignalName(signal).c_str());
@@ -208,6 +209,7 @@ void RunStudy(const RunOptions& o) {
     progress->Done();
     const fs::path dir = out->path();
     if (!complete) {
+      stop.KeepUntilExit();
       const int signal = stop.signal() ? stop.signal() : SIGTERM;
       results->Save(false, SignalName(signal));
       std::fprintf(

@@ -22,6 +22,13 @@ class StopOnSignals {
 
   const std::atomic<bool>& flag() const;
   int signal() const;  // the first signal received, 0 if none
+  // For a process that ends because it was stopped: the handlers stay installed past this
+  // object, so that a second signal while it unwinds and exits still ends it at once with
+  // 128 + signal, never by the signal's default action.
+  void KeepUntilExit() { keep_ = true; }
+
+ private:
+  bool keep_ = false;
 };
 
 // "SIGTERM", "SIGINT", ...
