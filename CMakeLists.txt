@@ -21,6 +21,10 @@ set(STEREOBS_PYTHON AUTO CACHE STRING
     "The Python module: AUTO builds it when Debian's pybind11 is found, ON requires it, OFF skips")
 set_property(CACHE STEREOBS_PYTHON PROPERTY STRINGS AUTO ON OFF)
 
+set(STEREOBS_HTTP AUTO CACHE STRING
+    "The reader study's web server: AUTO builds it when cpp-httplib is found, ON requires it, OFF skips")
+set_property(CACHE STEREOBS_HTTP PROPERTY STRINGS AUTO ON OFF)
+
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
@@ -77,6 +81,22 @@ if(NOT STEREOBS_MPI STREQUAL "OFF")
     message(FATAL_ERROR "STEREOBS_MPI=ON needs Open MPI (libopenmpi-dev)")
   else()
     message(STATUS "stereobs: MPI runs are skipped (no MPI found)")
+  endif()
+endif()
+
+# cpp-httplib (Debian's libcpp-httplib-dev) for `stereobs reader-study serve`: only the command
+# line links it, and the rest builds without it.
+if(NOT STEREOBS_HTTP STREQUAL "OFF")
+  find_package(PkgConfig)
+  if(PkgConfig_FOUND)
+    pkg_check_modules(HTTPLIB IMPORTED_TARGET cpp-httplib)
+  endif()
+  if(HTTPLIB_FOUND)
+    set(STEREOBS_HAVE_HTTP ON)
+  elseif(STEREOBS_HTTP STREQUAL "ON")
+    message(FATAL_ERROR "STEREOBS_HTTP=ON needs cpp-httplib (libcpp-httplib-dev)")
+  else()
+    message(STATUS "stereobs: the reader study's web server is skipped (no cpp-httplib)")
   endif()
 endif()
 

@@ -1,5 +1,6 @@
 add_executable(stereobs_cli stereobs.cpp config_command.cpp volume_command.cpp render_command.cpp run_command.cpp
-               display_profile_command.cpp plan_command.cpp mrmc_command.cpp)
+               display_profile_command.cpp plan_command.cpp mrmc_command.cpp
+               reader_study_command.cpp reader_analysis.cpp)
 set_target_properties(stereobs_cli PROPERTIES OUTPUT_NAME stereobs)
 target_link_libraries(stereobs_cli PRIVATE stereobs stereobs_warnings CLI11::CLI11)
 target_compile_definitions(stereobs_cli PRIVATE STEREOBS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -9,4 +10,23 @@ if(STEREOBS_HAVE_MPI)
   target_compile_definitions(stereobs_cli PRIVATE STEREOBS_WITH_MPI=1)
 else()
   target_sources(stereobs_cli PRIVATE no_mpi_session.cpp)
+endif()
+# The reader study's server, with its page built into the binary (no file to install, nothing
+# fetched at run time).
+if(STEREOBS_HAVE_HTTP)
+  set(web_files index.html 403.html app.js compose.js style.css)
+  set(web_dir ${CMAKE_CURRENT_SOURCE_DIR}/reader_study_web)
+  list(TRANSFORM web_files PREPEND ${web_dir}/ OUTPUT_VARIABLE web_paths)
+  set(assets_cpp ${CMAKE_CURRENT_BINARY_DIR}/reader_study_assets.cpp)
+  string(REPLACE ";" "," web_list "${web_files}")
+  add_custom_command(
+    OUTPUT ${assets_cpp}
+    COMMAND ${CMAKE_COMMAND} -DOUT=${assets_cpp} -DDIR=${web_dir} -DFILES=${web_list}
+            -P ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
+    DEPENDS ${web_paths} ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
+    COMMENT "Embedding the reader study's page")
+  target_sources(stereobs_cli PRIVATE reader_study_server.cpp ${assets_cpp})
+  target_include_directories(stereobs_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(stereobs_cli PRIVATE PkgConfig::HTTPLIB)
+  target_compile_definitions(stereobs_cli PRIVATE STEREOBS_WITH_HTTP=1)
 endif()

@@ -54,5 +54,6 @@ void AddMergeCommand(CLI::App& app);
 void AddDisplayProfileCommand(CLI::App& app);
 void AddPlanCommand(CLI::App& app);
 void AddMrmcCommand(CLI::App& app);
+void AddReaderStudyCommand(CLI::App& app);
 
 }  // namespace stereobs::app

@@ -10,6 +10,8 @@
 #include "stereobs/io/atomic_file.h"
 #include "stereobs/io/config_json.h"
 #include "stereobs/io/output_directory.h"
+#include "reader_analysis.h"
+#include "stereobs/readers/readings.h"
 #include "stereobs/stats/mrmc.h"
 
 namespace stereobs::app {
@@ -36,8 +38,10 @@ nlohmann::json TestJson(const stats::MrmcTest& t, const stats::Readings& r, cons
           {"differences", differences}};
 }
 
-nlohmann::json AnalysisJson(const stats::MrmcAnalysis& a, const stats::Readings& r,
-                            const std::string& source) {
+}  // namespace
+
+nlohmann::json MrmcJson(const stats::MrmcAnalysis& a, const stats::Readings& r,
+                        const std::string& source) {
   nlohmann::json modalities = nlohmann::json::array();
   for (size_t m = 0; m < a.modality.size(); ++m) {
     nlohmann::json readers = nlohmann::json::object();
@@ -76,7 +80,7 @@ nlohmann::json AnalysisJson(const stats::MrmcAnalysis& a, const stats::Readings&
   return doc;
 }
 
-std::string Table(const stats::MrmcAnalysis& a, const stats::Readings& r) {
+std::string MrmcTable(const stats::MrmcAnalysis& a, const stats::Readings& r) {
   std::string out;
   char line[256];
   std::snprintf(line, sizeof line,
@@ -116,16 +120,48 @@ std::string Table(const stats::MrmcAnalysis& a, const stats::Readings& r) {
   return out;
 }
 
-}  // namespace
 
 // stereobs mrmc READINGS: multi-reader multi-case analysis of empirical AUCs (stats/mrmc.h,
 // docs/mrmc.md), of readings as CSV (reader,modality,case,truth,rating) or iMRMC input.
+namespace {
+
+struct MrmcOptions {
+  std::string readings, out, csv, imrmc;
+  bool force = false;
+  double confidence = 0.95;
+};
+
+void Export(const stats::Readings& r, const std::string& csv, const std::string& imrmc,
+            const std::string& source) {
+  if (!csv.empty()) io::WriteTextFile(csv, stats::ReadingsCsv(r));
+  if (!imrmc.empty())
+    io::WriteTextFile(imrmc,
+                      stats::ReadingsImrmc(r, "stereobs " STEREOBS_VERSION ": the readings of " + source));
+}
+
+// A reader study directory: the readers beside the model observers (reader_analysis.h); the
+// export holds the readers' ratings (2AFC: none, the trials are no ROC data).
+void AnalyzeStudyDirectory(const MrmcOptions& o) {
+  const readers::StudyReadings r = readers::ReadStudyReadings(o.readings);
+  const ReaderAnalysis a = AnalyzeReaderStudy(r, o.confidence, o.readings);
+  std::fputs(a.console.c_str(), stdout);
+  if (r.task == readers::ReaderTask::kRating) {
+    Export(r.readers, o.csv, o.imrmc, o.readings);
+  } else if (!o.csv.empty() || !o.imrmc.empty()) {
+    throw Error("--csv and --imrmc export ratings; a 2AFC study has choices, in mrmc.json");
+  }
+  if (o.out.empty()) return;
+  io::OutputDirectory out = io::OutputDirectory::Open(o.out, o.force);
+  io::WriteJson((out.path() / "mrmc.json").string(), a.doc);
+  io::WriteTextFile((out.path() / "report.html").string(), a.html);
+  out.Commit();
+  std::printf("analysis in %s (mrmc.json, report.html)\n", out.final_path().c_str());
+}
+
+}  // namespace
+
 void AddMrmcCommand(CLI::App& app) {
-  struct Options {
-    std::string readings, out, csv, imrmc;
-    bool force = false;
-    double confidence = 0.95;
-  };
+  using Options = MrmcOptions;
   auto o = std::make_shared<Options>();
   CLI::App* command = app.add_subcommand(
       "mrmc",
@@ -133,10 +169,11 @@ void AddMrmcCommand(CLI::App& app) {
       "df): each modality's AUC and the test of their difference, readers random or fixed");
   command
       ->add_option("readings", o->readings,
-                   "A CSV reader,modality,case,truth,rating, or an iMRMC file (a study's "
-                   "points/NNN/test_statistics.imrmc)")
+                   "A CSV reader,modality,case,truth,rating, an iMRMC file (a study's "
+                   "points/NNN/test_statistics.imrmc), or a reader study directory (its "
+                   "readers' journals beside the model observers)")
       ->required();
-  command->add_option("--out", o->out, "Write DIR/mrmc.json");
+  command->add_option("--out", o->out, "Write DIR/mrmc.json (and, for a reader study, DIR/report.html)");
   command->add_flag("--force", o->force, "Replace DIR if it holds an analysis");
   command->add_option("--csv", o->csv,
                       "Also write the readings to this file as reader,modality,case,truth,rating");
@@ -144,17 +181,14 @@ void AddMrmcCommand(CLI::App& app) {
   command->add_option("--confidence", o->confidence, "Of the intervals (default 0.95)")
       ->check(CLI::Range(0.5, 0.9999));
   command->final_callback([o] {
+    if (readers::IsReaderStudy(o->readings)) return AnalyzeStudyDirectory(*o);
     const stats::Readings r = stats::ReadReadings(o->readings);
     const stats::MrmcAnalysis a = stats::AnalyzeMrmc(r, o->confidence);
-    std::fputs(Table(a, r).c_str(), stdout);
-    if (!o->csv.empty()) io::WriteTextFile(o->csv, stats::ReadingsCsv(r));
-    if (!o->imrmc.empty())
-      io::WriteTextFile(
-          o->imrmc,
-          stats::ReadingsImrmc(r, "stereobs " STEREOBS_VERSION ": the readings of " + o->readings));
+    std::fputs(MrmcTable(a, r).c_str(), stdout);
+    Export(r, o->csv, o->imrmc, o->readings);
     if (o->out.empty()) return;
     io::OutputDirectory out = io::OutputDirectory::Open(o->out, o->force);
-    io::WriteJson((out.path() / "mrmc.json").string(), AnalysisJson(a, r, o->readings));
+    io::WriteJson((out.path() / "mrmc.json").string(), MrmcJson(a, r, o->readings));
     out.Commit();
     std::printf("analysis in %s\n", (out.final_path() / "mrmc.json").c_str());
   });

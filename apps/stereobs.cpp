@@ -49,7 +49,7 @@ object::ImageKey ImageOptions::Key() const {
 namespace {
 
 constexpr const char* kUsage =
-    "usage: stereobs {config|volume|render|run|merge|report|display-profile} [options]; "
+    "usage: stereobs {config|volume|render|run|merge|report|plan|display-profile|mrmc|reader-study} [options]; "
     "'stereobs --help' or 'stereobs COMMAND --help' for more";
 
 }  // namespace
@@ -87,6 +87,7 @@ int main(int argc, char** argv) {
   stereobs::app::AddDisplayProfileCommand(app);
   stereobs::app::AddPlanCommand(app);
   stereobs::app::AddMrmcCommand(app);
+  stereobs::app::AddReaderStudyCommand(app);
   stereobs::ProgressReporter::SetEnabled(rank == 0);
   if (argc >= 2 && argv[1][0] != '-') {
     bool known = false;

@@ -2,7 +2,8 @@
 # Installs the Debian packages stereobs needs, only those that are missing. The report and the
 # Python module use Debian's /usr/bin/python3 with its numpy, matplotlib, pybind11 and pytest;
 # pandas for Results.table(), venv, pip, setuptools and wheel to install the module with pip,
-# and headless chromium with its driver and selenium to test the report as a browser shows it.
+# headless chromium with its driver, selenium and PIL to test the report and the reader study
+# as a browser shows them; cpp-httplib for the reader study's web server.
 # Runs as root directly, otherwise through sudo. Extra packages may be named as arguments
 # (./dev vtk-bench adds VTK and a virtual X server).
 set -euo pipefail
@@ -15,8 +16,9 @@ packages=(
   python3 python3-numpy python3-matplotlib
   python3-dev python3-pybind11 pybind11-dev python3-pytest python3-nibabel python3-pydicom
   python3-pandas python3-yaml python3-venv python3-pip python3-setuptools python3-wheel
-  chromium chromium-driver python3-selenium
+  chromium chromium-driver python3-selenium python3-pil
   libopenmpi-dev openmpi-bin
+  libcpp-httplib-dev
   "$@"
 )
 

@@ -50,6 +50,7 @@ add_library(stereobs
   stereobs/stats/comparison.cpp
   stereobs/stats/estimation.cpp
   stereobs/stats/moments.cpp
+  stereobs/stats/human_model.cpp
   stereobs/stats/mrmc.cpp
   stereobs/stats/planning.cpp
   stereobs/stats/snr.cpp
@@ -66,6 +67,9 @@ add_library(stereobs
   stereobs/study/run.cpp
   stereobs/study/shards.cpp
   stereobs/study/study_config.cpp
+  stereobs/readers/reader_study.cpp
+  stereobs/readers/readings.cpp
+  stereobs/readers/session.cpp
 )
 target_include_directories(stereobs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(stereobs SYSTEM PRIVATE ${RANDOM123_INCLUDE_DIR} ${NIFTI_INCLUDE_DIR}

@@ -1,6 +1,6 @@
 # Unit tests sit beside the code they test (foo.cpp, foo_test.cpp); one executable per area.
 set(STEREOBS_SRC ${PROJECT_SOURCE_DIR}/src/stereobs)
-foreach(area core object render display observer stats io study)
+foreach(area core object render display observer stats io study readers)
   file(GLOB area_tests CONFIGURE_DEPENDS ${STEREOBS_SRC}/${area}/*_test.cpp)
   add_executable(${area}_tests ${area_tests})
   target_link_libraries(${area}_tests PRIVATE stereobs stereobs_warnings GTest::gtest_main)

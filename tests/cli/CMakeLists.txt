@@ -504,3 +504,14 @@ foreach(case van_dyke_gives_the_published_analysis model_observers_of_a_study_ar
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/mrmc.py ${STEREOBS_BIN}
                    ${TMP}/mrmc ${case})
 endforeach()
+
+# The reader study (docs/readers.md): its server in Debian's headless chromium as readers use
+# it, every presentation mode pixel for pixel, and hostile requests over raw HTTP.
+if(STEREOBS_HAVE_HTTP)
+  foreach(case session modes bad_requests two_afc)
+    add_test(NAME cli.reader_study.${case}
+             COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/reader_study.py ${STEREOBS_BIN}
+                     ${PROJECT_SOURCE_DIR} ${TMP}/reader_study ${case})
+    set_tests_properties(cli.reader_study.${case} PROPERTIES TIMEOUT 600)
+  endforeach()
+endif()
