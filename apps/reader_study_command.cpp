@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <thread>
@@ -14,6 +15,8 @@
 #include "stereobs/core/interrupt.h"
 #include "stereobs/readers/reader_study.h"
 #include "stereobs/readers/session.h"
+#include "stereobs/study/results.h"
+#include "stereobs/study/study_config.h"
 
 #ifdef STEREOBS_WITH_HTTP
 #include "reader_study_server.h"
@@ -34,6 +37,18 @@ std::vector<std::string> SplitList(const std::string& text) {
   return out;
 }
 
+// The configuration of the finished study in `dir`, from its results.json.
+Config FinishedConfig(const std::string& dir) {
+  const nlohmann::json doc = study::ReadResults(dir, "finished study (no results.json)");
+  if (!doc.value("complete", false))
+    throw Error("the study in '" + dir + "' is not finished; finish it (stereobs run --resume " +
+                dir + ") or use --config");
+  Config config(study::StudySchema());
+  config.MergeString(doc.at("config_toml").get<std::string>(),
+                     (std::filesystem::path(dir) / "results.json").string());
+  return config;
+}
+
 }  // namespace
 
 void AddReaderStudyCommand(CLI::App& app) {
@@ -45,7 +60,8 @@ void AddReaderStudyCommand(CLI::App& app) {
 
   struct MakeOptions {
     CommonOptions common;
-    std::string out, task = "rating", scale = "1-5", crosstalk, modalities = "stereo,left", readers;
+    std::string from, out, task = "rating", scale = "1-5", crosstalk, modalities = "stereo,left",
+                           readers;
     bool force = false, no_cue = false;
     int64_t cases = 50, training = 3, point = -1;
     int bits = 8;
@@ -81,6 +97,11 @@ void AddReaderStudyCommand(CLI::App& app) {
   make->add_option("--seed", m->seed, "Seed of the case ids and orders (default: study.seed)");
   make->add_option("--readers", m->readers, "Readers to register now: NAME,NAME,...");
   make->add_option("--point", m->point, "The sweep point to use, when the study sweeps");
+  make->add_option("--from", m->from,
+                   "A finished study (stereobs run --out DIR): its configuration, and its test "
+                   "statistics checked against this run's")
+      ->excludes("--config")
+      ->excludes("--set");
   make->final_callback([m] {
     readers::ReaderStudyOptions o;
     o.task = m->task == "2afc" ? readers::ReaderTask::kTwoAfc : readers::ReaderTask::kRating;
@@ -97,7 +118,9 @@ void AddReaderStudyCommand(CLI::App& app) {
     o.readers = SplitList(m->readers);
     o.point = m->point;
     o.threads = m->common.threads;
-    readers::MakeReaderStudy(m->common.Load(), o, m->out, m->force);
+    o.from_study = m->from;
+    readers::MakeReaderStudy(m->from.empty() ? m->common.Load() : FinishedConfig(m->from), o,
+                             m->out, m->force);
     const readers::ReaderStudy study = readers::ReaderStudy::Load(m->out);
     std::printf("reader study in %s: %zu cases, %zu training cases, modalities", m->out.c_str(),
                 study.cases().size(), study.training_cases().size());

@@ -508,10 +508,25 @@ endforeach()
 # The reader study (docs/readers.md): its server in Debian's headless chromium as readers use
 # it, every presentation mode pixel for pixel, and hostile requests over raw HTTP.
 if(STEREOBS_HAVE_HTTP)
-  foreach(case session modes bad_requests two_afc)
+  foreach(case session modes bad_requests two_afc from_finished_study)
     add_test(NAME cli.reader_study.${case}
              COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/reader_study.py ${STEREOBS_BIN}
                      ${PROJECT_SOURCE_DIR} ${TMP}/reader_study ${case})
     set_tests_properties(cli.reader_study.${case} PROPERTIES TIMEOUT 600)
   endforeach()
+endif()
+if(STEREOBS_HAVE_HTTP)
+  # docs/readers.md's worked example, on a small scene: make, serve, simulated readers, mrmc.
+  add_test(NAME cli.reader_study.worked_example
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/examples/reader_study/worked_example.py
+                   --stereobs ${STEREOBS_BIN} --out ${TMP}/reader_study/worked_example
+                   --readers 3 --cases 6
+                   --set volume.size=32 --set signal.depth=6 --set signal.size=3
+                   --set camera.width=48 --set camera.height=48 --set camera.fov_y=30
+                   --set camera.focal_distance=96 --set camera.eye_separation=12
+                   --set observer.roi_size=5 --set observer.volume_roi_size=3
+                   --set study.images_per_class=200 --set observer.lg_width=3
+                   --set observer.channel_count=3)
+  set_tests_properties(cli.reader_study.worked_example PROPERTIES
+                       PASS_REGULAR_EXPRESSION "internal noise .* at which the CHO matches")
 endif()

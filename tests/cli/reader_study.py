@@ -538,5 +538,37 @@ def case_two_afc():
     print("two_afc:", n, "trials answered in the browser")
 
 
+def case_from_finished_study():
+    study = os.path.join(WORK, "finished")
+    shutil.rmtree(study, ignore_errors=True)
+    args = [STEREOBS, "run", "--out", study]
+    for kv in FAST:
+        args += ["--set", kv]
+    done = subprocess.run(args, capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    out = os.path.join(WORK, "from_finished")
+    make = [STEREOBS, "reader-study", "make", "--from", study, "--out", out, "--force",
+            "--crosstalk", "none", "--cases", "4"]
+    done = subprocess.run(make, capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    with open(os.path.join(out, "study.json"), encoding="utf-8") as f:
+        assert json.load(f)["from_study"] == study
+    # A finished study whose statistics this run does not reproduce: refused, nothing written.
+    csv = os.path.join(study, "points", "000", "test_statistics.csv")
+    with open(csv, encoding="utf-8") as f:
+        lines = f.read().splitlines()
+    row = next(i for i, l in enumerate(lines) if l.startswith("present_"))
+    cells = lines[row].split(",")
+    cells[2] = repr(float(cells[2]) * (1 + 1e-15) + 1e-12)
+    lines[row] = ",".join(cells)
+    with open(csv, "w", encoding="utf-8") as f:
+        f.write("\n".join(lines) + "\n")
+    shutil.rmtree(out)
+    done = subprocess.run(make, capture_output=True, text=True, check=False)
+    assert done.returncode == 1 and "another build or configuration" in done.stderr, done.stderr
+    assert not os.path.exists(os.path.join(out, "study.json"))
+    print("from_finished_study: the same statistics bit for bit; a changed one refused")
+
+
 {"session": case_session, "modes": case_modes, "bad_requests": case_bad_requests,
- "two_afc": case_two_afc}[CASE]()
+ "two_afc": case_two_afc, "from_finished_study": case_from_finished_study}[CASE]()

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <map>
 #include <numeric>
 #include <set>
 
@@ -125,6 +127,60 @@ render::StereoPair ScreenPair(const study::StudyPipeline& p, const object::Image
   return pair;
 }
 
+// The finished study's points/NNN/test_statistics.csv, for the cases: each observer's statistic
+// must be this run's, bit for bit (the same images, the same templates).
+void CheckAgainstFinished(const std::string& dir, int64_t point, const study::StudyResult& result,
+                          int64_t cases) {
+  char name[32];
+  std::snprintf(name, sizeof name, "points/%03lld/test_statistics.csv",
+                static_cast<long long>(point));
+  const std::filesystem::path path = std::filesystem::path(dir) / name;
+  const std::string text =
+      ReadRegularFile(path.string(), "finished study's test statistics", kMaxTextFileBytes);
+  std::vector<std::vector<std::string>> rows;
+  size_t start = 0;
+  while (start < text.size()) {
+    const size_t end = std::min(text.find('\n', start), text.size());
+    std::vector<std::string> f;
+    size_t a = start;
+    while (a <= end) {
+      const size_t c = std::min(text.find(',', a), end);
+      f.push_back(text.substr(a, c - a));
+      a = c + 1;
+    }
+    rows.push_back(std::move(f));
+    start = end + 1;
+  }
+  if (rows.empty()) throw Error("'" + path.string() + "' is empty");
+  const std::vector<std::string>& header = rows[0];
+  std::map<std::string, const std::vector<std::string>*> by_case;
+  for (size_t i = 1; i < rows.size(); ++i)
+    if (!rows[i].empty()) by_case[rows[i][0]] = &rows[i];
+  for (const observer::ObserverResult& r : result.observers) {
+    const auto col = std::find(header.begin(), header.end(), r.spec.name);
+    if (col == header.end())
+      throw Error("'" + path.string() + "' has no column for observer " + r.spec.name +
+                  ": the finished study is not of this configuration");
+    const size_t c = static_cast<size_t>(col - header.begin());
+    for (int h = 0; h < 2; ++h)
+      for (int64_t t = 0; t < cases; ++t) {
+        const std::string key =
+            std::string(h ? "present_" : "absent_") + std::to_string(result.first_test + t);
+        const auto row = by_case.find(key);
+        char mine[40];
+        std::snprintf(mine, sizeof mine, "%.17g", r.statistics[h][t]);
+        if (row == by_case.end() || row->second->size() <= c ||
+            std::strtod((*row->second)[c].c_str(), nullptr) != r.statistics[h][t])
+          throw Error("the finished study '" + dir + "' scored image " + key + " by " +
+                      r.spec.name + " as " +
+                      (row == by_case.end() || row->second->size() <= c ? std::string("nothing")
+                                                                        : (*row->second)[c]) +
+                      ", this run as " + mine +
+                      ": it was made by another build or configuration; nothing was written");
+      }
+  }
+}
+
 struct PlannedCase {
   std::string id;
   object::ImageKey key;
@@ -168,6 +224,8 @@ void MakeReaderStudy(const Config& base, const ReaderStudyOptions& o, const std:
   ProgressReporter study_progress(pipeline.ImagesPerRun(), "study");
   const study::StudyResult result = pipeline.Run(&study_progress);
   study_progress.Done();
+  if (!o.from_study.empty())
+    CheckAgainstFinished(o.from_study, points.size() > 1 ? o.point : 0, result, o.cases);
 
   // Case ids in an order drawn from the seed, so that no id says its truth.
   const bool two_afc = o.task == ReaderTask::kTwoAfc;
@@ -286,11 +344,11 @@ void MakeReaderStudy(const Config& base, const ReaderStudyOptions& o, const std:
       {"training", training_list},
       {"files", files}};
   if (points.size() > 1) manifest["point"] = o.point;
+  if (!o.from_study.empty()) manifest["from_study"] = o.from_study;
   if (two_afc) {
     manifest["trials"] = trial_list;
     manifest["training_trials"] = training_trial_list;
   }
-  io::WriteTextFile((root / "study.json").string(), manifest.dump(1) + "\n");
   io::WriteTextFile((root / "truth.json").string(),
                     json{{"cases", truth_cases}, {"trials", trials_truth}}.dump(1) + "\n");
   io::WriteTextFile((root / "config.toml").string(), config.ToToml());
@@ -335,6 +393,8 @@ void MakeReaderStudy(const Config& base, const ReaderStudyOptions& o, const std:
   }
   io::WriteTextFile((root / "models.csv").string(), models);
   io::WriteTextFile((root / "calibration.json").string(), calibration.dump(1) + "\n");
+  // The manifest last: a directory without it is no reader study.
+  io::WriteTextFile((root / "study.json").string(), manifest.dump(1) + "\n");
   out.Commit();
 
   if (!o.readers.empty()) {

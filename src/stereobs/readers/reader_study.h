@@ -74,6 +74,9 @@ struct ReaderStudyOptions {
   std::optional<uint64_t> seed;      // of the case ids and orders; default: the study's seed
   std::vector<std::string> readers;  // readers registered now (more may be added by serve)
   int64_t point = -1;                // the sweep point, required when the study sweeps
+  // A finished study of this configuration (stereobs run --out DIR): its test statistics of the
+  // cases must equal this run's, bit for bit, or nothing is written.
+  std::string from_study;
   int threads = 0;
 };
 
