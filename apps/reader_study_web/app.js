@@ -320,7 +320,7 @@ async function answer(value) {
         : (f.truth === 1 ? "The signal was present." : "The signal was absent.");
     $("feedback").hidden = false;
     setState("feedback");
-    $("continue").onclick = () => next();
+    $("continue").onclick = () => { setState("loading"); next(); };
     return;
   }
   next();

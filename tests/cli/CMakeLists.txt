@@ -508,7 +508,7 @@ endforeach()
 # The reader study (docs/readers.md): its server in Debian's headless chromium as readers use
 # it, every presentation mode pixel for pixel, and hostile requests over raw HTTP.
 if(STEREOBS_HAVE_HTTP)
-  foreach(case session modes bad_requests two_afc from_finished_study)
+  foreach(case session modes bad_requests two_afc from_finished_study time_limit)
     add_test(NAME cli.reader_study.${case}
              COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/reader_study.py ${STEREOBS_BIN}
                      ${PROJECT_SOURCE_DIR} ${TMP}/reader_study ${case})

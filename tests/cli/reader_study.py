@@ -262,6 +262,25 @@ def expect_mode(driver, study_dir, study, mode, scale=1, swap=False):
 
 # ---- cases ------------------------------------------------------------------------------
 
+def simulate(server, name):
+    """The reader `name` simulated through the server's API (the documented example), then the
+    server stopped as a user stops it."""
+    done = subprocess.run(["/usr/bin/python3",
+                           os.path.join(SOURCE, "examples/reader_study/simulated_readers.py"),
+                           server.links[name]], capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    server.kill(signal.SIGINT)
+
+
+def analyse(study_dir, name):
+    out = os.path.join(WORK, name)
+    done = subprocess.run([STEREOBS, "mrmc", study_dir, "--out", out, "--force"],
+                          capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr
+    with open(os.path.join(out, "mrmc.json"), encoding="utf-8") as f:
+        return json.load(f), out
+
+
 def answer_in_page(driver, k):
     from selenium.webdriver.common.by import By
     state = wait_state(driver, ["reading", "feedback", "finished", "offline"])
@@ -331,18 +350,9 @@ def case_session():
     finally:
         driver.quit()
     # The second reader, simulated through the same API (the documented example).
-    done = subprocess.run(["/usr/bin/python3",
-                           os.path.join(SOURCE, "examples/reader_study/simulated_readers.py"),
-                           server.links["bob"]], capture_output=True, text=True, check=False)
-    assert done.returncode == 0, done.stderr
-    server.kill(signal.SIGINT)
+    simulate(server, "bob")
     assert len(journal(study_dir, "bob")) == 2 + 2 * len(study["cases"])
-    out = os.path.join(WORK, "session-analysis")
-    done = subprocess.run([STEREOBS, "mrmc", study_dir, "--out", out, "--force"],
-                          capture_output=True, text=True, check=False)
-    assert done.returncode == 0, done.stderr
-    with open(os.path.join(out, "mrmc.json"), encoding="utf-8") as f:
-        a = json.load(f)
+    a, out = analyse(study_dir, "session-analysis")
     assert a["readers"] == ["alice", "bob"], a["readers"]
     assert "readers_mrmc" in a and a["readers_mrmc"]["modalities"][0]["modality"] == "stereo"
     models = {e["reader"] for e in a["figures"] if e["model"]}
@@ -505,6 +515,7 @@ def case_two_afc():
             if state == "feedback":
                 assert "interval" in driver.find_element(By.ID, "feedback-text").text
                 driver.find_element(By.ID, "continue").click()
+                wait_state(driver, ["reading", "finished"])
                 continue
             # The choice waits for the second interval.
             choices = driver.find_elements(By.CSS_SELECTOR, "button.choice")
@@ -519,18 +530,9 @@ def case_two_afc():
             wait_state(driver, ["reading", "feedback", "finished", "sending"])
     finally:
         driver.quit()
-    done = subprocess.run(["/usr/bin/python3",
-                           os.path.join(SOURCE, "examples/reader_study/simulated_readers.py"),
-                           server.links["bob"]], capture_output=True, text=True, check=False)
-    assert done.returncode == 0, done.stderr
-    server.kill(signal.SIGINT)
+    simulate(server, "bob")
     assert len(journal(study_dir, "alice")) == len(study["trials"]) * 2 + len(study["training_trials"])
-    out = os.path.join(WORK, "afc-analysis")
-    done = subprocess.run([STEREOBS, "mrmc", study_dir, "--out", out, "--force"],
-                          capture_output=True, text=True, check=False)
-    assert done.returncode == 0, done.stderr
-    with open(os.path.join(out, "mrmc.json"), encoding="utf-8") as f:
-        a = json.load(f)
+    a, _ = analyse(study_dir, "afc-analysis")
     assert a["task"] == "2afc"
     alice = [e for e in a["figures"] if e["reader"] == "alice"]
     assert len(alice) == 2 and all(e["trials"] == len(study["trials"]) for e in alice)
@@ -570,5 +572,34 @@ def case_from_finished_study():
     print("from_finished_study: the same statistics bit for bit; a changed one refused")
 
 
-{"session": case_session, "modes": case_modes, "bad_requests": case_bad_requests,
+def case_time_limit():
+    study_dir, study = make("limit", extra=["--time-limit", "0.5", "--scale", "0-100"],
+                            readers="alice")
+    server = Server(study_dir, free_port())
+    driver = browser()
+    try:
+        from selenium.webdriver.common.by import By
+        assert start_reading(driver, server.links["alice"], "sbs") == "reading"
+        shown = screen_pixels(driver, 1)[0]
+        assert any(p != (0, 0, 0) for p in shown), "the case is not shown"
+        deadline = time.time() + 10
+        while driver.execute_script("return document.body.dataset.timedOut") != "1":
+            assert time.time() < deadline, "the time limit never hid the case"
+            time.sleep(0.05)
+        assert all(p == (0, 0, 0) for p in screen_pixels(driver, 1)[0]), "the case is still shown"
+        # The reader still answers, on the slider.
+        slider = driver.find_element(By.ID, "slider")
+        driver.execute_script("arguments[0].value = '73'; arguments[0].oninput()", slider)
+        driver.find_element(By.ID, "submit-rating").click()
+        wait_state(driver, ["feedback"])
+    finally:
+        driver.quit()
+        server.kill(signal.SIGTERM)
+    lines = journal(study_dir, "alice")
+    assert len(lines) == 1 and lines[0]["rating"] == 73 and lines[0]["response_ms"] >= 500, lines
+    print("time_limit: the case hidden after 0.5 s, the answer recorded at",
+          lines[0]["response_ms"], "ms")
+
+
+{"session": case_session, "time_limit": case_time_limit, "modes": case_modes, "bad_requests": case_bad_requests,
  "two_afc": case_two_afc, "from_finished_study": case_from_finished_study}[CASE]()
