@@ -28,6 +28,7 @@ add_library(stereobs
   stereobs/object/imaging_system.cpp
   stereobs/object/object_config.cpp
   stereobs/object/object_model.cpp
+  stereobs/object/search_region.cpp
   stereobs/object/signals.cpp
   stereobs/object/volume.cpp
   stereobs/render/camera.cpp
@@ -51,6 +52,7 @@ add_library(stereobs
   stereobs/stats/estimation.cpp
   stereobs/stats/moments.cpp
   stereobs/stats/human_model.cpp
+  stereobs/stats/lroc.cpp
   stereobs/stats/mrmc.cpp
   stereobs/stats/planning.cpp
   stereobs/stats/snr.cpp
