@@ -48,6 +48,7 @@ add_library(stereobs
   stereobs/observer/observer_set.cpp
   stereobs/observer/training.cpp
   stereobs/observer/roi.cpp
+  stereobs/observer/scanning.cpp
   stereobs/stats/comparison.cpp
   stereobs/stats/estimation.cpp
   stereobs/stats/moments.cpp
