@@ -6,20 +6,21 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "reader_analysis.h"
 #include "stereobs/core/error.h"
 #include "stereobs/io/atomic_file.h"
 #include "stereobs/io/config_json.h"
 #include "stereobs/io/output_directory.h"
-#include "reader_analysis.h"
 #include "stereobs/readers/readings.h"
 #include "stereobs/stats/mrmc.h"
 
 namespace stereobs::app {
-namespace {
 
 nlohmann::json Number(double v) {
   return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
 }
+
+namespace {
 
 nlohmann::json TestJson(const stats::MrmcTest& t, const stats::Readings& r, const char* name) {
   nlohmann::json differences = nlohmann::json::array();
@@ -120,9 +121,6 @@ std::string MrmcTable(const stats::MrmcAnalysis& a, const stats::Readings& r) {
   return out;
 }
 
-
-// stereobs mrmc READINGS: multi-reader multi-case analysis of empirical AUCs (stats/mrmc.h,
-// docs/mrmc.md), of readings as CSV (reader,modality,case,truth,rating) or iMRMC input.
 namespace {
 
 struct MrmcOptions {
@@ -135,8 +133,8 @@ void Export(const stats::Readings& r, const std::string& csv, const std::string&
             const std::string& source) {
   if (!csv.empty()) io::WriteTextFile(csv, stats::ReadingsCsv(r));
   if (!imrmc.empty())
-    io::WriteTextFile(imrmc,
-                      stats::ReadingsImrmc(r, "stereobs " STEREOBS_VERSION ": the readings of " + source));
+    io::WriteTextFile(
+        imrmc, stats::ReadingsImrmc(r, "stereobs " STEREOBS_VERSION ": the readings of " + source));
 }
 
 // A reader study directory: the readers beside the model observers (reader_analysis.h); the
@@ -160,6 +158,9 @@ void AnalyzeStudyDirectory(const MrmcOptions& o) {
 
 }  // namespace
 
+// stereobs mrmc READINGS: multi-reader multi-case analysis of empirical AUCs (stats/mrmc.h,
+// docs/mrmc.md), of readings as CSV (reader,modality,case,truth,rating), iMRMC input or a
+// reader study directory.
 void AddMrmcCommand(CLI::App& app) {
   using Options = MrmcOptions;
   auto o = std::make_shared<Options>();
@@ -173,7 +174,8 @@ void AddMrmcCommand(CLI::App& app) {
                    "points/NNN/test_statistics.imrmc), or a reader study directory (its "
                    "readers' journals beside the model observers)")
       ->required();
-  command->add_option("--out", o->out, "Write DIR/mrmc.json (and, for a reader study, DIR/report.html)");
+  command->add_option("--out", o->out,
+                      "Write DIR/mrmc.json (and, for a reader study, DIR/report.html)");
   command->add_flag("--force", o->force, "Replace DIR if it holds an analysis");
   command->add_option("--csv", o->csv,
                       "Also write the readings to this file as reader,modality,case,truth,rating");

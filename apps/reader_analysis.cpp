@@ -18,8 +18,6 @@ using nlohmann::json;
 constexpr int64_t kResamples = 2000;
 constexpr uint64_t kSeed = 1;
 
-json Number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
-
 std::string Fmt(double v, int digits = 3) {
   if (!std::isfinite(v)) return v > 0 ? "inf" : (v < 0 ? "-inf" : "n/a");
   if (std::fabs(v) < 0.5 * std::pow(10.0, -digits)) v = 0;  // no "-0.000"

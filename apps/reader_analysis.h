@@ -12,6 +12,9 @@
 
 namespace stereobs::app {
 
+// A figure for mrmc.json: the number, or null when it is not finite (an infinite d').
+nlohmann::json Number(double v);
+
 // The analysis of any readings as mrmc.json holds it, and as the console shows it.
 nlohmann::json MrmcJson(const stats::MrmcAnalysis& a, const stats::Readings& r,
                         const std::string& source);

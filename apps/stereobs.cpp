@@ -49,7 +49,8 @@ object::ImageKey ImageOptions::Key() const {
 namespace {
 
 constexpr const char* kUsage =
-    "usage: stereobs {config|volume|render|run|merge|report|plan|display-profile|mrmc|reader-study} [options]; "
+    "usage: stereobs "
+    "{config|volume|render|run|merge|report|plan|display-profile|mrmc|reader-study} [options]; "
     "'stereobs --help' or 'stereobs COMMAND --help' for more";
 
 }  // namespace

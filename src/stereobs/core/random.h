@@ -27,9 +27,9 @@ enum class Stream : uint32_t {
   kImagingNoise = 4,
   kDisplayNoise = 5,
   kInternalNoise = 6,
-  kBootstrap = 7,        // resamples of test images for comparisons (stats/comparison.h)
-  kCollection = 8,       // which volume of a collection, where, and whether flipped
-  kEstimationDraws = 9,  // the signal parameters of each image of the estimation task
+  kBootstrap = 7,         // resamples of test images for comparisons (stats/comparison.h)
+  kCollection = 8,        // which volume of a collection, where, and whether flipped
+  kEstimationDraws = 9,   // the signal parameters of each image of the estimation task
   kSearchLocations = 10,  // where each signal-present image of the search task holds its lesion
 };
 

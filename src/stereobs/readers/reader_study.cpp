@@ -26,6 +26,12 @@
 
 namespace stereobs::readers {
 
+std::string ChecksumHex(std::string_view bytes) {
+  char s[17];
+  std::snprintf(s, sizeof s, "%016llx", static_cast<unsigned long long>(Checksum64(bytes)));
+  return s;
+}
+
 const char* TaskName(ReaderTask task) { return task == ReaderTask::kRating ? "rating" : "2afc"; }
 const char* ScaleName(RatingScale scale) { return scale == RatingScale::kFive ? "1-5" : "0-100"; }
 
@@ -45,12 +51,6 @@ namespace {
 using nlohmann::json;
 
 const std::vector<std::string> kModalities = {"stereo", "left", "right"};
-
-std::string Hex64(uint64_t v) {
-  char s[17];
-  std::snprintf(s, sizeof s, "%016llx", static_cast<unsigned long long>(v));
-  return s;
-}
 
 // One eye's displayed image as the screen receives it: gray levels G / (2^png_bits - 1).
 Image<uint16_t> ScreenLevels(const Image<float>& shown, int png_bits) {
@@ -264,7 +264,7 @@ void MakeReaderStudy(const Config& base, const ReaderStudyOptions& o, const std:
                   o.bits);
       const std::string bytes =
           ReadRegularFile((root / name).string(), "reader image", kMaxTextFileBytes);
-      checksums[i][eye] = Hex64(Checksum64(bytes));
+      checksums[i][eye] = ChecksumHex(bytes);
       sizes[i][eye] = bytes.size();
     }
     if (i == 0) width = pair.left.width(), height = pair.left.height();
@@ -486,7 +486,7 @@ ReaderStudy ReaderStudy::Load(const std::filesystem::path& dir) {
               ReadRegularFile(full.string(), "reader image", kMaxTextFileBytes);
           const json& f = files.at(images[eye]);
           if (bytes.size() != f.at("bytes").get<uint64_t>() ||
-              Hex64(Checksum64(bytes)) != f.at("checksum64").get<std::string>())
+              ChecksumHex(bytes) != f.at("checksum64").get<std::string>())
             Bad(manifest_path, "image '" + images[eye] +
                                    "' does not match its recorded size and checksum (damaged "
                                    "or replaced)");
@@ -554,6 +554,13 @@ const StudyCase* ReaderStudy::FindCase(const std::string& id) const {
   for (const auto* list : {&cases_, &training_})
     for (const StudyCase& c : *list)
       if (c.id == id) return &c;
+  return nullptr;
+}
+
+const Trial* ReaderStudy::FindTrial(const std::string& id) const {
+  for (const auto* list : {&trials_, &training_trials_})
+    for (const Trial& t : *list)
+      if (t.id == id) return &t;
   return nullptr;
 }
 

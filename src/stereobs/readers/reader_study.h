@@ -28,6 +28,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "stereobs/core/config.h"
@@ -125,7 +126,8 @@ class ReaderStudy {
   const std::vector<Trial>& trials() const { return trials_; }
   const std::vector<Trial>& training_trials() const { return training_trials_; }
   const Truth& truth() const { return truth_; }
-  const StudyCase* FindCase(const std::string& id) const;
+  const StudyCase* FindCase(const std::string& id) const;  // a test or training case
+  const Trial* FindTrial(const std::string& id) const;     // a test or training trial
   // The manifest as the page receives it: nothing about the truth.
   const std::string& manifest_text() const { return manifest_text_; }
   uint64_t seed() const { return seed_; }
@@ -147,6 +149,10 @@ class ReaderStudy {
   uint64_t seed_ = 0;
   std::optional<double> time_limit_;
 };
+
+// The 16 hex digits of Checksum64(bytes) (core/bytes.h): how the manifest records each image
+// and a journal line its fields.
+std::string ChecksumHex(std::string_view bytes);
 
 // The format name study.json carries.
 inline constexpr const char* kReaderStudyFormat = "stereobs reader study 1";

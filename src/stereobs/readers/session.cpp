@@ -12,7 +12,6 @@
 #include <ctime>
 #include <set>
 
-#include "stereobs/core/bytes.h"
 #include "stereobs/core/error.h"
 #include "stereobs/core/files.h"
 #include "stereobs/io/atomic_file.h"
@@ -67,12 +66,6 @@ std::string UtcNow() {
   char s[96];
   std::snprintf(s, sizeof s, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900,
                 tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, static_cast<int>(ms));
-  return s;
-}
-
-std::string CheckOf(const std::string& text) {
-  char s[17];
-  std::snprintf(s, sizeof s, "%016llx", static_cast<unsigned long long>(Checksum64(text)));
   return s;
 }
 
@@ -186,7 +179,7 @@ std::string AnswerLine(const Answer& a) {
   j["rating"] = a.rating;
   // A checksum of the line's other fields: an answer changed on disk is damage, never a reading.
   const std::string body = j.dump();
-  j["check"] = CheckOf(body);
+  j["check"] = ChecksumHex(body);
   return j.dump();
 }
 
@@ -196,7 +189,7 @@ Answer ParseAnswer(const std::string& line, const std::string& reader) {
     json j = json::parse(line);
     const std::string check = j.at("check").get<std::string>();
     j.erase("check");
-    if (CheckOf(j.dump()) != check)
+    if (ChecksumHex(j.dump()) != check)
       throw Error("its checksum does not match its contents (changed after it was written)");
     a.reader = j.at("reader").get<std::string>();
     a.item.phase = j.at("phase").get<std::string>();
@@ -357,9 +350,8 @@ json Session::StateLocked() const {
               {"index", index},
               {"of", of}};
     if (study_.task() == ReaderTask::kTwoAfc) {
-      for (const auto* list : {&study_.trials(), &study_.training_trials()})
-        for (const Trial& t : *list)
-          if (t.id == next.id) n["cases"] = {t.interval[0], t.interval[1]};
+      const Trial* t = study_.FindTrial(next.id);
+      n["cases"] = {t->interval[0], t->interval[1]};
     } else {
       n["cases"] = {next.id};
     }
@@ -404,13 +396,8 @@ Submission Session::Submit(const json& request) {
   } catch (const json::exception& e) {
     return refuse(400, std::string("malformed answer: ") + e.what());
   }
-  bool known = false;
-  if (two_afc) {
-    for (const auto* list : {&study_.trials(), &study_.training_trials()})
-      for (const Trial& t : *list) known = known || t.id == item.id;
-  } else {
-    known = study_.FindCase(item.id) != nullptr;
-  }
+  const bool known =
+      two_afc ? study_.FindTrial(item.id) != nullptr : study_.FindCase(item.id) != nullptr;
   if (!known)
     return refuse(404, std::string("no ") + (two_afc ? "trial" : "case") + " '" +
                            item.id.substr(0, 60) + "' in this study");
