@@ -12,6 +12,7 @@
 #include "stereobs/study/plan.h"
 #include "stereobs/study/results.h"
 #include "stereobs/study/run.h"
+#include "stereobs/study/search.h"
 
 namespace stereobs::app {
 
@@ -46,10 +47,10 @@ void AddPlanCommand(CLI::App& app) {
   command->final_callback([o] {
     StopOnSignals stop;
     const Config config = o->common.Load();
-    if (study::IsEstimation(config))
-      throw Error(
-          "stereobs plan is for detection studies; study.task = \"estimation\" has its "
-          "own image counts (docs/estimation.md)");
+    if (study::IsEstimation(config) || study::IsSearch(config))
+      throw Error("stereobs plan is for detection studies; study.task = \"" +
+                  config.GetString("study.task") + "\" has its own image counts (docs/" +
+                  config.GetString("study.task") + ".md)");
     ThreadLimit threads(o->common.threads);
     study::CheckStudy(config, threads.threads());
     const std::vector<SweepPoint> points = config.SweepPoints();

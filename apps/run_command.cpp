@@ -325,11 +325,13 @@ void AddRunCommand(CLI::App& app) {
   command
       ->add_option("--pass", o->pass,
                    "With --shard: points (whole sweep points, default), or train then test "
-                   "(each point's images in two passes)")
-      ->check(CLI::IsMember({"points", "train", "test"}))
+                   "(each point's images in two passes; the search task's in three: train, "
+                   "normalize, test)")
+      ->check(CLI::IsMember({"points", "train", "normalize", "test"}))
       ->needs(shard);
   command
-      ->add_option("--training", o->training, "With --pass test: every training shard's directory")
+      ->add_option("--training", o->training,
+                   "With --pass test (or normalize): every shard's directory of the pass before")
       ->take_all();
   command->final_callback([o] { RunStudy(*o); });
 }

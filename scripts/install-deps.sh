@@ -16,7 +16,7 @@ packages=(
   python3 python3-numpy python3-matplotlib
   python3-dev python3-pybind11 pybind11-dev python3-pytest python3-nibabel python3-pydicom
   python3-pandas python3-yaml python3-venv python3-pip python3-setuptools python3-wheel
-  chromium chromium-driver python3-selenium python3-pil
+  chromium chromium-driver python3-selenium python3-pil python3-openpyxl
   libopenmpi-dev openmpi-bin
   libcpp-httplib-dev
   "$@"

@@ -667,6 +667,116 @@ def folded(summary, body, open_=False):
     return f"<details{' open' if open_ else ''}><summary>{html.escape(summary)}</summary>{body}</details>"
 
 
+def read_csv(path):
+    import csv
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def search_report(directory, results):
+    """The search task: LROC curves, the errors of detected lesions' marks, and the candidate
+    grid drawn on the example pair, per point; a table of every observer's figures."""
+    points = results["points"]
+    os.makedirs(os.path.join(directory, "figures"), exist_ok=True)
+    made, rows = [], []
+    for p in points:
+        tag = p["directory"].replace("/", "_")
+        label = f" ({p['label']})" if p["label"] else ""
+        s = p["search"]
+        curves = read_csv(os.path.join(directory, p["files"]["lroc_curves"]))
+        fig, ax = plt.subplots(figsize=(5.5, 4.2))
+        for o in p["observers"]:
+            pts = [(float(r["fpf"]), float(r["tpf"])) for r in curves if r["observer"] == o["name"]]
+            ax.step([a for a, _ in pts], [b for _, b in pts], where="post",
+                    label=f"{o['name']} ({o['lroc']['area']:.3f})")
+        ax.plot([0, 1], [0, 0], color="#888", lw=0.6)
+        ax.set_xlim(0, 1)
+        ax.set_ylim(0, 1)
+        ax.set_xlabel("false-positive fraction")
+        ax.set_ylabel("fraction of lesions detected and localized")
+        legend_beside(ax)
+        path = f"figures/lroc_{tag}.png"
+        save(fig, os.path.join(directory, path))
+        made.append(("LROC curves" + label, path,
+                     "Each observer's empirical LROC curve; its area in the legend. A mark localizes the lesion "
+                     f"within {s['lateral_tolerance']:.3g} voxels laterally and, for the stereo pair and the "
+                     f"volume, {s['depth_tolerance']:.3g} voxels in depth; one eye is scored laterally only."))
+        errors = read_csv(os.path.join(directory, p["files"]["mark_errors"]))
+        names = [o["name"] for o in p["observers"]]
+        fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
+        for n in names:
+            lat = [float(r["lateral_error"]) for r in errors if r["observer"] == n]
+            dep = [float(r["depth_error"]) for r in errors if r["observer"] == n]
+            if lat:
+                axes[0].hist(lat, bins=20, histtype="step", label=n)
+                axes[1].hist(dep, bins=20, histtype="step", label=n)
+        axes[0].set_xlabel("lateral distance of the mark from the lesion, voxels")
+        axes[1].set_xlabel("depth error of the mark (mark - lesion), voxels")
+        for ax in axes:
+            ax.set_ylabel("lesions")
+        legend_beside(axes[1])
+        path = f"figures/mark_errors_{tag}.png"
+        save(fig, os.path.join(directory, path))
+        fpf = p["observers"][0]["detected"]["fpf"]
+        made.append(("Errors of the marks of detected lesions" + label, path,
+                     f"Present test images rated above the threshold at false-positive fraction {fpf:.3g}."))
+        cands = read_csv(os.path.join(directory, p["files"]["candidates"]))
+        from matplotlib import image as mpimg
+        fig, axes = plt.subplots(1, 2, figsize=(10, 5))
+        for ax, eye in zip(axes, ("left", "right")):
+            ax.imshow(mpimg.imread(os.path.join(directory, p["example"][eye])), cmap="gray")
+            z = np.array([float(c["z"]) for c in cands])
+            sc = ax.scatter([float(c[eye + "_px"]) - 0.5 for c in cands],
+                            [float(c[eye + "_py"]) - 0.5 for c in cands], c=z, s=4, cmap="viridis")
+            ax.set_title(eye + " eye")
+            ax.set_axis_off()
+        fig.colorbar(sc, ax=list(axes), label="candidate depth, voxels", shrink=0.7)
+        path = f"figures/candidates_{tag}.png"
+        save(fig, os.path.join(directory, path))
+        lesion = p["example"]["lesion"]
+        made.append(("The candidate grid on the example pair" + label, path,
+                     f"{s['candidates']} candidate locations ({s['candidate_depths']} depths) projected into "
+                     "each eye, colored by depth, on present image 0 as displayed (its lesion at voxel "
+                     f"({lesion[0]:.1f}, {lesion[1]:.1f}, {lesion[2]:.1f}))."))
+        for o in p["observers"]:
+            d = o["detected"]
+            rows.append("<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{:.3f}</td>"
+                        "<td>{:.3f}</td><td>{:.3f}</td><td>{}</td></tr>".format(
+                            html.escape(p["label"] or "-"), html.escape(o["name"]),
+                            ci_text(o["lroc"]["area"], o["lroc"]["ci"]),
+                            ci_text(o["lroc_lateral"]["area"], o["lroc_lateral"]["ci"]),
+                            ci_text(o["roc"]["area"], o["roc"]["ci"]),
+                            ci_text(o["afroc"]["area"], o["afroc"]["ci"]), o["pcl_all"],
+                            o["lateral_correct"], o["depth_correct"],
+                            "-" if d["depth_error"]["n"] == 0 else
+                            f"{d['depth_error']['rms']:.2f} (n = {d['depth_error']['n']})"))
+    within = "".join(
+        "<tr><td>{}</td><td>{} - {}</td><td>{}</td><td>{:.3g}</td></tr>".format(
+            c["point"], html.escape(c["a"]), html.escape(c["b"]),
+            ci_text(c["lroc_area"]["difference"], c["lroc_area"]["ci"]), c["lroc_p_holm"])
+        for c in results.get("comparisons", {}).get("within_points", []))
+    sections = "\n".join(
+        f"<h2>{html.escape(t)}</h2>\n<img src=\"{html.escape(src)}\" alt=\"{html.escape(t)}\">"
+        f"\n<p>{html.escape(cap)}</p>" for t, src, cap in made)
+    page = f"""<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>stereobs search study</title>
+<style>{STYLE}</style></head>
+<body>{estimation_header(results).replace("estimation study: depth", "search study: detection and localization")}
+{warnings_box(results)}
+<table><tr><th>point</th><th>observer</th><th>LROC area [95 % CI]</th><th>LROC area, lateral localization</th>
+<th>ROC area of the highest rating</th><th>AFROC area</th><th>PCL(1)</th><th>lateral correct</th>
+<th>depth correct</th><th>depth error RMS of detected lesions, voxels</th></tr>
+{''.join(rows)}</table>
+<h2>Stereo against one eye (lateral localization)</h2>
+<table><tr><th>point</th><th>observers</th><th>LROC area difference [95 % CI]</th><th>p (Holm)</th></tr>
+{within}</table>
+{sections}
+{folded("Configuration", "<pre>" + html.escape(results['config_toml']) + "</pre>")}
+</body></html>
+"""
+    write_page(directory, page, len(made))
+
+
 def main(directory):
     with open(os.path.join(directory, "results.json")) as f:
         results = json.load(f)
@@ -675,6 +785,8 @@ def main(directory):
         raise SystemExit("no finished points in results.json")
     if results.get("task") == "estimation":
         return estimation_report(directory, results)
+    if results.get("task") == "search":
+        return search_report(directory, results)
     figures = os.path.join(directory, "figures")
     os.makedirs(figures, exist_ok=True)
     summary, sweeps, forest = [], [], []

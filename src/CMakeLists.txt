@@ -23,6 +23,7 @@ add_library(stereobs
   stereobs/io/render_metadata.cpp
   stereobs/io/stereo_images.cpp
   stereobs/io/volume_file.cpp
+  stereobs/io/xlsx.cpp
   stereobs/object/backgrounds.cpp
   stereobs/object/collection.cpp
   stereobs/object/imaging_system.cpp
@@ -62,6 +63,7 @@ add_library(stereobs
   stereobs/study/partial_file.cpp
   stereobs/study/task.cpp
   stereobs/study/estimation.cpp
+  stereobs/study/search.cpp
   stereobs/study/pipeline.cpp
   stereobs/study/plan.cpp
   stereobs/study/results.cpp

@@ -172,7 +172,8 @@ cli_test(sweep_over_an_unknown_key_is_an_error 1 "sweep over an unknown key"
          ${STEREOBS_BIN} run "--set" "sweep.display.crosstalkk=[0, 1]" --out ${TMP}/bad)
 cli_test(sweep_value_out_of_range_is_an_error 1 "display.crosstalk must be a number in \\[0, 1\\], got 1.5"
          ${STEREOBS_BIN} run "--set" "sweep.display.crosstalk=[0, 1.5]" --out ${TMP}/bad)
-foreach(example paper lumpy crosstalk_sweep stereo_angle_sweep crosstalk_comparison readers estimation)
+foreach(example paper lumpy crosstalk_sweep stereo_angle_sweep crosstalk_comparison readers estimation
+        search)
   add_test(NAME cli.example_${example}_loads
            COMMAND ${STEREOBS_BIN} config --config ${PROJECT_SOURCE_DIR}/examples/${example}.toml)
 endforeach()
@@ -274,6 +275,7 @@ set(CLUSTER_CASES shards_by_points_merge_to_one_run shards_by_images_merge_to_on
                   bad_shard_sets_are_refused damaged_shard_files_are_refused
                   resume_after_stops_at_several_moments
                   estimation_shards_and_resume_as_detection_does
+                  search_shards_and_resume_as_detection_does
                   estimation_point_that_fails_is_recorded_and_the_others_go_on
                   merge_reads_no_image_data)
 if(STEREOBS_HAVE_MPI)
@@ -406,6 +408,11 @@ add_test(NAME cli.example_readers_runs_with_efficiencies
                             assert 'channels' in obs['bcho:stereo'] and 'template' in obs['cho:volume']\"; \
                           test -s ${TMP}/readers/figures/channels_points_000.png")
 set_tests_properties(cli.example_readers_runs_with_efficiencies PROPERTIES TIMEOUT 300)
+# The search task on the default scene (docs/search.md), with fewer images: every figure
+# recomputed from the point's files, the RJafroc workbook read back, the report's figures.
+add_test(NAME cli.search_task_runs_on_the_default_scene
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/search.py ${STEREOBS_BIN} ${TMP})
+set_tests_properties(cli.search_task_runs_on_the_default_scene PROPERTIES TIMEOUT 300)
 # The estimation task on the default scene (docs/estimation.md), with fewer images: bounds for
 # every input, estimates and true depths as files, the report's figure.
 add_test(NAME cli.estimation_task_runs_on_the_default_scene

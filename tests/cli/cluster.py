@@ -37,6 +37,14 @@ EST_KEYS = KEYS[:9] + ["observer.roi_size=3", "observer.volume_roi_size=3", "stu
                        'estimation.views=["stereo", "left"]', "sweep.display.crosstalk=[0, 0.2]"]
 EST = [a for kv in EST_KEYS for a in ("--set", kv)]
 # Keys of results.json that say how long and on what a run ran, not what it found.
+SEARCH_KEYS = KEYS[:8] + ["study.task=search", "signal.depth=12", "signal.size=2",
+                          "signal.amplitude=60", "search.lateral_extent=2",
+                          "search.depth_range=[-3.0, 3.0]", "observer.roi_size=5",
+                          "observer.volume_roi_size=3", "observer.internal_noise=0.2",
+                          'observer.list=["hotelling:stereo", "hotelling:left", "cho:stereo", '
+                          '"hotelling:volume"]',
+                          "study.images_per_class=500", "sweep.display.crosstalk=[0, 0.2]"]
+SEARCH = [a for kv in SEARCH_KEYS for a in ("--set", kv)]
 TIMINGS = ("seconds", "threads", "ranks", "peak_memory_bytes", "saved_at")
 MPI = [MPIRUN, "--allow-run-as-root", "--oversubscribe"]
 # Containers may forbid the cross-memory attach of Open MPI's shared-memory transport.
@@ -400,6 +408,54 @@ def case_estimation_shards_and_resume_as_detection_does():
         assert os.path.isdir(os.path.join(out, ".checkpoint")), err
         run(["run", "--resume", out])
     assert_same_study(ref, out)
+
+
+def case_search_shards_and_resume_as_detection_does():
+    """The search task's three passes (train, normalize, test) run as shards and merge to one
+    run, as do shards by points, and a stopped run resumes to it; MPI ranks give it too."""
+    ref = reference(SEARCH, "reference-search")
+    r = results(ref)
+    assert r["task"] == "search" and r["finished_points"] == [0, 1], r["finished_points"]
+    for f in ("search_ratings.csv", "search_ratings.imrmc", "search_lroc.xlsx", "lroc.csv",
+              "candidates.csv", "mark_errors.csv"):
+        assert os.path.getsize(os.path.join(ref, "points", "000", f)) > 0, f
+    dirs = shard_dirs("search-points", 2)
+    for k, d in enumerate(dirs, 1):
+        run(["run", "--shard", "%d/2" % k, "--out", d] + SEARCH)
+    out = fresh("search-merged-points")
+    run(["merge", out] + dirs)
+    assert_same_study(ref, out)
+    before = []
+    for pass_, n in (("train", 3), ("normalize", 2), ("test", 2)):
+        dirs = shard_dirs("search-" + pass_, n)
+        for k, d in enumerate(dirs, 1):
+            run(["run", "--shard", "%d/%d" % (k, n), "--pass", pass_] +
+                (["--training"] + before if before else []) + ["--out", d] + SEARCH)
+        before = dirs
+    out = fresh("search-merged-passes")
+    run(["merge", out] + before)
+    assert_same_study(ref, out)
+    out = fresh("search-resumed")
+    proc = subprocess.Popen([STEREOBS, "run", "--out", out, "--threads", "2",
+                             "--checkpoint-every", "0.05"] + SEARCH,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while not os.path.exists(os.path.join(out, ".checkpoint")) and time.time() < deadline:
+        time.sleep(0.01)
+    time.sleep(0.3)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        print("finished before the signal")
+    else:
+        assert proc.returncode == 128 + signal.SIGTERM, (proc.returncode, err)
+        run(["run", "--resume", out])
+    assert_same_study(ref, out)
+    if len(sys.argv) > 4 and shutil.which(MPIRUN):
+        for ranks in (2,):
+            out = fresh("search-mpi-%d" % ranks)
+            run(["run", "--out", out, "--threads", "1"] + SEARCH, mpi=ranks)
+            assert_same_study(ref, out)
 
 
 def case_estimation_point_that_fails_is_recorded_and_the_others_go_on():

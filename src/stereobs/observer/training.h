@@ -166,6 +166,13 @@ class TrainedObservers {
   // internal noise (a normal draw from the image's own stream, so any image can be scored
   // alone).
   double Statistic(size_t o, const ObserverInputs& inputs, const object::ImageKey& key) const;
+  // Observer o's statistic of `features` (ObserverSet::Features) of image `key`, its internal
+  // noise draw number `draw` of the image's stream: the search task's scanning observers take
+  // one draw per location.
+  double StatisticOf(size_t o, const Eigen::VectorXd& features, const object::ImageKey& key,
+                     size_t draw) const {
+    return ScoreObserver(observers_[o], features, set_->seed(), key, draw);
+  }
   // Every observer's statistic of one image.
   std::vector<double> Score(const ObserverInputs& inputs, const object::ImageKey& key) const;
   // Each observer's result from its test statistics.

@@ -260,6 +260,9 @@ class DetectionKind final : public Task {
 
 }  // namespace
 
+void WriteExamplePair(ByteWriter& w, const ExamplePair& example) { WriteExample(w, example); }
+ExamplePair ReadExamplePair(ByteReader& r) { return ReadExample(r); }
+
 const Task& DetectionTask() {
   static const DetectionKind kind;
   return kind;

@@ -27,6 +27,10 @@ namespace stereobs::study {
 
 const Task& DetectionTask();
 
+// An example pair as a partial holds it, and back (an Error when the bytes are no pair).
+void WriteExamplePair(ByteWriter& w, const ExamplePair& example);
+ExamplePair ReadExamplePair(ByteReader& r);
+
 // A detection point's partial: its example, its draws, the fold of its training groups and its
 // test statistics.
 class DetectionPartial final : public TaskPartial {

@@ -48,8 +48,9 @@ SweepPoint AtValues(const EstimationSettings& s, const std::vector<double>& thet
 void AddEstimationKeys(Schema& s) {
   s.String("study.task", "detection",
            "detection: is there a signal? (SNR, AUC); estimation: where is it in depth? "
-           "(Fisher information, Cramer-Rao bounds, estimators: docs/estimation.md)")
-      .OneOf({"detection", "estimation"});
+           "(Fisher information, Cramer-Rao bounds, estimators: docs/estimation.md); search: "
+           "is it there, and where? (LROC, localization: docs/search.md)")
+      .OneOf({"detection", "estimation", "search"});
   s.FloatList("estimation.depth_range", {8.0, 16.0},
               "Estimation: the range of the signal's depth, voxels; each image draws its depth "
               "uniformly in it, and the bound is computed at estimation.points depths across it")

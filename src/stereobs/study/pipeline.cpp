@@ -100,6 +100,8 @@ StudyPipeline::StudyPipeline(const Config& c, const object::ImageData& data)
       full_frames_(c.GetBool("study.full_frames")) {
   c.RequireUnread("estimation", c.GetString("study.task") == "estimation", "study.task",
                   "does not read [estimation]");
+  c.RequireUnread("search", c.GetString("study.task") == "search", "study.task",
+                  "does not read [search]");
   const object::Signal* signal = model_.signal();
   if (!signal) c.Fail("signal.type", "observers need a signal to detect");
   // Where the signal's centre projects in each eye.
@@ -158,24 +160,37 @@ observer::ObserverInputs StudyPipeline::InputsOf(const object::ObjectModel& mode
                                                  ClipCounts* clipping) const {
   // Only the voxels the rays and the volume observer read, unless asked for whole volumes:
   // the same pixels either way (tested).
-  object::ObjectModel::Clipping* voxels = clipping ? &clipping->voxels : nullptr;
-  const object::Volume volume = region_only_ ? model.GenerateRegion(key, region_, voxels)
-                                             : model.Generate(key, nullptr, voxels);
-  const render::StereoPair rendered = render_.caster.RenderStereo(
-      render::Pad(volume, render_.caster.settings().simd), render_.rig, window_);
-  const render::StereoPair shown =
-      display_.Apply(rendered, key, clipping ? &clipping->clamped_pixels : nullptr);
-  if (clipping) clipping->shown_pixels += shown.left.size() + shown.right.size();
+  const Shown image = Show(model, key, window_, region_only_ ? &region_ : nullptr, clipping);
   observer::ObserverInputs in;
-  in.left = observer::ExtractRoi(shown.left, roi_[0]);
-  in.right = observer::ExtractRoi(shown.right, roi_[1]);
-  if (observers_.NeedsVolume()) in.volume = observer::ExtractCube(volume, cube_);
+  in.left = observer::ExtractRoi(image.shown.left, roi_[0]);
+  in.right = observer::ExtractRoi(image.shown.right, roi_[1]);
+  if (observers_.NeedsVolume()) in.volume = observer::ExtractCube(image.volume, cube_);
   return in;
 }
 
+StudyPipeline::Shown StudyPipeline::Show(const object::ObjectModel& model,
+                                         const object::ImageKey& key,
+                                         const render::PixelWindow& window,
+                                         const object::VoxelBox* region,
+                                         ClipCounts* clipping) const {
+  object::ObjectModel::Clipping* voxels = clipping ? &clipping->voxels : nullptr;
+  Shown image;
+  image.volume =
+      region ? model.GenerateRegion(key, *region, voxels) : model.Generate(key, nullptr, voxels);
+  const render::StereoPair rendered = render_.caster.RenderStereo(
+      render::Pad(image.volume, render_.caster.settings().simd), render_.rig, window);
+  image.shown = display_.Apply(rendered, key, clipping ? &clipping->clamped_pixels : nullptr);
+  if (clipping) clipping->shown_pixels += image.shown.left.size() + image.shown.right.size();
+  return image;
+}
+
 ExamplePair StudyPipeline::Example(const object::ImageKey& key) const {
-  const render::StereoPair rendered =
-      render_.caster.RenderStereo(model_.Generate(key), render_.rig);
+  return ExampleOf(model_, key);
+}
+
+ExamplePair StudyPipeline::ExampleOf(const object::ObjectModel& model,
+                                     const object::ImageKey& key) const {
+  const render::StereoPair rendered = render_.caster.RenderStereo(model.Generate(key), render_.rig);
   ExamplePair e;
   e.shown = display_.Apply(rendered, key);
   e.units = display_.Units();

@@ -158,8 +158,21 @@ class StudyPipeline {
   // backgrounds), read where this pipeline's observers read.
   observer::ObserverInputs InputsOf(const object::ObjectModel& model,
                                     const object::ImageKey& key) const;
-  // The whole displayed frame of one image.
+  // The whole displayed frame of one image (of `model`: another signal in the same
+  // backgrounds).
   ExamplePair Example(const object::ImageKey& key) const;
+  ExamplePair ExampleOf(const object::ObjectModel& model, const object::ImageKey& key) const;
+
+  // One image of `model` through the chain: the voxels of `region` (the whole volume when null),
+  // rendered in both eyes over `window`, then displayed. What InputsOf reads its regions of
+  // interest from, and what the search task reads at each candidate location.
+  struct Shown {
+    object::Volume volume;
+    render::StereoPair shown;
+  };
+  Shown Show(const object::ObjectModel& model, const object::ImageKey& key,
+             const render::PixelWindow& window, const object::VoxelBox* region,
+             ClipCounts* clipping) const;
 
   // The memory a run on `threads` threads needs at once (volumes or their regions, padded
   // render copies, frames, moments, test statistics), checked against what this process may
@@ -178,6 +191,8 @@ class StudyPipeline {
   const observer::ObserverSet& observers() const { return observers_; }
   const display::DisplayModel& display() const { return display_; }
   const std::array<observer::Roi, 2>& roi() const { return roi_; }
+  // study.full_frames: whole frames from whole volumes.
+  bool full_frames() const { return full_frames_; }
 
  private:
   observer::ObserverInputs InputsOf(const object::ObjectModel& model, const object::ImageKey& key,

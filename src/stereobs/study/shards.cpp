@@ -238,8 +238,8 @@ ShardSpec ParseShard(const std::string& shard, const std::string& pass) {
   s.index = k;
   s.count = n;
   // Every task names its passes from these (study/task.h TaskPlan::passes).
-  if (pass != kPointsPass && pass != "train" && pass != "test")
-    throw Error("--pass '" + pass + "' is not points, train or test");
+  if (pass != kPointsPass && pass != "train" && pass != "normalize" && pass != "test")
+    throw Error("--pass '" + pass + "' is not points, train, normalize (search) or test");
   s.pass = pass;
   return s;
 }

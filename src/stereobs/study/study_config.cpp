@@ -6,6 +6,7 @@
 #include "stereobs/render/render_config.h"
 #include "stereobs/study/comparisons.h"
 #include "stereobs/study/estimation.h"
+#include "stereobs/study/search.h"
 
 namespace stereobs::study {
 
@@ -33,6 +34,7 @@ const Schema& StudySchema() {
     observer::AddObserverKeys(s);
     AddCompareKeys(s);
     AddEstimationKeys(s);
+    AddSearchKeys(s);
     return s;
   }();
   return schema;

@@ -2,6 +2,7 @@
 
 #include "stereobs/study/detection.h"
 #include "stereobs/study/estimation.h"
+#include "stereobs/study/search.h"
 
 namespace stereobs::study {
 
@@ -32,6 +33,7 @@ int64_t TaskPartial::Images(const TaskPlan& plan) const {
 const Task& TaskOf(const Config& config) {
   // Each task registers here: its name is a value of study.task.
   if (IsEstimation(config)) return EstimationTask();
+  if (IsSearch(config)) return SearchTask();
   return DetectionTask();
 }
 
