@@ -36,10 +36,14 @@ const std::vector<std::string> kSmall = {
     "observer.lg_width=3",
     "observer.channel_count=3"};
 
+// Made once per process, in a directory of the test that made it: ctest runs the tests in
+// parallel processes, which must not share one (its lock refuses the second).
 fs::path Made(const std::string& name, ReaderTask task = ReaderTask::kRating) {
   static std::map<std::string, fs::path> made;
   if (made.count(name)) return made[name];
-  const fs::path dir = fs::path(STEREOBS_TEST_TMP) / ("reader_study_" + name);
+  const fs::path dir = fs::path(STEREOBS_TEST_TMP) /
+                       ("reader_study_" + name + "_" +
+                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
   ReaderStudyOptions o;
   o.task = task;
   o.cases = 6;

@@ -4,9 +4,14 @@
 
 #include <cmath>
 #include <map>
+#include <random>
 
 #include "stereobs/io/xlsx.h"
+#include "stereobs/object/object_config.h"
+#include "stereobs/observer/roi.h"
 #include "stereobs/observer/training.h"
+#include "stereobs/render/render_config.h"
+#include "stereobs/render/volume_sampler.h"
 #include "stereobs/study/pipeline.h"
 #include "stereobs/study/study_config.h"
 
@@ -161,6 +166,158 @@ TEST(Search, ShiftedTemplatesCostLittleAgainstEachLocationsOwn) {
     EXPECT_NEAR(auc_shifted, auc_own, 0.02) << obs.spec(o).name;
     std::printf("%s: AUC with the shifted template %.4f, with its own %.4f\n",
                 obs.spec(o).name.c_str(), auc_shifted, auc_own);
+  }
+}
+
+// The x-ray render of float voxels is linear, f -> A f: with white voxel noise of variance
+// sigma^2 around the mean m, the pixels of every candidate's regions of interest are jointly
+// Gaussian with mean A m (+ A s for a lesion s) and covariance sigma^2 A A^T. The exact
+// scanning Hotelling observer: at candidate g, w_g = K_g^-1 A_g s_g (s_g the signal centred on
+// g), normalized by its exact mean and standard deviation under no lesion. Simulated here on
+// images drawn from that Gaussian, with lesions drawn by this test's own generator.
+TEST(Search, XrayLrocAreaMatchesTheExactScanningObserver) {
+  const std::vector<std::string> sets = SmallSearch(
+      {"render.mode=xray", "volume.voxel_type=float32", "signal.type=gaussian", "signal.size=1.5",
+       "signal.amplitude=70", "signal.depth=10", "observer.roi_size=4", "search.lateral_extent=1",
+       "search.depth_range=[-3.0, 3.0]", "observer.list=[\"hotelling:stereo\", \"hotelling:left\"]",
+       "study.images_per_class=3000"});
+  const Config config = Load(sets);
+  const SearchResult study = RunSearch(config);
+  const SearchPoint point(config);
+  const StudyPipeline& pipeline = point.pipeline();
+  const Extent3 e = pipeline.model().extent();
+  const render::RenderSetup& setup = pipeline.render();
+  const int64_t roi = pipeline.observers().settings().roi_size;
+  const size_t candidates = study.candidates.size();
+  ASSERT_EQ(candidates, 27u);
+  // Every candidate's regions of interest, from the documented placement: the square around
+  // the projection of its centre in each eye.
+  std::vector<std::array<observer::Roi, 2>> rois;
+  int64_t x0 = 1 << 30, y0 = 1 << 30, x1 = 0, y1 = 0;
+  for (const std::array<double, 3>& c : study.candidates) {
+    const observer::EyeRegions eyes = observer::PlaceEyeRegions(roi, setup.rig, VoxelToWorld(c, e));
+    rois.push_back(eyes.roi);
+    for (const observer::Roi& r : eyes.roi) {
+      x0 = std::min(x0, r.x0), y0 = std::min(y0, r.y0);
+      x1 = std::max(x1, r.x0 + roi), y1 = std::max(y1, r.y0 + roi);
+    }
+  }
+  const render::PixelWindow window{x0, y0, x1 - x0, y1 - y0};
+  const int64_t per_eye = window.width * window.height;
+  // A over the window's pixels of both eyes, column n the image of a unit impulse at voxel n
+  // (zero outside the voxels the window's rays read).
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(2 * per_eye, e.Count());
+  Grid3<float> impulse(e, 0.0f);
+  const object::VoxelBox reach = setup.caster.Footprint(setup.rig, window, e);
+  for (int64_t n = 0; n < e.Count(); ++n) {
+    if (!reach.Contains(n % e.nx, (n / e.nx) % e.ny, n / (e.nx * e.ny))) continue;
+    impulse[n] = 1.0f;
+    const render::StereoPair pair =
+        setup.caster.RenderStereo(render::Pad(object::Volume(impulse)), setup.rig, window);
+    for (int64_t p = 0; p < per_eye; ++p) {
+      a(p, n) = pair.left(p % window.width, p / window.width);
+      a(per_eye + p, n) = pair.right(p % window.width, p / window.width);
+    }
+    impulse[n] = 0.0f;
+  }
+  auto pixel = [&](int eye, const observer::Roi& r, int64_t k) {
+    return eye * per_eye + (r.y0 - y0 + k / roi) * window.width + (r.x0 - x0 + k % roi);
+  };
+  auto signal_at = [&](const std::array<double, 3>& c) {
+    Config moved = config;
+    char v[3][64];
+    std::snprintf(v[0], sizeof v[0], "signal.offset_x=%.17g",
+                  c[0] - static_cast<double>(e.nx - 1) / 2);
+    std::snprintf(v[1], sizeof v[1], "signal.offset_y=%.17g",
+                  c[1] - static_cast<double>(e.ny - 1) / 2);
+    std::snprintf(v[2], sizeof v[2], "signal.depth=%.17g", c[2] + 0.5);
+    for (const char* kv : v) moved.Set(kv);
+    const std::shared_ptr<const object::Signal> s = object::CreateSignal(moved, e);
+    Eigen::VectorXd image = Eigen::VectorXd::Zero(2 * per_eye);
+    const object::VoxelBox b = s->Support(e);
+    for (int64_t k = b.lo[2]; k < b.hi[2]; ++k)
+      for (int64_t j = b.lo[1]; j < b.hi[1]; ++j)
+        for (int64_t i = b.lo[0]; i < b.hi[0]; ++i)
+          image += s->ValueAt(i, j, k) * a.col(i + e.nx * (j + e.ny * k));
+    return image;
+  };
+  // Check the placement against the study's signal: its centre maps back to the candidate.
+  ASSERT_NEAR(object::CreateSignal(config, e)->Centre()[2], study.candidates[13][2], 1e-9);
+  const double sigma = 32, mean = 128;
+  const Eigen::MatrixXd joint = sigma * sigma * a * a.transpose();
+  const Eigen::VectorXd background = a * Eigen::VectorXd::Constant(e.Count(), mean);
+  Eigen::MatrixXd jittered = joint;
+  jittered.diagonal().array() += 1e-9 * joint.diagonal().mean();
+  const Eigen::MatrixXd l = jittered.llt().matrixL();
+  for (const char* name : {"hotelling:stereo", "hotelling:left"}) {
+    const bool stereo = std::string(name) == "hotelling:stereo";
+    const int eyes = stereo ? 2 : 1;
+    std::vector<std::vector<int64_t>> rows(candidates);
+    std::vector<Eigen::VectorXd> w(candidates);
+    std::vector<double> mu(candidates), sd(candidates);
+    for (size_t g = 0; g < candidates; ++g) {
+      for (int eye = 0; eye < eyes; ++eye)
+        for (int64_t k = 0; k < roi * roi; ++k) rows[g].push_back(pixel(eye, rois[g][eye], k));
+      const auto n = static_cast<Eigen::Index>(rows[g].size());
+      Eigen::MatrixXd kg(n, n);
+      Eigen::VectorXd ds(n), m(n);
+      const Eigen::VectorXd s = signal_at(study.candidates[g]);
+      for (Eigen::Index r = 0; r < n; ++r) {
+        ds[r] = s[rows[g][r]];
+        m[r] = background[rows[g][r]];
+        for (Eigen::Index c = 0; c < n; ++c) kg(r, c) = joint(rows[g][r], rows[g][c]);
+      }
+      w[g] = kg.ldlt().solve(ds);
+      mu[g] = w[g].dot(m);
+      sd[g] = std::sqrt(w[g].dot(kg * w[g]));
+    }
+    std::mt19937_64 rng(20261217);
+    std::normal_distribution<double> normal;
+    std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+    const std::array<double, 3> nominal = study.candidates[13];
+    const int n = 6000;
+    std::vector<double> absent, present;
+    std::vector<char> localized;
+    for (int h = 0; h < 2; ++h)
+      for (int t = 0; t < n; ++t) {
+        Eigen::VectorXd z(l.cols());
+        for (Eigen::Index k = 0; k < z.size(); ++k) z[k] = normal(rng);
+        Eigen::VectorXd x = background + l * z;
+        std::array<double, 3> lesion{};
+        if (h) {
+          lesion = {nominal[0] + uniform(rng), nominal[1] + uniform(rng),
+                    nominal[2] + 3 * uniform(rng)};
+          x += signal_at(lesion);
+        }
+        double best = -HUGE_VAL;
+        size_t mark = 0;
+        for (size_t g = 0; g < candidates; ++g) {
+          double t_g = 0;
+          for (size_t r = 0; r < rows[g].size(); ++r)
+            t_g += w[g][static_cast<Eigen::Index>(r)] * x[rows[g][r]];
+          const double zg = (t_g - mu[g]) / sd[g];
+          if (g == 0 || zg > best) best = zg, mark = g;
+        }
+        if (!h) {
+          absent.push_back(best);
+          continue;
+        }
+        present.push_back(best);
+        const std::array<double, 3>& c = study.candidates[mark];
+        const bool lateral =
+            std::hypot(c[0] - lesion[0], c[1] - lesion[1]) <= study.settings.lateral_tolerance;
+        const bool depth = std::fabs(c[2] - lesion[2]) <= study.settings.depth_tolerance;
+        localized.push_back(lateral && (depth || !stereo) ? 1 : 0);
+      }
+    const stats::AucEstimate exact =
+        stats::LrocArea({absent, present, localized}, study.settings.confidence);
+    const SearchObserverResult& got = Find(study, name);
+    const double se = std::sqrt(got.lroc.variance + exact.variance);
+    std::printf("%s: LROC area %.4f (study, trained) against %.4f (exact templates)\n", name,
+                got.lroc.auc, exact.auc);
+    EXPECT_NEAR(got.lroc.auc, exact.auc, 3 * se) << name;
+    EXPECT_GT(exact.auc, 0.2) << name;  // a lesion the search finds, and
+    EXPECT_LT(exact.auc, 0.9) << name;  // not always
   }
 }
 
