@@ -218,6 +218,26 @@ def wait_for_points(directory, n, proc, limit=120):
     raise AssertionError("no %d finished points after %d s" % (n, limit))
 
 
+def stop_and_resume(out, args, every, wait_for, then):
+    """Runs the study into `out` checkpointing every `every` s, stops it with SIGTERM `then` s
+    after `wait_for` appears there, and resumes it (unless it finished first)."""
+    proc = subprocess.Popen([STEREOBS, "run", "--out", out, "--threads", "2",
+                             "--checkpoint-every", str(every)] + args,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while not os.path.exists(os.path.join(out, wait_for)) and time.time() < deadline:
+        time.sleep(0.01)
+    time.sleep(then)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    if proc.returncode == 0:
+        print("finished before the signal")
+    else:
+        assert proc.returncode == 128 + signal.SIGTERM, (proc.returncode, err)
+        assert os.path.isdir(os.path.join(out, ".checkpoint")), err
+        run(["run", "--resume", out])
+
+
 def shard_dirs(prefix, n):
     return [fresh("%s-%d" % (prefix, k)) for k in range(1, n + 1)]
 
@@ -392,21 +412,7 @@ def case_estimation_shards_and_resume_as_detection_does():
     run(["merge", out] + test)
     assert_same_study(ref, out)
     out = fresh("est-resumed")
-    proc = subprocess.Popen([STEREOBS, "run", "--out", out, "--threads", "2",
-                             "--checkpoint-every", "0.1"] + EST,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 60
-    while not os.path.exists(os.path.join(out, "results.json")) and time.time() < deadline:
-        time.sleep(0.02)
-    time.sleep(1.0)
-    proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=120)
-    if proc.returncode == 0:
-        print("finished before the signal")
-    else:
-        assert proc.returncode == 128 + signal.SIGTERM, (proc.returncode, err)
-        assert os.path.isdir(os.path.join(out, ".checkpoint")), err
-        run(["run", "--resume", out])
+    stop_and_resume(out, EST, 0.1, "results.json", 1.0)
     assert_same_study(ref, out)
 
 
@@ -436,20 +442,7 @@ def case_search_shards_and_resume_as_detection_does():
     run(["merge", out] + before)
     assert_same_study(ref, out)
     out = fresh("search-resumed")
-    proc = subprocess.Popen([STEREOBS, "run", "--out", out, "--threads", "2",
-                             "--checkpoint-every", "0.05"] + SEARCH,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 60
-    while not os.path.exists(os.path.join(out, ".checkpoint")) and time.time() < deadline:
-        time.sleep(0.01)
-    time.sleep(0.3)
-    proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=120)
-    if proc.returncode == 0:
-        print("finished before the signal")
-    else:
-        assert proc.returncode == 128 + signal.SIGTERM, (proc.returncode, err)
-        run(["run", "--resume", out])
+    stop_and_resume(out, SEARCH, 0.05, ".checkpoint", 0.3)
     assert_same_study(ref, out)
     if len(sys.argv) > 4 and shutil.which(MPIRUN):
         for ranks in (2,):

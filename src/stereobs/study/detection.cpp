@@ -233,16 +233,7 @@ TaskPlan DetectionPlan(const observer::ImageSplit& split) {
 class DetectionKind final : public Task {
  public:
   std::string name() const override { return "detection"; }
-  TaskPlan Plan(const Config& c) const override {
-    const observer::ObserverSettings settings = observer::ReadObserverSettings(c);
-    observer::ImageSplit split;
-    try {
-      split = observer::SplitCounts(settings, c.GetInt("study.images_per_class"));
-    } catch (const Error& e) {
-      c.Fail("study.images_per_class", e.what());
-    }
-    return DetectionPlan(split);
-  }
+  TaskPlan Plan(const Config& c) const override { return DetectionPlan(PlannedSplit(c)); }
   void Check(const Config& c) const override { StudyPipeline check(c); }
   std::unique_ptr<PointTask> Build(const Config& c, ImageData data) const override {
     return std::make_unique<DetectionPoint>(std::make_unique<StudyPipeline>(c, data));
@@ -259,6 +250,15 @@ class DetectionKind final : public Task {
 };
 
 }  // namespace
+
+observer::ImageSplit PlannedSplit(const Config& c) {
+  const observer::ObserverSettings settings = observer::ReadObserverSettings(c);
+  try {
+    return observer::SplitCounts(settings, c.GetInt("study.images_per_class"));
+  } catch (const Error& e) {
+    c.Fail("study.images_per_class", e.what());
+  }
+}
 
 void WriteExamplePair(ByteWriter& w, const ExamplePair& example) { WriteExample(w, example); }
 ExamplePair ReadExamplePair(ByteReader& r) { return ReadExample(r); }

@@ -27,6 +27,10 @@ namespace stereobs::study {
 
 const Task& DetectionTask();
 
+// The train/test split of a point's images from its settings alone (a task's Plan); an Error
+// naming study.images_per_class when the counts do not split.
+observer::ImageSplit PlannedSplit(const Config& point);
+
 // An example pair as a partial holds it, and back (an Error when the bytes are no pair).
 void WriteExamplePair(ByteWriter& w, const ExamplePair& example);
 ExamplePair ReadExamplePair(ByteReader& r);

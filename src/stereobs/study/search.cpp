@@ -1110,14 +1110,7 @@ class SearchKind final : public Task {
  public:
   std::string name() const override { return "search"; }
   TaskPlan Plan(const Config& c) const override {
-    const observer::ObserverSettings settings = observer::ReadObserverSettings(c);
-    observer::ImageSplit split;
-    try {
-      split = observer::SplitCounts(settings, c.GetInt("study.images_per_class"));
-    } catch (const Error& e) {
-      c.Fail("study.images_per_class", e.what());
-    }
-    return SearchPlan(split, CandidateDepths(ReadSearchSettings(c)));
+    return SearchPlan(PlannedSplit(c), CandidateDepths(ReadSearchSettings(c)));
   }
   void Check(const Config& c) const override { SearchPoint check(c); }
   std::unique_ptr<PointTask> Build(const Config& c, ImageData data) const override {
