@@ -177,14 +177,6 @@ class SearchPartial final : public TaskPartial {
     ratings.assign(n, {});
     marks.assign(n, {});
   }
-  int64_t groups() const {
-    const int64_t all = point_.plan().phases[kTrain].units();
-    return phase > kTrain ? all : (phase == kTrain ? done : 0);
-  }
-  int64_t normalized() const {
-    const int64_t all = point_.plan().phases[kNormalize].units();
-    return phase > kNormalize ? all : (phase == kNormalize ? done : 0);
-  }
   int64_t tested() const {
     return phase > kTest ? point_.pipeline().split().test : (phase == kTest ? done : 0);
   }
@@ -319,19 +311,29 @@ object::ObjectModel SearchPoint::PresentModel(int64_t index) const {
       config_, pipeline_.model().extent(), settings_.region, seed_, static_cast<uint32_t>(index)));
 }
 
+StudyPipeline::Shown SearchPoint::Show(const object::ObjectModel& model,
+                                       const object::ImageKey& key) const {
+  return pipeline_.Show(model, key, window_, whole_volumes_ ? nullptr : &region_, nullptr);
+}
+
+observer::ObserverInputs SearchPoint::InputsAt(const StudyPipeline::Shown& image, size_t g) const {
+  observer::ObserverInputs in;
+  in.left = observer::ExtractRoi(image.shown.left, rois_[g][0]);
+  in.right = observer::ExtractRoi(image.shown.right, rois_[g][1]);
+  if (pipeline_.observers().NeedsVolume())
+    in.volume = observer::ExtractCube(image.volume, cubes_[g]);
+  return in;
+}
+
 std::vector<std::vector<double>> SearchPoint::Statistics(
     const std::vector<observer::TrainedObservers>& trained, const object::ObjectModel& model,
     const object::ImageKey& key) const {
   const observer::ObserverSet& obs = pipeline_.observers();
-  const StudyPipeline::Shown image =
-      pipeline_.Show(model, key, window_, whole_volumes_ ? nullptr : &region_, nullptr);
+  const StudyPipeline::Shown image = Show(model, key);
   const size_t n = obs.size();
   std::vector<std::vector<double>> t(n, std::vector<double>(candidates_.size()));
   for (size_t g = 0; g < candidates_.size(); ++g) {
-    observer::ObserverInputs in;
-    in.left = observer::ExtractRoi(image.shown.left, rois_[g][0]);
-    in.right = observer::ExtractRoi(image.shown.right, rois_[g][1]);
-    if (obs.NeedsVolume()) in.volume = observer::ExtractCube(image.volume, cubes_[g]);
+    const observer::ObserverInputs in = InputsAt(image, g);
     const observer::TrainedObservers& at = trained[depth_of_[g]];
     // The internal noise: draw g n + o of the image's stream, one per observer and location
     // (with one candidate, the detection task's draw o).
@@ -413,21 +415,11 @@ std::vector<std::unique_ptr<UnitResult>> SearchPoint::Run(size_t phase, const Ph
       for (int64_t i = first; i < last && !stopped(); ++i) {
         const object::ImageKey absent{Hypothesis::kAbsent, static_cast<uint32_t>(i)};
         const object::ImageKey present{Hypothesis::kPresent, static_cast<uint32_t>(i)};
-        const StudyPipeline::Shown a = pipeline_.Show(pipeline_.model(), absent, window_,
-                                                      whole_volumes_ ? nullptr : &region_, nullptr);
+        const StudyPipeline::Shown a = Show(pipeline_.model(), absent);
         for (size_t d = 0; d < depth_models_.size(); ++d) {
           const size_t g = trained_at_[d];
-          auto inputs = [&](const StudyPipeline::Shown& s) {
-            observer::ObserverInputs in;
-            in.left = observer::ExtractRoi(s.shown.left, rois_[g][0]);
-            in.right = observer::ExtractRoi(s.shown.right, rois_[g][1]);
-            if (obs.NeedsVolume()) in.volume = observer::ExtractCube(s.volume, cubes_[g]);
-            return in;
-          };
-          r->moments[d].Add(Hypothesis::kAbsent, inputs(a));
-          const StudyPipeline::Shown p = pipeline_.Show(
-              depth_models_[d], present, window_, whole_volumes_ ? nullptr : &region_, nullptr);
-          r->moments[d].Add(Hypothesis::kPresent, inputs(p));
+          r->moments[d].Add(Hypothesis::kAbsent, InputsAt(a, g));
+          r->moments[d].Add(Hypothesis::kPresent, InputsAt(Show(depth_models_[d], present), g));
         }
         if (progress) progress->Add(1 + depths());
       }
@@ -561,6 +553,7 @@ SearchResult SearchPoint::Result(const TaskPartial& partial) const {
     r.marks = p.marks[o];
     r.scores.absent = r.ratings[0];
     r.scores.present = r.ratings[1];
+    r.lateral_scores = r.scores;
     const double threshold = ThresholdAt(r.ratings[0], s.detection_fpf);
     r.errors.threshold = threshold;
     int64_t lateral_ok = 0, depth_ok = 0;
@@ -573,7 +566,8 @@ SearchResult SearchPoint::Result(const TaskPartial& partial) const {
       const bool dep = std::fabs(depth) <= s.depth_tolerance;
       lateral_ok += lat;
       depth_ok += dep;
-      r.localized.push_back(lat && (dep || !r.sees_depth) ? 1 : 0);
+      r.scores.localized.push_back(lat && (dep || !r.sees_depth) ? 1 : 0);
+      r.lateral_scores.localized.push_back(lat ? 1 : 0);
       if (r.ratings[1][t] > threshold) {
         r.errors.lateral.push_back(lateral);
         r.errors.depth.push_back(depth);
@@ -582,14 +576,6 @@ SearchResult SearchPoint::Result(const TaskPartial& partial) const {
     const auto n1 = static_cast<double>(r.ratings[1].size());
     r.lateral_correct = static_cast<double>(lateral_ok) / n1;
     r.depth_correct = static_cast<double>(depth_ok) / n1;
-    r.scores.localized = r.localized;
-    r.lateral_scores = r.scores;
-    for (size_t t = 0; t < r.ratings[1].size(); ++t) {
-      const std::array<double, 3>& truth = result.truths[t];
-      const std::array<double, 3>& mark = candidates_[r.marks[1][t]];
-      r.lateral_scores.localized[t] =
-          std::hypot(mark[0] - truth[0], mark[1] - truth[1]) <= s.lateral_tolerance ? 1 : 0;
-    }
     r.lroc_lateral = stats::LrocArea(r.lateral_scores, s.confidence);
     r.lroc = stats::LrocArea(r.scores, s.confidence);
     r.roc = stats::EstimateAuc(r.ratings[1], r.ratings[0], s.confidence);
@@ -689,7 +675,7 @@ std::string RatingsCsv(const SearchResult& r) {
         const uint32_t g = o.marks[h][t];
         Append(csv, ",", CsvNumber(o.ratings[h][t]), ",", std::to_string(g));
         for (int a = 0; a < 3; ++a) Append(csv, ",", CsvNumber(r.candidates[g][a]));
-        Append(csv, ",", (h ? std::to_string(o.localized[t]) : std::string()));
+        Append(csv, ",", (h ? std::to_string(o.scores.localized[t]) : std::string()));
       }
       csv += '\n';
     }
@@ -726,8 +712,6 @@ std::string RatingsImrmc(const SearchResult& r, size_t index) {
              observer::ViewName(o.spec.view) + "," + CsvNumber(o.ratings[h][t]) + "\n";
   return s;
 }
-
-}  // namespace
 
 // RJafroc's LROC workbook (DfReadDataFile(file, newExcelFileFormat = TRUE, lrocForcedMark =
 // TRUE)): a fully crossed design of the observer kinds (readers) that read every one of the
@@ -779,7 +763,7 @@ std::vector<io::Sheet> RjafrocSheets(const SearchResult& r, std::vector<std::str
       for (int h = 0; h < 2; ++h)
         for (size_t t = 0; t < n; ++t) {
           const auto id = static_cast<double>(h * n + t + 1);
-          if (h == 1 && o.localized[t])
+          if (h == 1 && o.scores.localized[t])
             tp.rows.push_back({std::to_string(j), std::to_string(i), id, 1.0, o.ratings[h][t]});
           else
             fp.rows.push_back({std::to_string(j), std::to_string(i), id, o.ratings[h][t]});
@@ -787,6 +771,8 @@ std::vector<io::Sheet> RjafrocSheets(const SearchResult& r, std::vector<std::str
     }
   return {truth, fp, tp};
 }
+
+}  // namespace
 
 void SearchRecord::Check() const {
   for (const SearchObserverResult& o : result_.observers)

@@ -75,7 +75,8 @@ struct SearchObserverResult {
   bool sees_depth = true;                      // localization is scored in depth too
   std::array<std::vector<double>, 2> ratings;  // [absent, present][test image]
   std::array<std::vector<uint32_t>, 2> marks;  // candidate index
-  std::vector<char> localized;                 // present images: the mark within tolerance
+  // The ratings as the LROC counts them; scores.localized: each present image's mark within
+  // tolerance.
   stats::SearchScores scores;
   stats::AucEstimate lroc, roc, afroc;
   // The same figures with every input scored on its lateral localization alone: what the
@@ -138,6 +139,9 @@ class SearchPoint final : public PointTask {
 
  private:
   object::ObjectModel PresentModel(int64_t index) const;
+  // Image `key` of `model` over the search's window, and candidate g's inputs of it.
+  StudyPipeline::Shown Show(const object::ObjectModel& model, const object::ImageKey& key) const;
+  observer::ObserverInputs InputsAt(const StudyPipeline::Shown& image, size_t g) const;
 
   Config config_;
   SearchSettings settings_;
