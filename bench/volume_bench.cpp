@@ -10,6 +10,8 @@
 #include <random>
 
 #include "stereobs/core/parallel.h"
+#include "stereobs/core/portable_math.h"
+#include "stereobs/core/random.h"
 #include "stereobs/object/object_config.h"
 #include "stereobs/study/study_config.h"
 
@@ -58,6 +60,41 @@ void BM_Mt19937NormalDistribution256(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations() * n);
 }
 BENCHMARK(BM_Mt19937NormalDistribution256)->Unit(benchmark::kMillisecond);
+
+// The imaging noise's normal quantiles: 2^16 uniforms from Philox words, one at a time
+// (NormalQuantile) and in SIMD lanes (NormalQuantiles, the same bits); items are quantiles.
+std::vector<double> NoiseUniforms() {
+  const RandomStream stream{1, Stream::kImagingNoise, 0, 0};
+  std::vector<uint32_t> words(4 * 32768);
+  stream.Words(0, 32768, words.data());
+  std::vector<double> p;
+  for (size_t i = 0; i < words.size(); i += 2)
+    p.push_back(UniformFromWords(words[i], words[i + 1]));
+  return p;
+}
+
+void BM_NormalQuantileScalar(benchmark::State& state) {
+  const std::vector<double> p = NoiseUniforms();
+  std::vector<double> z(p.size());
+  for (auto _ : state) {
+    for (size_t i = 0; i < p.size(); ++i) z[i] = NormalQuantile(p[i]);
+    benchmark::DoNotOptimize(z.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(p.size()));
+}
+BENCHMARK(BM_NormalQuantileScalar);
+
+void BM_NormalQuantiles(benchmark::State& state) {
+  const std::vector<double> p = NoiseUniforms();
+  std::vector<double> z(p.size());
+  const auto n = static_cast<size_t>(state.range(0));
+  for (auto _ : state) {
+    for (size_t i = 0; i < p.size(); i += n) NormalQuantiles(p.data() + i, n, z.data() + i);
+    benchmark::DoNotOptimize(z.data());
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<int64_t>(p.size()));
+}
+BENCHMARK(BM_NormalQuantiles)->Arg(64)->Arg(1024);
 
 }  // namespace
 

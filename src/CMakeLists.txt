@@ -5,6 +5,7 @@ add_library(stereobs
   stereobs/core/files.cpp
   stereobs/core/interrupt.cpp
   stereobs/core/memory.cpp
+  stereobs/core/normal_quantiles.cpp
   stereobs/core/parallel.cpp
   stereobs/core/portable_math.cpp
   stereobs/core/process.cpp
@@ -29,6 +30,7 @@ add_library(stereobs
   stereobs/object/imaging_system.cpp
   stereobs/object/object_config.cpp
   stereobs/object/object_model.cpp
+  stereobs/object/quantize.cpp
   stereobs/object/search_region.cpp
   stereobs/object/signals.cpp
   stereobs/object/volume.cpp

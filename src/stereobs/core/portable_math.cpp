@@ -1,6 +1,8 @@
 #include "stereobs/core/portable_math.h"
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #include "stereobs/core/check.h"
@@ -12,6 +14,9 @@ namespace {
 constexpr double kLn2Hi = 6.93147180369123816490e-01;
 constexpr double kLn2Lo = 1.90821492927058770002e-10;
 constexpr double kSqrtHalf = 0.70710678118654752440;
+
+// 2^n for -1022 <= n <= 1023, from its exponent field.
+double PowerOfTwo(int n) { return std::bit_cast<double>(static_cast<uint64_t>(n + 1023) << 52); }
 
 template <int N>
 double Horner(const double (&c)[N], double x) {
@@ -64,9 +69,11 @@ double PortableExp(double x) {
                                                  1.0 / 6227020800.0,
                                                  1.0 / 87178291200.0};
   const double er = Horner(kInverseFactorial, r);
-  // Two steps so that 2^k for k near -1074 or 1023 does not overflow or flush early.
+  // Two steps so that 2^k for k near -1074 or 1023 does not overflow or flush early. Each
+  // factor is a normal power of two, so each product is ldexp's (exact, or for a subnormal
+  // result rounded once, as ldexp rounds), without its library call.
   const int ki = static_cast<int>(k);
-  return std::ldexp(std::ldexp(er, ki / 2), ki - ki / 2);
+  return er * PowerOfTwo(ki / 2) * PowerOfTwo(ki - ki / 2);
 }
 
 double NormalQuantile(double p) {

@@ -6,6 +6,8 @@
 // built with -ffp-contract=off. Accuracy is within a few units in the last place.
 #pragma once
 
+#include <cstddef>
+
 namespace stereobs {
 
 // Natural logarithm, x > 0 and finite.
@@ -19,5 +21,8 @@ double PortableExp(double x);
 // by a few units in the last place between neighbouring p; WhiteNoise's gray-level table is
 // exact regardless (see white_noise_test.cpp).
 double NormalQuantile(double p);
+
+// z[i] = NormalQuantile(p[i]) for i < n, bit for bit, in SIMD lanes (normal_quantiles.cpp).
+void NormalQuantiles(const double* p, size_t n, double* z);
 
 }  // namespace stereobs

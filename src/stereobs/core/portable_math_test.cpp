@@ -1,9 +1,14 @@
 #include "stereobs/core/portable_math.h"
 
 #include <gtest/gtest.h>
+#include <hwy/targets.h>
 
 #include <cmath>
 #include <limits>
+#include <vector>
+
+#include "stereobs/core/check.h"
+#include "stereobs/core/random.h"
 
 namespace stereobs {
 namespace {
@@ -82,6 +87,56 @@ TEST(PortableMath, normal_quantile_steps_back_by_no_more_than_rounding) {
     // Over a wider step the increase is real.
     EXPECT_LT(NormalQuantile(split * (1 - 1e-9)), NormalQuantile(split * (1 + 1e-9)));
   }
+}
+
+// The arguments the batched quantile must give the scalar bits for: the uniforms of random words
+// (as the imaging noise draws them), both branch points with their neighbours, the far tails,
+// subnormals, and arguments outside (0, 1) left to the scalar function's check.
+std::vector<double> QuantileArguments() {
+  std::vector<double> p;
+  const RandomStream stream{11, Stream::kImagingNoise, 0, 3};
+  std::vector<uint32_t> words(4 * 50000);
+  stream.Words(0, 50000, words.data());
+  for (size_t i = 0; i + 1 < words.size(); i += 2)
+    p.push_back(UniformFromWords(words[i], words[i + 1]));
+  for (double split : {0.075, 0.925, std::exp(-25.0), 1 - std::exp(-25.0)})
+    for (int i = -300; i <= 300; ++i) p.push_back(split * (1 + i * 1e-15));
+  for (double x : {0.5, 0x1p-53, 1 - 0x1p-53, 1e-300, 1e-310, 4.9e-324, 0x1p-1022, 0.0750000001})
+    p.push_back(x);
+  return p;
+}
+
+TEST(PortableMath, batched_normal_quantiles_equal_the_scalar_bits_on_every_target) {
+  const std::vector<double> p = QuantileArguments();
+  std::vector<double> want(p.size());
+  for (size_t i = 0; i < p.size(); ++i) want[i] = NormalQuantile(p[i]);
+  const int64_t supported = hwy::SupportedTargets();
+  int tried = 0;
+  for (int64_t target = 1; target != 0 && target <= supported; target <<= 1) {
+    if ((supported & target) == 0) continue;
+    hwy::SetSupportedTargetsForTest(target);
+    // Every length up to a few vectors (partial vectors at the end), then all at once, and
+    // from an odd start (unaligned loads).
+    for (size_t n = 0; n <= 40; ++n) {
+      std::vector<double> z(n);
+      NormalQuantiles(p.data() + p.size() - n, n, z.data());
+      for (size_t i = 0; i < n; ++i)
+        ASSERT_EQ(z[i], want[p.size() - n + i]) << hwy::TargetName(target) << " " << n;
+    }
+    std::vector<double> z(p.size() - 1);
+    NormalQuantiles(p.data() + 1, z.size(), z.data());
+    for (size_t i = 0; i < z.size(); ++i)
+      ASSERT_EQ(z[i], want[i + 1]) << hwy::TargetName(target) << " p = " << p[i + 1];
+    ++tried;
+  }
+  hwy::SetSupportedTargetsForTest(0);
+  EXPECT_GE(tried, 2);
+}
+
+TEST(PortableMath, batched_normal_quantiles_refuse_what_the_scalar_function_refuses) {
+  const double bad[] = {0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0};
+  double z[8];
+  EXPECT_THROW(NormalQuantiles(bad, 8, z), InternalError);
 }
 
 }  // namespace

@@ -149,11 +149,22 @@ IndexRange Within(IndexRange r, int64_t lo, int64_t hi) {
 
 VoxelBox WholeBox(const Extent3& e) { return {{0, 0, 0}, {e.nx, e.ny, e.nz}}; }
 
-// row[i] += a g[i]: one multiplication and one addition per element, whatever the vector width
-// the processor's clone uses (no fused multiply-add: -ffp-contract=off).
-__attribute__((target_clones("avx2", "default"))) void AddScaledRow(float* row, const float* g,
-                                                                    float a, int64_t n) {
-  for (int64_t i = 0; i < n; ++i) row[i] += a * g[i];
+// A lump's rows are whole multiples of this many floats (a 512-bit vector).
+constexpr size_t kLumpRowPad = 16;
+
+// One lump's part of one slice: for each of its `rows` rows j, a_j = az gy[j], then
+// row_j[i] += a_j gx[i] over its `columns` columns: one multiplication and one addition per
+// element, whatever the vector width the processor's clone uses (no fused multiply-add:
+// -ffp-contract=off). One call per lump and slice, so that the clone's dispatch and the loop's
+// set-up are not paid per row.
+__attribute__((target_clones("avx512f", "avx2", "default"))) void AddLumpSlice(
+    float* __restrict first_row, int64_t row_stride, const float* __restrict gx, int64_t columns,
+    const float* __restrict gy, int64_t rows, float az) {
+  for (int64_t j = 0; j < rows; ++j) {
+    const float a = az * gy[j];
+    float* __restrict row = first_row + j * row_stride;
+    for (int64_t i = 0; i < columns; ++i) row[i] += a * gx[i];
+  }
 }
 
 }  // namespace
@@ -200,6 +211,10 @@ void LumpyBackground::Accumulate(const ImageKey& key, const Extent3& e, const Vo
     const Lump& l = *reaching[static_cast<size_t>(n)];
     Factors& f = factors[static_cast<size_t>(n)];
     tabulate(l.x, f.x, f.gx);
+    // Zeros to whole vectors, so that AddLumpSlice's rows have no scalar remainder: the extra
+    // columns add +0 to voxels of the slice's buffer (its slack included), which leaves them
+    // as they are (a sum that starts at +0 is never -0).
+    f.gx.resize((f.gx.size() + kLumpRowPad - 1) / kLumpRowPad * kLumpRowPad, 0.0f);
     tabulate(l.y, f.y, f.gy);
     tabulate(l.z, f.z, f.gz);
   });
@@ -210,15 +225,12 @@ void LumpyBackground::Accumulate(const ImageKey& key, const Extent3& e, const Vo
   const int64_t w = box.hi[0] - box.lo[0], h = box.hi[1] - box.lo[1];
   const auto amplitude = static_cast<float>(params_.amplitude);
   ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
-    std::vector<float> sum(static_cast<size_t>(w * h), 0.0f);
+    std::vector<float> sum(static_cast<size_t>(w * h) + kLumpRowPad, 0.0f);
     for (const Factors& f : factors) {
       if (k < f.z.lo || k > f.z.hi) continue;
       const float az = amplitude * f.gz[static_cast<size_t>(k - f.z.lo)];
-      for (int64_t j = f.y.lo; j <= f.y.hi; ++j) {
-        const float azy = az * f.gy[static_cast<size_t>(j - f.y.lo)];
-        AddScaledRow(sum.data() + (j - box.lo[1]) * w + (f.x.lo - box.lo[0]), f.gx.data(), azy,
-                     f.x.hi - f.x.lo + 1);
-      }
+      AddLumpSlice(sum.data() + (f.y.lo - box.lo[1]) * w + (f.x.lo - box.lo[0]), w, f.gx.data(),
+                   static_cast<int64_t>(f.gx.size()), f.gy.data(), f.y.hi - f.y.lo + 1, az);
     }
     double* slice = region.Slice(k - box.lo[2]);
     for (int64_t n = 0; n < w * h; ++n)

@@ -52,27 +52,35 @@ void ImagingSystem::Apply(uint64_t seed, const ImageKey& key, Grid3<double>& fie
 
 void ImagingSystem::AddNoise(uint64_t seed, const ImageKey& key, Grid3<double>& region) const {
   if (!(noise_stddev > 0)) return;
+  ParallelFor(0, region.extent().nz, [&](int64_t k) { AddNoiseToSlice(seed, key, region, k); });
+}
+
+void ImagingSystem::AddNoiseToSlice(uint64_t seed, const ImageKey& key, Grid3<double>& region,
+                                    int64_t k) const {
+  if (!(noise_stddev > 0)) return;
   const RandomStream stream{seed, Stream::kImagingNoise, static_cast<uint32_t>(key.hypothesis),
                             key.index};
   const Extent3 e = region.extent(), whole = region.whole_extent();
   const auto& o = region.origin();
-  ParallelFor(0, e.nz, [&](int64_t k) {
-    // Draw n is words 2n and 2n + 1 (RandomStream::NormalAt): a row's draws from its blocks,
-    // computed together.
-    std::vector<uint32_t> words;
-    for (int64_t j = 0; j < e.ny; ++j) {
-      double* row = &region(0, j, k);
-      const auto first =
-          static_cast<uint64_t>(o[0] + whole.nx * (o[1] + j + whole.ny * (o[2] + k)));
-      const uint64_t block0 = first / 2,
-                     blocks = (first + static_cast<uint64_t>(e.nx) + 1) / 2 - block0;
-      words.resize(4 * blocks);
-      stream.Words(block0, static_cast<size_t>(blocks), words.data());
-      const uint32_t* w = words.data() + 2 * (first - 2 * block0);
-      for (int64_t i = 0; i < e.nx; ++i)
-        row[i] += noise_stddev * NormalQuantile(UniformFromWords(w[2 * i], w[2 * i + 1]));
-    }
-  });
+  // Draw n is words 2n and 2n + 1 (RandomStream::NormalAt): a row's draws from its blocks,
+  // computed together; then the slice's quantiles together, in SIMD lanes (NormalQuantile's
+  // bits).
+  std::vector<uint32_t> words;
+  const auto per_slice = static_cast<size_t>(e.nx * e.ny);
+  std::vector<double> p(per_slice), z(per_slice);
+  for (int64_t j = 0; j < e.ny; ++j) {
+    const auto first = static_cast<uint64_t>(o[0] + whole.nx * (o[1] + j + whole.ny * (o[2] + k)));
+    const uint64_t block0 = first / 2,
+                   blocks = (first + static_cast<uint64_t>(e.nx) + 1) / 2 - block0;
+    words.resize(4 * blocks);
+    stream.Words(block0, static_cast<size_t>(blocks), words.data());
+    const uint32_t* w = words.data() + 2 * (first - 2 * block0);
+    double* row_p = p.data() + j * e.nx;
+    for (int64_t i = 0; i < e.nx; ++i) row_p[i] = UniformFromWords(w[2 * i], w[2 * i + 1]);
+  }
+  NormalQuantiles(p.data(), per_slice, z.data());
+  double* slice = region.Slice(k);
+  for (size_t n = 0; n < per_slice; ++n) slice[n] += noise_stddev * z[n];
 }
 
 }  // namespace stereobs::object

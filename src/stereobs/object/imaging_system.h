@@ -21,6 +21,9 @@ struct ImagingSystem {
   // takes normal draw n, as Apply gives it. For a system without blur, which needs the
   // neighbours of every voxel.
   void AddNoise(uint64_t seed, const ImageKey& key, Grid3<double>& region) const;
+  // The same on slice k of the region only (AddNoise is this on every slice): for a caller
+  // that processes the region slice by slice while the slice is in cache.
+  void AddNoiseToSlice(uint64_t seed, const ImageKey& key, Grid3<double>& region, int64_t k) const;
 };
 
 // Separable convolution with a normalized Gaussian kernel (cut off at 4 sigma), voxels beyond

@@ -167,23 +167,19 @@ Volume ObjectModel::GenerateBox(const ImageKey& key, const VoxelBox& box,
           field(i - box.lo[0], j - box.lo[1], k - box.lo[2]) += signal_->ValueAt(i, j, k);
     });
   }
+  const bool gray = voxel_type_ == VoxelType::kUint8;
   if (whole)
     imaging_.Apply(seed_, key, field);
-  else
+  else if (!gray)
     imaging_.AddNoise(seed_, key, field);  // GenerateRegion keeps blurred volumes whole
   const int64_t per_slice = e.nx * e.ny;
-  if (voxel_type_ == VoxelType::kUint8) {
+  if (gray) {
     Grid3<uint8_t> out(e);
     std::atomic<int64_t> clipped{0};
     ParallelFor(0, e.nz, [&](int64_t k) {
-      const double* in = field.Slice(k);
-      uint8_t* o = out.Slice(k);
-      int64_t n = 0;
-      for (int64_t v = 0; v < per_slice; ++v) {
-        o[v] = QuantizeGray(in[v]);
-        n += in[v] < 0.0 || in[v] > 255.0;
-      }
-      clipped += n;
+      // A region's noise slice by slice, each slice quantized while it is in cache.
+      if (!whole) imaging_.AddNoiseToSlice(seed_, key, field, k);
+      clipped += QuantizeGrayRow(field.Slice(k), per_slice, out.Slice(k));
     });
     if (clipping) clipping->clipped += clipped, clipping->voxels += e.Count();
     return out;

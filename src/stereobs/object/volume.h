@@ -25,6 +25,10 @@ inline uint8_t QuantizeGray(double x) {
   return static_cast<uint8_t>(static_cast<int>(x + 0.5));
 }
 
+// out[v] = QuantizeGray(in[v]) for v < n, in SIMD lanes (quantize.cpp); returns how many in[v] lie
+// below 0 or above 255.
+int64_t QuantizeGrayRow(const double* in, int64_t n, uint8_t* out);
+
 // Population statistics of all voxels (variance divides by the count). Computed in a fixed
 // order, so the same volume gives the same bits on any thread count.
 struct VolumeStats {

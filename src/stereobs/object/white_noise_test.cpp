@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
+#include <hwy/targets.h>
 
 #include <cmath>
+#include <limits>
 #include <vector>
 
 #include "stereobs/core/parallel.h"
@@ -173,6 +175,58 @@ TEST(WhiteNoise, float_voxels_keep_the_unclipped_gaussian) {
   const ObjectModel gray = MakeModel({"volume.size=64", "signal.type=none"});
   const auto& q = As<uint8_t>(gray.Generate({Hypothesis::kAbsent, 0}));
   for (int64_t v = 0; v < 1000; ++v) EXPECT_EQ(q[v], QuantizeGray(g[v])) << v;
+}
+
+void ExpectQuantizedRows(const std::vector<double>& x) {
+  for (size_t n = 0; n <= x.size(); ++n) {
+    std::vector<uint8_t> out(n);
+    const int64_t clipped =
+        QuantizeGrayRow(x.data() + x.size() - n, static_cast<int64_t>(n), out.data());
+    int64_t expected = 0;
+    for (size_t v = 0; v < n; ++v) {
+      const double value = x[x.size() - n + v];
+      ASSERT_EQ(out[v], QuantizeGray(value)) << value;
+      expected += value < 0.0 || value > 255.0;
+    }
+    ASSERT_EQ(clipped, expected) << n;
+  }
+}
+
+TEST(QuantizeGray, a_row_gives_each_value_its_gray_level_and_counts_the_clipped) {
+  // Both ends, the half-way points, NaN, signed zeros, subnormals, and every length up to a few
+  // vectors (the clones' remainders).
+  std::vector<double> x = {-1e300,
+                           -256.0,
+                           -0.5,
+                           -0.0,
+                           0.0,
+                           4.9e-324,
+                           0.25,
+                           0.49999999999999994,
+                           0.5,
+                           0.5000000000000001,
+                           1.5,
+                           127.5,
+                           254.49999999999997,
+                           254.5,
+                           254.99999999999997,
+                           255.0,
+                           255.00000000000003,
+                           1e300,
+                           std::numeric_limits<double>::quiet_NaN(),
+                           std::numeric_limits<double>::infinity(),
+                           -std::numeric_limits<double>::infinity()};
+  for (int i = 0; i < 200; ++i) x.push_back(-20.0 + 1.4 * i);
+  const int64_t supported = hwy::SupportedTargets();
+  int tried = 0;
+  for (int64_t target = 1; target != 0 && target <= supported; target <<= 1) {
+    if ((supported & target) == 0) continue;
+    hwy::SetSupportedTargetsForTest(target);
+    ExpectQuantizedRows(x);
+    ++tried;
+  }
+  hwy::SetSupportedTargetsForTest(0);
+  EXPECT_GE(tried, 2);
 }
 
 TEST(WhiteNoise, mersenne_twister_option_is_reproducible_with_the_right_moments) {
