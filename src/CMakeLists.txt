@@ -26,6 +26,7 @@ add_library(stereobs
   stereobs/io/volume_file.cpp
   stereobs/io/xlsx.cpp
   stereobs/object/backgrounds.cpp
+  stereobs/object/blob_rows.cpp
   stereobs/object/collection.cpp
   stereobs/object/imaging_system.cpp
   stereobs/object/object_config.cpp

@@ -342,6 +342,7 @@ void ClusteredLumpyBackground::Accumulate(const ImageKey& key, const Extent3& e,
   ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
     double* slice = region.Slice(k - box.lo[2]);
     std::fill(slice, slice + w * h, params_.dc);
+    std::vector<float> dx, exponent;
     for (const Blob* blob : blobs) {
       const Blob& b = *blob;
       const double dz = static_cast<double>(k) - b.centre[2];
@@ -365,10 +366,26 @@ void ClusteredLumpyBackground::Accumulate(const ImageKey& key, const Extent3& e,
                    fw = static_cast<float>(R[5] * dy + R[8] * dz);
         const auto r0 = static_cast<float>(R[0]), r1 = static_cast<float>(R[1]),
                    r2 = static_cast<float>(R[2]);
+        if (beta_half_) {
+          // The exponents of the row in SIMD lanes, then the same exponentials one by one.
+          const int64_t n = xs.hi - xs.lo + 1;
+          if (n <= 0) continue;
+          dx.resize(static_cast<size_t>(n));
+          exponent.resize(static_cast<size_t>(n));
+          for (int64_t i = xs.lo; i <= xs.hi; ++i)
+            dx[static_cast<size_t>(i - xs.lo)] =
+                static_cast<float>(static_cast<double>(i) - b.centre[0]);
+          BlobExponents({fu, fv, fw, {r0, r1, r2}, inverse_length_f_, alpha_f_}, dx.data(), n,
+                        exponent.data());
+          for (int64_t i = xs.lo; i <= xs.hi; ++i)
+            row[i] += params_.amplitude *
+                      static_cast<double>(std::exp(exponent[static_cast<size_t>(i - xs.lo)]));
+          continue;
+        }
         for (int64_t i = xs.lo; i <= xs.hi; ++i) {
-          const auto dx = static_cast<float>(static_cast<double>(i) - b.centre[0]);
-          row[i] += params_.amplitude *
-                    static_cast<double>(FastProfile(fu + r0 * dx, fv + r1 * dx, fw + r2 * dx));
+          const auto dx_i = static_cast<float>(static_cast<double>(i) - b.centre[0]);
+          row[i] += params_.amplitude * static_cast<double>(FastProfile(
+                                            fu + r0 * dx_i, fv + r1 * dx_i, fw + r2 * dx_i));
         }
       }
     }

@@ -128,6 +128,8 @@ class ClusteredLumpyBackground final : public Background {
   std::vector<Blob> DrawBlobs(const ImageKey& key, const Extent3& extent) const;
   // l at offset d from the blob centre, in the blob's own axes.
   double BlobProfile(double dx, double dy, double dz) const;
+  // BlobProfile in single precision, inside the cut-off sphere: what Generate adds.
+  float FastProfile(float dx, float dy, float dz) const;
 
  private:
   void Accumulate(const ImageKey& key, const Extent3& whole, const VoxelBox& box,
@@ -135,14 +137,23 @@ class ClusteredLumpyBackground final : public Background {
 
   ClusteredLumpyParams params_;
   uint64_t seed_;
-  // BlobProfile in single precision, inside the cut-off sphere: what Generate adds.
-  float FastProfile(float dx, float dy, float dz) const;
 
   std::array<double, 3> inverse_length_;  // 1 / L
   std::array<float, 3> inverse_length_f_;
   float alpha_f_, beta_f_;
   bool beta_half_;
 };
+
+// One row of a blob for beta = 1/2, in single precision: the row's part of the offset in the
+// blob's axes (fu, fv, fw), the first column of the rotation r, 1 / L and alpha.
+struct BlobRow {
+  float fu, fv, fw;
+  std::array<float, 3> r, inverse_length;
+  float alpha;
+};
+// exponent[i] = the exponent FastProfile takes the exponential of at column offset dx[i],
+// for i < n, in SIMD lanes (blob_rows.cpp): FastProfile is exp(exponent), bit for bit.
+void BlobExponents(const BlobRow& row, const float* dx, int64_t n, float* exponent);
 
 // The same given volume for every image (noise, if any, comes from the imaging system).
 class FileBackground final : public Background {

@@ -1,9 +1,11 @@
 #include "stereobs/object/object_model.h"
 
 #include <gtest/gtest.h>
+#include <hwy/targets.h>
 
 #include <cmath>
 #include <memory>
+#include <vector>
 
 #include "stereobs/core/parallel.h"
 #include "stereobs/object/backgrounds.h"
@@ -378,6 +380,37 @@ TEST(ObjectModel, clustered_blob_follows_bochud_profile_along_its_axes) {
   EXPECT_NEAR(b.BlobProfile(0, 4, 0), std::exp(-2.1 * std::sqrt(4.0) / 2), 1e-15);
   EXPECT_EQ(b.BlobProfile(0, 0, 0), 1.0);
   EXPECT_EQ(b.BlobProfile(21, 0, 0), 0.0);
+}
+
+TEST(ObjectModel, clustered_blob_rows_in_simd_lanes_are_the_single_profile_bit_for_bit) {
+  ClusteredLumpyParams p;
+  const ClusteredLumpyBackground b(p, 1);
+  // A rotation's first column and a row's offset, and columns through the centre (dx = 0 at
+  // fu = fv = fw = 0 is the profile's rho = 0 case), on every instruction set.
+  const float c = 0.48f, s = 0.877f;
+  const std::array<float, 3> r = {c, s, 0.0f};
+  std::vector<float> dx;
+  for (int i = -13; i <= 13; ++i) dx.push_back(static_cast<float>(i) + 0.25f * (i % 3 == 0));
+  const int64_t supported = hwy::SupportedTargets();
+  int tried = 0;
+  for (int64_t target = 1; target != 0 && target <= supported; target <<= 1) {
+    if ((supported & target) == 0) continue;
+    hwy::SetSupportedTargetsForTest(target);
+    for (const std::array<float, 3> f : {std::array<float, 3>{0, 0, 0}, {1.5f, -2.25f, 0.75f}}) {
+      const BlobRow row{f[0], f[1], f[2], r, {1 / 5.0f, 1 / 2.0f, 1 / 2.0f}, 2.1f};
+      for (size_t n = 0; n <= dx.size(); ++n) {
+        std::vector<float> exponent(n);
+        BlobExponents(row, dx.data(), static_cast<int64_t>(n), exponent.data());
+        for (size_t i = 0; i < n; ++i)
+          ASSERT_EQ(std::exp(exponent[i]),
+                    b.FastProfile(f[0] + r[0] * dx[i], f[1] + r[1] * dx[i], f[2] + r[2] * dx[i]))
+              << hwy::TargetName(target) << " dx " << dx[i];
+      }
+    }
+    ++tried;
+  }
+  hwy::SetSupportedTargetsForTest(0);
+  EXPECT_GE(tried, 2);
 }
 
 TEST(ObjectModel, blur_spreads_a_point_into_the_normalized_gaussian) {
