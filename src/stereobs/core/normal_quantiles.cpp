@@ -4,9 +4,11 @@
 // double operations of the scalar NormalQuantile and PortableLog in their order (no fused
 // multiply-add: the project is built with -ffp-contract=off and these call Mul and Add
 // separately), so each element is the scalar function's bits; frexp becomes the exponent
-// field of the (normal) argument. Lanes the vectors do not handle exactly as the scalar code
-// does (an argument outside (0, 1), a subnormal tail, the far tail beyond r = 5) send their
-// whole vector to the scalar function.
+// field of the (normal) argument. The central branch runs on whole vectors; the elements in
+// the tails (|p - 1/2| > 0.425, about 15 % of uniform arguments) are gathered a chunk at a time
+// and run together. What the lanes do not handle as the scalar code does goes to the scalar
+// function: a vector with an argument outside (0, 1) (whose check then fails), and a tail
+// element that is subnormal or beyond r = 5 (p below about 1e-11).
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "stereobs/core/normal_quantiles.cpp"
 #include <hwy/foreach_target.h>  // IWYU pragma: keep
