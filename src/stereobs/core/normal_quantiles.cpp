@@ -21,44 +21,14 @@
 #include <limits>
 
 #include "stereobs/core/portable_math.h"
+#include "stereobs/core/portable_math_constants.h"
 
 HWY_BEFORE_NAMESPACE();
 namespace stereobs {
 namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
-// The coefficients of portable_math.cpp's NormalQuantile (AS 241) and PortableLog, in the same
-// order.
-constexpr double kA[] = {3.3871328727963666080e0,  1.3314166789178437745e+2,
-                         1.9715909503065514427e+3, 1.3731693765509461125e+4,
-                         4.5921953931549871457e+4, 6.7265770927008700853e+4,
-                         3.3430575583588128105e+4, 2.5090809287301226727e+3};
-constexpr double kB[] = {1.0,
-                         4.2313330701600911252e+1,
-                         6.8718700749205790830e+2,
-                         5.3941960214247511077e+3,
-                         2.1213794301586595867e+4,
-                         3.9307895800092710610e+4,
-                         2.8729085735721942674e+4,
-                         5.2264952788528545610e+3};
-constexpr double kC[] = {1.42343711074968357734e0,  4.63033784615654529590e0,
-                         5.76949722146069140550e0,  3.64784832476320460504e0,
-                         1.27045825245236838258e0,  2.41780725177450611770e-1,
-                         2.27238449892691845833e-2, 7.74545014278341407640e-4};
-constexpr double kD[] = {1.0,
-                         2.05319162663775882187e0,
-                         1.67638483018380384940e0,
-                         6.89767334985100004550e-1,
-                         1.48103976427480074590e-1,
-                         1.51986665636164571966e-2,
-                         5.47593808499534494600e-4,
-                         1.05075007164441684324e-9};
-constexpr double kOddInverse[] = {1.0,      1.0 / 3,  1.0 / 5,  1.0 / 7,  1.0 / 9,
-                                  1.0 / 11, 1.0 / 13, 1.0 / 15, 1.0 / 17, 1.0 / 19,
-                                  1.0 / 21, 1.0 / 23, 1.0 / 25};
-constexpr double kLn2Hi = 6.93147180369123816490e-01;
-constexpr double kLn2Lo = 1.90821492927058770002e-10;
-constexpr double kSqrtHalf = 0.70710678118654752440;
+using namespace portable_math;
 
 // y = c[N-1]; y = y x + c[i] for i = N-2 .. 0, a multiplication then an addition.
 template <class D, int N>
