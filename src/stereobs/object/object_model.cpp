@@ -83,14 +83,18 @@ Volume ObjectModel::GenerateRegion(const ImageKey& key, const VoxelBox& box,
 Grid3<uint8_t> ObjectModel::GenerateWhiteGray(const ImageKey& key, const VoxelBox& box,
                                               ProgressReporter* progress,
                                               Clipping* clipping) const {
+  Grid3<uint8_t> out = WhiteGrayBackground(key, box, progress, clipping);
+  AddWhiteGraySignal(key, box, out);
+  return out;
+}
+
+Grid3<uint8_t> ObjectModel::WhiteGrayBackground(const ImageKey& key, const VoxelBox& box,
+                                                ProgressReporter* progress,
+                                                Clipping* clipping) const {
   const auto& white = static_cast<const WhiteNoise&>(*background_);
   const RandomStream stream = white.StreamFor(key);
-  const bool with_signal = signal_ && key.hypothesis == Hypothesis::kPresent;
-  const VoxelBox support = with_signal ? signal_->Support(extent_) : VoxelBox{};
   const int64_t w = box.hi[0] - box.lo[0], h = box.hi[1] - box.lo[1];
   Grid3<uint8_t> out(Extent3{w, h, box.hi[2] - box.lo[2]});
-  // Signal voxels of a row: the support's columns within the box.
-  const int64_t s0 = std::max(box.lo[0], support.lo[0]), s1 = std::min(box.hi[0], support.hi[0]);
   // Rows of full width lie one after another in the stream: one run per slice then.
   const int64_t rows_per_run = w == extent_.nx ? h : 1, run = w * rows_per_run;
   // The background's values below 0 or above 255 are counted from the same words, when asked
@@ -106,8 +110,7 @@ Grid3<uint8_t> ObjectModel::GenerateWhiteGray(const ImageKey& key, const VoxelBo
       // Voxel (i, j, k) takes word i + nx (j + ny k) of the stream, whatever the box.
       const uint64_t first = static_cast<uint64_t>(box.lo[0] + extent_.nx * (j0 + extent_.ny * k));
       const uint64_t end = first + static_cast<uint64_t>(run);
-      uint8_t* run_out = &out(0, j0 - box.lo[1], k - box.lo[2]);
-      uint8_t* o = run_out;
+      uint8_t* o = &out(0, j0 - box.lo[1], k - box.lo[2]);
       for (uint64_t pos = first; pos < end;) {
         const uint64_t b0 = pos / 4, b1 = std::min((end + 3) / 4, b0 + kChunkBlocks);
         stream.Words(b0, static_cast<size_t>(b1 - b0), words);
@@ -117,18 +120,6 @@ Grid3<uint8_t> ObjectModel::GenerateWhiteGray(const ImageKey& key, const VoxelBo
           for (uint64_t p = pos; p < stop; ++p)
             slice_clipped += words[p - 4 * b0] < clip_low || words[p - 4 * b0] >= clip_high;
         pos = stop;
-      }
-      if (!with_signal || s1 <= s0) continue;
-      // Inside the signal's support the gray level is quantize(b + s), from the same word.
-      for (int64_t j = j0; j < j0 + rows_per_run; ++j) {
-        if (!support.Contains(s0, j, k)) continue;
-        for (int64_t i = s0; i < s1; ++i) {
-          const double sig = signal_->ValueAt(i, j, k);
-          if (sig == 0.0) continue;
-          const uint64_t index = static_cast<uint64_t>(i + extent_.nx * (j + extent_.ny * k));
-          run_out[i - box.lo[0] + w * (j - j0)] =
-              QuantizeGray(white.ValueFromWord(stream.WordAt(index)) + sig);
-        }
       }
     }
     clipped += slice_clipped;
@@ -141,20 +132,53 @@ Grid3<uint8_t> ObjectModel::GenerateWhiteGray(const ImageKey& key, const VoxelBo
   return out;
 }
 
+void ObjectModel::AddWhiteGraySignal(const ImageKey& key, const VoxelBox& box,
+                                     Grid3<uint8_t>& out) const {
+  if (!signal_ || key.hypothesis != Hypothesis::kPresent) return;
+  const auto& white = static_cast<const WhiteNoise&>(*background_);
+  const RandomStream stream = white.StreamFor(key);
+  // Inside the signal's support the gray level is quantize(b + s), from the background's word.
+  const VoxelBox s = signal_->Support(extent_);
+  const std::array<int64_t, 3> lo{std::max(s.lo[0], box.lo[0]), std::max(s.lo[1], box.lo[1]),
+                                  std::max(s.lo[2], box.lo[2])},
+      hi{std::min(s.hi[0], box.hi[0]), std::min(s.hi[1], box.hi[1]), std::min(s.hi[2], box.hi[2])};
+  for (int64_t k = lo[2]; k < hi[2]; ++k)
+    for (int64_t j = lo[1]; j < hi[1]; ++j)
+      for (int64_t i = lo[0]; i < hi[0]; ++i) {
+        const double sig = signal_->ValueAt(i, j, k);
+        if (sig == 0.0) continue;
+        const uint64_t index = static_cast<uint64_t>(i + extent_.nx * (j + extent_.ny * k));
+        out(i - box.lo[0], j - box.lo[1], k - box.lo[2]) =
+            QuantizeGray(white.ValueFromWord(stream.WordAt(index)) + sig);
+      }
+}
+
 Volume ObjectModel::GenerateReference(const ImageKey& key, ProgressReporter* progress) const {
   return GenerateBox(key, {{0, 0, 0}, {extent_.nx, extent_.ny, extent_.nz}}, progress, nullptr);
 }
 
 Volume ObjectModel::GenerateBox(const ImageKey& key, const VoxelBox& box,
                                 ProgressReporter* progress, Clipping* clipping) const {
+  return FinishBox(key, box, BackgroundField(key, box, progress), clipping);
+}
+
+Grid3<double> ObjectModel::BackgroundField(const ImageKey& key, const VoxelBox& box,
+                                           ProgressReporter* progress) const {
   const Extent3 e{box.hi[0] - box.lo[0], box.hi[1] - box.lo[1], box.hi[2] - box.lo[2]};
-  const bool whole = e == extent_;
   Grid3<double> field(e);
-  if (whole)
+  if (e == extent_)
     background_->Generate(key, field, progress);
   else
     background_->GenerateRegion(key, extent_, box, field);
   field.PlaceIn(box.lo, extent_);
+  return field;
+}
+
+Volume ObjectModel::FinishBox(const ImageKey& key, const VoxelBox& box, Grid3<double> field,
+                              Clipping* clipping) const {
+  const Extent3 e{box.hi[0] - box.lo[0], box.hi[1] - box.lo[1], box.hi[2] - box.lo[2]};
+  STEREOBS_CHECK(field.extent() == e);
+  const bool whole = e == extent_;
   if (signal_ && key.hypothesis == Hypothesis::kPresent) {
     const VoxelBox s = signal_->Support(extent_);
     const std::array<int64_t, 3> lo{std::max(s.lo[0], box.lo[0]), std::max(s.lo[1], box.lo[1]),
@@ -192,6 +216,46 @@ Volume ObjectModel::GenerateBox(const ImageKey& key, const VoxelBox& box,
   });
   if (clipping) clipping->voxels += e.Count();
   return out;
+}
+
+ObjectModel::RegionBackground ObjectModel::BackgroundOfRegion(const ImageKey& key,
+                                                              const VoxelBox& box) const {
+  STEREOBS_CHECK(!box.empty());
+  RegionBackground b;
+  b.key = key;
+  b.box = box;
+  b.background = background_.get();
+  if (UsesGrayFastPath()) {
+    b.gray = WhiteGrayBackground(key, box, nullptr, nullptr);
+  } else {
+    b.whole = imaging_.blur_sigma > 0;  // as GenerateRegion: the blur reads every neighbour
+    b.field = BackgroundField(
+        key, b.whole ? VoxelBox{{0, 0, 0}, {extent_.nx, extent_.ny, extent_.nz}} : box, nullptr);
+  }
+  return b;
+}
+
+Volume ObjectModel::RegionWithSignal(const RegionBackground& b) const {
+  // Only the models of one background, imaging and noise: the signal is all that differs.
+  STEREOBS_CHECK(b.background == background_.get());
+  const VoxelBox& box = b.box;
+  Volume region;
+  if (UsesGrayFastPath()) {
+    Grid3<uint8_t> gray = b.gray;
+    STEREOBS_CHECK(gray.extent() ==
+                   (Extent3{box.hi[0] - box.lo[0], box.hi[1] - box.lo[1], box.hi[2] - box.lo[2]}));
+    AddWhiteGraySignal(b.key, box, gray);
+    region = std::move(gray);
+  } else if (b.whole) {
+    STEREOBS_CHECK(b.field.extent() == extent_);
+    region = std::visit(
+        [&](const auto& g) -> Volume { return Crop(g, box); },
+        FinishBox(b.key, {{0, 0, 0}, {extent_.nx, extent_.ny, extent_.nz}}, b.field, nullptr));
+  } else {
+    region = FinishBox(b.key, box, b.field, nullptr);
+  }
+  std::visit([&](auto& g) { g.PlaceIn(box.lo, extent_); }, region);
+  return region;
 }
 
 }  // namespace stereobs::object

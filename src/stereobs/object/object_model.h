@@ -65,15 +65,38 @@ class ObjectModel {
   // Bytes of memory Generate needs at its peak.
   uint64_t PeakBytes() const;
 
+  // The background of one image over a box, made once for several signals: RegionWithSignal
+  // of each model made from this one by WithSignal gives that model's GenerateRegion(key, box),
+  // bit for bit, without drawing the background again (the estimation task's images at the
+  // reference parameters and their finite differences share it).
+  struct RegionBackground {
+    ImageKey key;
+    VoxelBox box;
+    const Background* background = nullptr;  // the models that may read it share this one
+    Grid3<uint8_t> gray;  // the 8-bit white-noise fast path: the gray levels without signal
+    Grid3<double> field;  // otherwise the background's values before the signal and imaging
+    bool whole = false;   // field is the whole volume (a blur needs every voxel)
+  };
+  RegionBackground BackgroundOfRegion(const ImageKey& key, const VoxelBox& box) const;
+  Volume RegionWithSignal(const RegionBackground& background) const;
+
  private:
   bool UsesGrayFastPath() const;
-  // The 8-bit white-noise voxels of `box`, by the exact table (the default case).
+  // The 8-bit white-noise voxels of `box`, by the exact table (the default case): the
+  // background's gray levels, then the signal's voxels over them.
   Grid3<uint8_t> GenerateWhiteGray(const ImageKey& key, const VoxelBox& box,
                                    ProgressReporter* progress, Clipping* clipping) const;
+  Grid3<uint8_t> WhiteGrayBackground(const ImageKey& key, const VoxelBox& box,
+                                     ProgressReporter* progress, Clipping* clipping) const;
+  void AddWhiteGraySignal(const ImageKey& key, const VoxelBox& box, Grid3<uint8_t>& out) const;
   // The voxels of `box` through the reference chain (background, signal, imaging, then the
-  // voxel type), in double precision.
+  // voxel type), in double precision: BackgroundField, then FinishBox.
   Volume GenerateBox(const ImageKey& key, const VoxelBox& box, ProgressReporter* progress,
                      Clipping* clipping) const;
+  Grid3<double> BackgroundField(const ImageKey& key, const VoxelBox& box,
+                                ProgressReporter* progress) const;
+  Volume FinishBox(const ImageKey& key, const VoxelBox& box, Grid3<double> field,
+                   Clipping* clipping) const;
 
   Extent3 extent_;
   VoxelType voxel_type_;

@@ -244,31 +244,39 @@ Image<float> RayCaster::Render(const PaddedVolume& volume, const Camera& camera,
   return image;
 }
 
-object::VoxelBox RayCaster::Footprint(const StereoRig& rig, const PixelWindow& window,
-                                      const Extent3& e) const {
+template <typename Fn>
+void RayCaster::ForEachRay(const StereoRig& rig, const PixelWindow& window, const Extent3& e,
+                           Fn&& fn) const {
   const RigParams& p = rig.params();
-  std::array<float, 3> lo{1e30f, 1e30f, 1e30f}, hi{-1e30f, -1e30f, -1e30f};
   const int64_t d = p.method == StereoMethod::kParallelTrim ? std::llround(rig.Delta()) : 0;
   for (const Eye eye : {Eye::kLeft, Eye::kRight}) {
     const Camera camera =
         p.method == StereoMethod::kOffAxis ? rig.OffAxisEye(eye) : rig.ParallelEye(eye);
-    const int64_t x0 = window.x0 + (eye == Eye::kLeft ? d : 0);
+    // Column x of the final left image is column x + delta of its widened frustum.
+    const int64_t shift = eye == Eye::kLeft ? d : 0;
     for (int64_t y = window.y0; y < window.y0 + window.height; ++y)
-      for (int64_t x = x0; x < x0 + window.width; ++x) {
-        const VoxelRay r =
-            ToVoxelRay(camera.PixelRay(static_cast<double>(x) + 0.5, static_cast<double>(y) + 0.5),
-                       e, settings_.step);
-        if (r.n == 0) continue;
-        // Samples lie on the segment from the first to the last.
-        const float last = static_cast<float>(r.n - 1);
-        const std::array<float, 3> a{r.u, r.v, r.w},
-            b{r.u + last * r.du, r.v + last * r.dv, r.w + last * r.dw};
-        for (int i = 0; i < 3; ++i) {
-          lo[i] = std::min({lo[i], a[i], b[i]});
-          hi[i] = std::max({hi[i], a[i], b[i]});
-        }
-      }
+      for (int64_t x = window.x0; x < window.x0 + window.width; ++x)
+        fn(eye, x, y,
+           ToVoxelRay(
+               camera.PixelRay(static_cast<double>(x + shift) + 0.5, static_cast<double>(y) + 0.5),
+               e, settings_.step));
   }
+}
+
+object::VoxelBox RayCaster::Footprint(const StereoRig& rig, const PixelWindow& window,
+                                      const Extent3& e) const {
+  std::array<float, 3> lo{1e30f, 1e30f, 1e30f}, hi{-1e30f, -1e30f, -1e30f};
+  ForEachRay(rig, window, e, [&](Eye, int64_t, int64_t, const VoxelRay& r) {
+    if (r.n == 0) return;
+    // Samples lie on the segment from the first to the last.
+    const float last = static_cast<float>(r.n - 1);
+    const std::array<float, 3> a{r.u, r.v, r.w},
+        b{r.u + last * r.du, r.v + last * r.dv, r.w + last * r.dw};
+    for (int i = 0; i < 3; ++i) {
+      lo[i] = std::min({lo[i], a[i], b[i]});
+      hi[i] = std::max({hi[i], a[i], b[i]});
+    }
+  });
   object::VoxelBox box;
   const std::array<int64_t, 3> n{e.nx, e.ny, e.nz};
   for (int i = 0; i < 3; ++i) {
@@ -280,6 +288,48 @@ object::VoxelBox RayCaster::Footprint(const StereoRig& rig, const PixelWindow& w
   return box;
 }
 
+std::array<PixelWindow, 2> RayCaster::WindowsReading(const StereoRig& rig,
+                                                     const PixelWindow& window,
+                                                     const object::VoxelBox& box,
+                                                     const Extent3& e) const {
+  std::array<std::array<int64_t, 4>, 2> bounds;  // x0, y0, x1, y1 (inclusive) per eye
+  constexpr int64_t kBig = std::numeric_limits<int64_t>::max();
+  bounds.fill({kBig, kBig, -kBig, -kBig});
+  if (!box.empty())
+    ForEachRay(rig, window, e, [&](Eye eye, int64_t x, int64_t y, const VoxelRay& r) {
+      if (r.n == 0) return;
+      // A sample at u reads voxels floor(u) and floor(u) + 1 (round(u) when nearest): voxels
+      // [lo, hi) are read from u in [lo - 1, hi). A voxel more each way for the rounding
+      // of the samples' positions, in the lanes as here.
+      const std::array<double, 3> a{r.u, r.v, r.w};
+      const std::array<double, 3> step{r.du, r.dv, r.dw};
+      const double last = static_cast<double>(r.n - 1);
+      double t0 = 0, t1 = last;  // the segment of samples, in steps
+      for (int i = 0; i < 3 && t0 <= t1; ++i) {
+        const double lo = static_cast<double>(box.lo[i]) - 2,
+                     hi = static_cast<double>(box.hi[i]) + 1;
+        if (step[i] == 0) {
+          if (a[i] < lo || a[i] > hi) t0 = 1, t1 = 0;
+          continue;
+        }
+        double ta = (lo - a[i]) / step[i], tb = (hi - a[i]) / step[i];
+        if (ta > tb) std::swap(ta, tb);
+        t0 = std::max(t0, ta);
+        t1 = std::min(t1, tb);
+      }
+      if (t0 > t1) return;
+      std::array<int64_t, 4>& b = bounds[eye == Eye::kLeft ? 0 : 1];
+      b = {std::min(b[0], x), std::min(b[1], y), std::max(b[2], x), std::max(b[3], y)};
+    });
+  std::array<PixelWindow, 2> out;
+  for (size_t k = 0; k < 2; ++k) {
+    const std::array<int64_t, 4>& b = bounds[k];
+    if (b[0] > b[2]) continue;
+    out[k] = {b[0], b[1], b[2] - b[0] + 1, b[3] - b[1] + 1};
+  }
+  return out;
+}
+
 StereoPair RayCaster::RenderStereo(const object::Volume& volume, const StereoRig& rig,
                                    RenderCounters* counters) const {
   const RigParams& p = rig.params();
@@ -288,23 +338,29 @@ StereoPair RayCaster::RenderStereo(const object::Volume& volume, const StereoRig
 
 StereoPair RayCaster::RenderStereo(const PaddedVolume& padded, const StereoRig& rig,
                                    const PixelWindow& window, RenderCounters* counters) const {
+  return RenderStereoWindows(padded, rig, {window, window}, counters);
+}
+
+StereoPair RayCaster::RenderStereoWindows(const PaddedVolume& padded, const StereoRig& rig,
+                                          const std::array<PixelWindow, 2>& windows,
+                                          RenderCounters* counters) const {
   const RigParams& p = rig.params();
   if (p.method == StereoMethod::kOffAxis) {
-    return {Render(padded, rig.OffAxisEye(Eye::kLeft), window, counters),
-            Render(padded, rig.OffAxisEye(Eye::kRight), window, counters)};
+    return {Render(padded, rig.OffAxisEye(Eye::kLeft), windows[0], counters),
+            Render(padded, rig.OffAxisEye(Eye::kRight), windows[1], counters)};
   }
   const double delta = rig.Delta();
   const int64_t d = std::llround(delta);
   STEREOBS_CHECK(std::fabs(delta - static_cast<double>(d)) < 1e-6);
   // The widened parallel frusta: the left image drops its first delta columns, the right its
   // last delta, so column x of the final left image is column x + delta of its frustum.
-  PixelWindow left = window;
+  PixelWindow left = windows[0];
   left.x0 += d;
   StereoPair pair{Render(padded, rig.ParallelEye(Eye::kLeft), left, counters),
-                  Render(padded, rig.ParallelEye(Eye::kRight), window, counters)};
+                  Render(padded, rig.ParallelEye(Eye::kRight), windows[1], counters)};
   // Both in the final (trimmed) frame.
-  pair.left.PlaceIn(window.x0, window.y0, p.width, p.height);
-  pair.right.PlaceIn(window.x0, window.y0, p.width, p.height);
+  pair.left.PlaceIn(windows[0].x0, windows[0].y0, p.width, p.height);
+  pair.right.PlaceIn(windows[1].x0, windows[1].y0, p.width, p.height);
   return pair;
 }
 

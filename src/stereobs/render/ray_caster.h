@@ -11,6 +11,7 @@
 //   StereoPair pair = caster.RenderStereo(volume, rig);
 #pragma once
 
+#include <array>
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -93,17 +94,33 @@ class RayCaster {
   // The same pixel window of both eyes' final images (after the trim, for parallel + trim).
   StereoPair RenderStereo(const PaddedVolume& volume, const StereoRig& rig,
                           const PixelWindow& window, RenderCounters* counters = nullptr) const;
+  // Each eye over its own window of the final frame: {left, right}.
+  StereoPair RenderStereoWindows(const PaddedVolume& volume, const StereoRig& rig,
+                                 const std::array<PixelWindow, 2>& windows,
+                                 RenderCounters* counters = nullptr) const;
   // The voxels the rays of `window` (both eyes, the rig's method) can read, with a voxel to
   // spare: a region generated and padded alone (PadRegion) renders those pixels exactly as the
   // whole volume does.
   object::VoxelBox Footprint(const StereoRig& rig, const PixelWindow& window,
                              const Extent3& volume_extent) const;
+  // Per eye, the smallest window within `window` that holds every pixel whose ray may read a
+  // voxel of `box` (with a voxel to spare): the pixels outside it render the same whatever
+  // those voxels hold. An empty window (width 0) when no ray reaches the box.
+  std::array<PixelWindow, 2> WindowsReading(const StereoRig& rig, const PixelWindow& window,
+                                            const object::VoxelBox& box,
+                                            const Extent3& volume_extent) const;
 
   const RenderSettings& settings() const { return settings_; }
   const TransferFunction& transfer() const { return *transfer_; }
   RenderKernel kernel() const { return kernel_; }
 
  private:
+  // fn(eye, x, y, ray) for each pixel (x, y) of `window` in the final frame of both eyes, with
+  // the samples of its ray (the rig's method; n = 0 when it misses the volume).
+  template <typename Fn>
+  void ForEachRay(const StereoRig& rig, const PixelWindow& window, const Extent3& volume_extent,
+                  Fn&& fn) const;
+
   RenderSettings settings_;
   std::shared_ptr<const TransferFunction> transfer_;
   RenderKernel kernel_;

@@ -436,5 +436,63 @@ TEST(RayCaster, a_placed_region_renders_its_window_as_the_whole_volume_does) {
   }
 }
 
+TEST(RayCaster, pixels_outside_the_windows_reading_a_box_ignore_its_voxels) {
+  // The voxels of a box set to 255: every pixel outside WindowsReading's windows renders as
+  // before, some inside do not, and the windows are no wider than the changed pixels with the
+  // spare voxel's pixels around them. Both stereo methods, each kernel, each sampling.
+  const object::Volume noise = Noise(32, 4);
+  const object::VoxelBox box{{13, 15, 9}, {18, 19, 14}};
+  Grid3<uint8_t> bright = std::get<Grid3<uint8_t>>(noise);
+  for (int64_t k = box.lo[2]; k < box.hi[2]; ++k)
+    for (int64_t j = box.lo[1]; j < box.hi[1]; ++j)
+      for (int64_t i = box.lo[0]; i < box.hi[0]; ++i) bright(i, j, k) = 255;
+  for (const StereoMethod method : {StereoMethod::kOffAxis, StereoMethod::kParallelTrim})
+    for (const CompositeMode mode : {CompositeMode::kFrontToBack, CompositeMode::kXray})
+      for (const Sampling sampling : {Sampling::kTrilinear, Sampling::kNearest})
+        for (const bool simd : {true, false}) {
+          RigParams q = SmallRig(4);
+          q.method = method;
+          if (method == StereoMethod::kParallelTrim)
+            q.eye_separation = 4 * 2 * q.focal_distance *
+                               std::tan(StereoRig(q).HorizontalFov() / 2) /
+                               static_cast<double>(q.width);
+          const StereoRig rig(q);
+          RenderSettings settings = Settings(mode);
+          settings.sampling = sampling;
+          settings.simd = simd;
+          const RayCaster caster(settings, std::make_shared<PaperTransfer>(0.05f));
+          const PixelWindow frame{0, 0, q.width, q.height};
+          const std::array<PixelWindow, 2> windows =
+              caster.WindowsReading(rig, frame, box, {32, 32, 32});
+          const StereoPair before = caster.RenderStereo(noise, rig);
+          const StereoPair after = caster.RenderStereo(object::Volume(bright), rig);
+          const std::array<std::pair<const Image<float>*, const Image<float>*>, 2> eyes{
+              std::pair{&before.left, &after.left}, std::pair{&before.right, &after.right}};
+          for (size_t e = 0; e < 2; ++e) {
+            const PixelWindow& w = windows[e];
+            int64_t x0 = q.width, y0 = q.height, x1 = -1, y1 = -1;
+            for (int64_t y = 0; y < q.height; ++y)
+              for (int64_t x = 0; x < q.width; ++x) {
+                const bool inside =
+                    x >= w.x0 && x < w.x0 + w.width && y >= w.y0 && y < w.y0 + w.height;
+                if ((*eyes[e].first)(x, y) == (*eyes[e].second)(x, y)) continue;
+                ASSERT_TRUE(inside) << "eye " << e << " pixel " << x << ", " << y;
+                x0 = std::min(x0, x), y0 = std::min(y0, y);
+                x1 = std::max(x1, x), y1 = std::max(y1, y);
+              }
+            ASSERT_GE(x1, x0) << "no pixel changed";
+            EXPECT_LE(x0 - w.x0, 3) << e;
+            EXPECT_LE(y0 - w.y0, 3) << e;
+            EXPECT_LE(w.x0 + w.width - 1 - x1, 3) << e;
+            EXPECT_LE(w.y0 + w.height - 1 - y1, 3) << e;
+          }
+          // A box no ray reaches: nothing to render again.
+          const std::array<PixelWindow, 2> none =
+              caster.WindowsReading(rig, {0, 0, 4, 4}, box, {32, 32, 32});
+          EXPECT_EQ(none[0].width, 0);
+          EXPECT_EQ(none[1].width, 0);
+        }
+}
+
 }  // namespace
 }  // namespace stereobs::render

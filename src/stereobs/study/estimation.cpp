@@ -442,7 +442,7 @@ EstimationPoint::EstimationPoint(const Config& config, const ImageData& data)
           models.push_back(ModelAt(t));
         }
     STEREOBS_CHECK_EQ(models.size(), ModelsPerReferenceImage(s));
-    reference_models_.push_back(std::move(models));
+    reference_models_.push_back(pipeline_.PrepareSignals(std::move(models)));
   }
   plan_ = EstimationPlan(s);
 }
@@ -532,12 +532,16 @@ std::vector<std::unique_ptr<UnitResult>> EstimationPoint::Run(size_t phase,
                                                               ProgressReporter* progress,
                                                               const std::atomic<bool>* stop) const {
   const EstimationSettings& s = settings_;
-  auto views_of = [&](const object::ObjectModel& model, int64_t image) {
-    const observer::ObserverInputs in =
-        pipeline_.InputsOf(model, {object::Hypothesis::kPresent, static_cast<uint32_t>(image)});
+  auto views = [&](const observer::ObserverInputs& in) {
     std::vector<Eigen::VectorXd> per_view;
     for (const std::string& view : s.views) per_view.push_back(ViewOf(in, view));
     return per_view;
+  };
+  auto key_of = [](int64_t image) {
+    return object::ImageKey{object::Hypothesis::kPresent, static_cast<uint32_t>(image)};
+  };
+  auto views_of = [&](const object::ObjectModel& model, int64_t image) {
+    return views(pipeline_.InputsOf(model, key_of(image)));
   };
   const int64_t first_train = s.images_per_point, first_test = first_train + s.train;
   std::vector<std::unique_ptr<UnitResult>> out(units.size());
@@ -563,8 +567,10 @@ std::vector<std::unique_ptr<UnitResult>> EstimationPoint::Run(size_t phase,
     if (phase == kReference) {
       const auto j = static_cast<size_t>(u / s.images_per_point);
       const int64_t image = u % s.images_per_point;
-      for (const object::ObjectModel& model : reference_models_[j])
-        r->x.push_back(views_of(model, image));
+      // One background for the image at every setting: only the signal differs.
+      for (const observer::ObserverInputs& in :
+           pipeline_.InputsOfSignals(reference_models_[j], key_of(image)))
+        r->x.push_back(views(in));
     } else {
       r->x.push_back(views_of(ModelAt(Draw(first_train + u)), first_train + u));
     }

@@ -145,7 +145,7 @@ class EstimationPoint final : public PointTask {
   uint64_t seed_;
   std::vector<double> reference_depths_;
   // [reference depth][setting]: the models each reference image is rendered with.
-  std::vector<std::vector<object::ObjectModel>> reference_models_;
+  std::vector<StudyPipeline::SignalSet> reference_models_;
   TaskPlan plan_;
 };
 

@@ -145,6 +145,21 @@ StudyPipeline::StudyPipeline(const Config& c, const object::ImageData& data)
   if (full_frames_) region_only_ = false;
 }
 
+namespace {
+
+// The pixels of `part` (a window of the same frame) into `into`.
+void PasteWindow(const Image<float>& part, Image<float>& into) {
+  STEREOBS_CHECK(part.frame_width() == into.frame_width() &&
+                 part.frame_height() == into.frame_height());
+  const int64_t dx = part.x0() - into.x0(), dy = part.y0() - into.y0();
+  STEREOBS_CHECK(dx >= 0 && dy >= 0 && dx + part.width() <= into.width() &&
+                 dy + part.height() <= into.height());
+  for (int64_t y = 0; y < part.height(); ++y)
+    for (int64_t x = 0; x < part.width(); ++x) into(dx + x, dy + y) = part(x, y);
+}
+
+}  // namespace
+
 observer::ObserverInputs StudyPipeline::Inputs(const object::ImageKey& key,
                                                ClipCounts* clipping) const {
   return InputsOf(model_, key, clipping);
@@ -160,7 +175,64 @@ observer::ObserverInputs StudyPipeline::InputsOf(const object::ObjectModel& mode
                                                  ClipCounts* clipping) const {
   // Only the voxels the rays and the volume observer read, unless asked for whole volumes:
   // the same pixels either way (tested).
-  const Shown image = Show(model, key, window_, region_only_ ? &region_ : nullptr, clipping);
+  return Read(Show(model, key, window_, region_only_ ? &region_ : nullptr, clipping));
+}
+
+StudyPipeline::SignalSet StudyPipeline::PrepareSignals(
+    std::vector<object::ObjectModel> models) const {
+  const Extent3& e = model_.extent();
+  // The voxels any of the signals reaches: the rest are the background's in every model.
+  object::VoxelBox reach{{e.nx, e.ny, e.nz}, {0, 0, 0}};
+  for (const object::ObjectModel& model : models) {
+    if (!model.signal()) continue;
+    const object::VoxelBox s = model.signal()->Support(e);
+    if (s.empty()) continue;
+    for (int a = 0; a < 3; ++a) {
+      reach.lo[a] = std::min(reach.lo[a], s.lo[a]);
+      reach.hi[a] = std::max(reach.hi[a], s.hi[a]);
+    }
+  }
+  SignalSet set;
+  set.changed = render_.caster.WindowsReading(render_.rig, window_, reach, e);
+  set.models = std::move(models);
+  return set;
+}
+
+std::vector<observer::ObserverInputs> StudyPipeline::InputsOfSignals(
+    const SignalSet& set, const object::ImageKey& key) const {
+  const Extent3& e = model_.extent();
+  const object::VoxelBox box =
+      region_only_ ? region_ : object::VoxelBox{{0, 0, 0}, {e.nx, e.ny, e.nz}};
+  // GenerateRegion over the whole volume is Generate: the same voxels as InputsOf's.
+  const object::ObjectModel::RegionBackground background = model_.BackgroundOfRegion(key, box);
+  const bool changes = set.changed[0].width > 0 || set.changed[1].width > 0;
+  std::vector<observer::ObserverInputs> out;
+  out.reserve(set.models.size());
+  render::StereoPair first;
+  for (size_t m = 0; m < set.models.size(); ++m) {
+    Shown image;
+    image.volume = set.models[m].RegionWithSignal(background);
+    const render::PaddedVolume padded = render::Pad(image.volume, render_.caster.settings().simd);
+    if (m == 0) {
+      first = render_.caster.RenderStereo(padded, render_.rig, window_);
+      image.shown = display_.Apply(first, key);
+    } else {
+      // Every pixel outside the changed windows reads the first model's voxels only.
+      render::StereoPair rendered = first;
+      if (changes) {
+        const render::StereoPair part =
+            render_.caster.RenderStereoWindows(padded, render_.rig, set.changed);
+        PasteWindow(part.left, rendered.left);
+        PasteWindow(part.right, rendered.right);
+      }
+      image.shown = display_.Apply(rendered, key);
+    }
+    out.push_back(Read(image));
+  }
+  return out;
+}
+
+observer::ObserverInputs StudyPipeline::Read(const Shown& image) const {
   observer::ObserverInputs in;
   in.left = observer::ExtractRoi(image.shown.left, roi_[0]);
   in.right = observer::ExtractRoi(image.shown.right, roi_[1]);
@@ -177,11 +249,20 @@ StudyPipeline::Shown StudyPipeline::Show(const object::ObjectModel& model,
   Shown image;
   image.volume =
       region ? model.GenerateRegion(key, *region, voxels) : model.Generate(key, nullptr, voxels);
-  const render::StereoPair rendered = render_.caster.RenderStereo(
-      render::Pad(image.volume, render_.caster.settings().simd), render_.rig, window);
-  image.shown = display_.Apply(rendered, key, clipping ? &clipping->clamped_pixels : nullptr);
-  if (clipping) clipping->shown_pixels += image.shown.left.size() + image.shown.right.size();
+  image.shown = ShowVolume(image.volume, key, window, clipping);
   return image;
+}
+
+render::StereoPair StudyPipeline::ShowVolume(const object::Volume& volume,
+                                             const object::ImageKey& key,
+                                             const render::PixelWindow& window,
+                                             ClipCounts* clipping) const {
+  const render::StereoPair rendered = render_.caster.RenderStereo(
+      render::Pad(volume, render_.caster.settings().simd), render_.rig, window);
+  render::StereoPair shown =
+      display_.Apply(rendered, key, clipping ? &clipping->clamped_pixels : nullptr);
+  if (clipping) clipping->shown_pixels += shown.left.size() + shown.right.size();
+  return shown;
 }
 
 ExamplePair StudyPipeline::Example(const object::ImageKey& key) const {

@@ -158,6 +158,18 @@ class StudyPipeline {
   // backgrounds), read where this pipeline's observers read.
   observer::ObserverInputs InputsOf(const object::ObjectModel& model,
                                     const object::ImageKey& key) const;
+  // Models that differ from model() in their signals only (model().WithSignal(...)), made
+  // ready for InputsOfSignals: per eye, the pixels whose rays may read a voxel that one of
+  // their signals reaches.
+  struct SignalSet {
+    std::vector<object::ObjectModel> models;
+    std::array<render::PixelWindow, 2> changed;
+  };
+  SignalSet PrepareSignals(std::vector<object::ObjectModel> models) const;
+  // InputsOf(models[m], key) of each model of the set, bit for bit: the background is drawn
+  // once for all of them, and after the first model only the changed pixels are rendered.
+  std::vector<observer::ObserverInputs> InputsOfSignals(const SignalSet& set,
+                                                        const object::ImageKey& key) const;
   // The whole displayed frame of one image (of `model`: another signal in the same
   // backgrounds).
   ExamplePair Example(const object::ImageKey& key) const;
@@ -197,6 +209,10 @@ class StudyPipeline {
  private:
   observer::ObserverInputs InputsOf(const object::ObjectModel& model, const object::ImageKey& key,
                                     ClipCounts* clipping) const;
+  // The rendered, displayed image of `volume` over `window`, and its regions of interest.
+  render::StereoPair ShowVolume(const object::Volume& volume, const object::ImageKey& key,
+                                const render::PixelWindow& window, ClipCounts* clipping) const;
+  observer::ObserverInputs Read(const Shown& image) const;
 
   object::Randomness randomness_;
   object::ObjectModel model_;

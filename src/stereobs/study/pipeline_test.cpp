@@ -496,6 +496,60 @@ TEST(Pipeline, region_generation_gives_the_pixels_of_whole_volumes_and_whole_fra
   }
 }
 
+TEST(Pipeline, models_sharing_a_background_give_each_model_its_own_inputs_bit_for_bit) {
+  // InputsOfSignals draws the background once and renders again only the pixels whose rays
+  // may read a signal's voxels; every model's inputs must be InputsOf's, on the fast white
+  // path, the double-precision chain (lumpy, imaging noise, blur, float voxels), both stereo
+  // methods, a passive display, whole frames and the volume observer.
+  for (const std::vector<std::string>& extra :
+       {std::vector<std::string>{},
+        {"background.type=lumpy", "background.lumpy.width=2", "imaging.noise_stddev=8"},
+        {"imaging.blur_sigma=0.7"},
+        {"volume.voxel_type=float32", "imaging.noise_stddev=4"},
+        {"camera.method=parallel_trim", "camera.eye_separation=12.86156124",
+         "display.crosstalk=0.2"},
+        {"display.technology=passive", "display.passive_fill=repeat", "display.crosstalk=0.1"},
+        {"study.full_frames=true"},
+        {"render.sampling=nearest", "observer.list=[\"hotelling:volume\"]"}}) {
+    std::vector<std::string> sets = Small(extra);
+    sets.push_back("signal.sampling=partial_volume");
+    sets.push_back("signal.amplitude=40");
+    const Config config = LoadConfig(std::nullopt, sets);
+    const StudyPipeline pipeline(config);
+    // The signal at its depth, a quarter voxel either way, a voxel aside, deeper and fainter.
+    std::vector<object::ObjectModel> models;
+    for (const std::vector<std::string>& at : {std::vector<std::string>{},
+                                               {"signal.depth=6.25"},
+                                               {"signal.depth=5.75"},
+                                               {"signal.offset_x=1"},
+                                               {"signal.depth=9", "signal.offset_y=-1.5"},
+                                               {"signal.amplitude=5"}}) {
+      std::vector<std::string> moved = sets;
+      moved.insert(moved.end(), at.begin(), at.end());
+      models.push_back(pipeline.model().WithSignal(
+          object::CreateSignal(LoadConfig(std::nullopt, moved), pipeline.model().extent())));
+    }
+    const StudyPipeline::SignalSet set = pipeline.PrepareSignals(models);
+    // The changed pixels are a part of each eye's window, not all of it or none.
+    for (const render::PixelWindow& w : set.changed) EXPECT_GT(w.width * w.height, 0);
+    for (const object::ImageKey key : {object::ImageKey{object::Hypothesis::kPresent, 3},
+                                       object::ImageKey{object::Hypothesis::kAbsent, 8}}) {
+      const std::vector<observer::ObserverInputs> shared = pipeline.InputsOfSignals(set, key);
+      ASSERT_EQ(shared.size(), models.size());
+      for (size_t m = 0; m < models.size(); ++m) {
+        const observer::ObserverInputs alone = pipeline.InputsOf(models[m], key);
+        EXPECT_EQ(shared[m].left, alone.left) << extra.size() << " model " << m;
+        EXPECT_EQ(shared[m].right, alone.right) << extra.size() << " model " << m;
+        EXPECT_EQ(shared[m].volume, alone.volume) << extra.size() << " model " << m;
+      }
+      // The models do differ where the signal is, or the test would prove nothing.
+      if (key.hypothesis == object::Hypothesis::kPresent) {
+        EXPECT_FALSE(shared[0].left == shared[1].left && shared[0].volume == shared[1].volume);
+      }
+    }
+  }
+}
+
 TEST(Pipeline, bad_studies_are_errors_naming_the_field) {
   std::string m = ErrorOf(
       [] { StudyPipeline(LoadConfig(std::nullopt, Small({"study.images_per_class=20"}))); });
