@@ -70,6 +70,7 @@ struct RunOptions {
   std::string shard, pass = "points";  // K/N and its pass
   std::vector<std::string> training;   // the training shards, for --pass test
   double checkpoint_every = 300;
+  bool no_report = false;  // leave report.html to a later `stereobs report DIR`
 };
 
 // The configuration of the stopped study in `dir`, from its results.json.
@@ -261,11 +262,11 @@ void RunStudy(const RunOptions& o) {
   status = ByteReader(agreed, "the exit status").Get<int32_t>();
   if (status != 0) throw ExitStatus{status};
   std::fflush(stdout);
-  if (root) BuildReport(out->final_path().string(), /*required=*/false);
+  if (root && !o.no_report) BuildReport(out->final_path().string(), /*required=*/false);
 }
 
 void MergeCommand(const std::vector<std::string>& dirs, const std::string& out_dir, bool force,
-                  int thread_count) {
+                  int thread_count, bool report) {
   ThreadLimit threads(thread_count);
   const Config config = study::ReadShardConfig(dirs);
   io::OutputDirectory out = io::OutputDirectory::Open(out_dir, force);
@@ -290,7 +291,7 @@ void MergeCommand(const std::vector<std::string>& dirs, const std::string& out_d
     throw ExitStatus{kExitPointsFailed};
   }
   std::fflush(stdout);
-  BuildReport(out.final_path().string(), /*required=*/false);
+  if (report) BuildReport(out.final_path().string(), /*required=*/false);
 }
 
 }  // namespace
@@ -333,6 +334,9 @@ void AddRunCommand(CLI::App& app) {
       ->add_option("--training", o->training,
                    "With --pass test (or normalize): every shard's directory of the pass before")
       ->take_all();
+  command->add_flag("--no-report", o->no_report,
+                    "Write the results without report.html and its figures (stereobs report "
+                    "DIR builds them later)");
   command->final_callback([o] { RunStudy(*o); });
 }
 
@@ -341,6 +345,7 @@ void AddMergeCommand(CLI::App& app) {
     std::string out;
     std::vector<std::string> shards;
     bool force = false;
+    bool no_report = false;
     int threads = 0;
   };
   auto o = std::make_shared<Options>();
@@ -351,7 +356,11 @@ void AddMergeCommand(CLI::App& app) {
   command->add_flag("--force", o->force, "Replace a study already in OUT");
   command->add_option("--threads", o->threads, "Worker threads (default: all cores)")
       ->check(CLI::NonNegativeNumber);
-  command->final_callback([o] { MergeCommand(o->shards, o->out, o->force, o->threads); });
+  command->add_flag("--no-report", o->no_report,
+                    "Write the results without report.html and its figures (stereobs report "
+                    "DIR builds them later)");
+  command->final_callback(
+      [o] { MergeCommand(o->shards, o->out, o->force, o->threads, !o->no_report); });
 }
 
 void AddReportCommand(CLI::App& app) {

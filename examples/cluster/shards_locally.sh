@@ -16,7 +16,8 @@ for K in $(seq 1 $N); do
   "$STEREOBS" run --config examples/crosstalk_sweep.toml "$@" --shard "$K/$N" \
     --out "$OUT/points-$K" > /dev/null
 done
-"$STEREOBS" merge "$OUT/merged-points" "$OUT"/points-* > /dev/null
+# (--no-report: the check below reads the results; stereobs report DIR draws a report.)
+"$STEREOBS" merge --no-report "$OUT/merged-points" "$OUT"/points-* > /dev/null
 
 # 2. By images, in two passes (for a study with fewer points than shards).
 for K in $(seq 1 $N); do
@@ -27,8 +28,9 @@ for K in $(seq 1 $N); do
   "$STEREOBS" run --config examples/crosstalk_sweep.toml "$@" --shard "$K/$N" --pass test \
     --training "$OUT"/train-* --out "$OUT/test-$K" > /dev/null
 done
-"$STEREOBS" merge "$OUT/merged-images" "$OUT"/test-* > /dev/null
+"$STEREOBS" merge --no-report "$OUT/merged-images" "$OUT"/test-* > /dev/null
 
 # 3. One run, and the check: the same results, timings aside.
-"$STEREOBS" run --config examples/crosstalk_sweep.toml "$@" --out "$OUT/single" > /dev/null
+"$STEREOBS" run --no-report --config examples/crosstalk_sweep.toml "$@" --out "$OUT/single" \
+  > /dev/null
 /usr/bin/python3 scripts/same_results.py "$OUT/single" "$OUT/merged-points" "$OUT/merged-images"

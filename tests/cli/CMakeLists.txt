@@ -110,7 +110,7 @@ set(SMALL_STUDY --set volume.size=32 --set signal.depth=6 --set signal.size=3 --
                 --set observer.volume_roi_size=3 --set study.images_per_class=200)
 add_test(NAME cli.run_writes_results_statistics_and_covariances
          COMMAND bash -c "set -e; rm -rf ${TMP}/s; \
-                          ${STEREOBS_BIN} run $<JOIN:${SMALL_STUDY}, > --out ${TMP}/s | tee ${TMP}/s.log; \
+                          ${STEREOBS_BIN} run --no-report $<JOIN:${SMALL_STUDY}, > --out ${TMP}/s | tee ${TMP}/s.log; \
                           grep -q 'hotelling:stereo' ${TMP}/s.log; \
                           test -s ${TMP}/s/results.json; test -s ${TMP}/s/summary.csv; \
                           test -s ${TMP}/s/points/000/statistics_hotelling_stereo_present.npy; \
@@ -120,8 +120,8 @@ add_test(NAME cli.run_writes_results_statistics_and_covariances
                           /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_results.py ${TMP}/s")
 add_test(NAME cli.run_results_are_identical_on_one_and_two_threads
          COMMAND bash -c "set -e; \
-                          ${STEREOBS_BIN} run $<JOIN:${SMALL_STUDY}, > --threads 1 --out ${TMP}/s1 --force; \
-                          ${STEREOBS_BIN} run $<JOIN:${SMALL_STUDY}, > --threads 2 --out ${TMP}/s2 --force; \
+                          ${STEREOBS_BIN} run --no-report $<JOIN:${SMALL_STUDY}, > --threads 1 --out ${TMP}/s1 --force; \
+                          ${STEREOBS_BIN} run --no-report $<JOIN:${SMALL_STUDY}, > --threads 2 --out ${TMP}/s2 --force; \
                           grep -v -e seconds -e threads -e peak_memory_bytes -e saved_at ${TMP}/s1/results.json > ${TMP}/s1.json; \
                           grep -v -e seconds -e threads -e peak_memory_bytes -e saved_at ${TMP}/s2/results.json > ${TMP}/s2.json; \
                           cmp ${TMP}/s1.json ${TMP}/s2.json; \
@@ -142,19 +142,19 @@ cli_test(run_refuses_an_unknown_observer 1 "observer.list must be a list of stri
 # Sweeps and the report.
 add_test(NAME cli.crosstalk_sweep_on_the_zero_parallax_plane_keeps_the_stereo_snr
          COMMAND bash -c "set -e; \
-                          ${STEREOBS_BIN} run $<JOIN:${SMALL_STUDY}, > --set signal.depth=16 \
+                          ${STEREOBS_BIN} run --no-report $<JOIN:${SMALL_STUDY}, > --set signal.depth=16 \
                             --set signal.amplitude=30 --set render.termination=0 --set transfer.alpha0=0.02 \
                             --set 'sweep.display.crosstalk=[0, 0.1, 0.3]' --out ${TMP}/zp --force; \
                           /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_sweep.py ${TMP}/zp same")
 add_test(NAME cli.crosstalk_sweep_with_disparity_and_clipping_changes_the_stereo_snr
          COMMAND bash -c "set -e; \
-                          ${STEREOBS_BIN} run $<JOIN:${SMALL_STUDY}, > --set signal.amplitude=30 \
+                          ${STEREOBS_BIN} run --no-report $<JOIN:${SMALL_STUDY}, > --set signal.amplitude=30 \
                             --set camera.eye_separation=30 --set display.bits=8 \
                             --set 'sweep.display.crosstalk=[0, 0.3]' --out ${TMP}/dc --force; \
                           /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_sweep.py ${TMP}/dc different")
 add_test(NAME cli.crosstalk_sweep_on_a_display_that_clips_changes_the_stereo_snr
          COMMAND bash -c "set -e; \
-                          ${STEREOBS_BIN} run $<JOIN:${SMALL_STUDY}, > --set signal.depth=16 \
+                          ${STEREOBS_BIN} run --no-report $<JOIN:${SMALL_STUDY}, > --set signal.depth=16 \
                             --set signal.amplitude=30 --set render.termination=0 --set transfer.alpha0=0.2 \
                             --set display.bits=8 --set 'sweep.display.crosstalk=[0, 0.6]' --out ${TMP}/cl --force; \
                           /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_sweep.py ${TMP}/cl different")
@@ -246,7 +246,7 @@ cli_test(volume_warns_when_the_background_clips 0 "warning: .* of the background
          --out ${TMP}/clipping --force)
 add_test(NAME cli.run_warns_once_when_the_backgrounds_clip
          COMMAND bash -c "set -e; rm -rf ${TMP}/clip_run; \
-                          ${STEREOBS_BIN} run --set volume.size=64 --set observer.roi_size=6 \
+                          ${STEREOBS_BIN} run --no-report --set volume.size=64 --set observer.roi_size=6 \
                             --set observer.volume_roi_size=3 --set study.images_per_class=200 \
                             --set background.white.stddev=80 --set compare.resamples=100 \
                             --set sweep.signal.amplitude=[8,9] \
@@ -272,6 +272,7 @@ endforeach()
 # resumed equal one uninterrupted run; with MPI, so do 1, 2 and 3 ranks, and a failing or
 # killed rank ends the whole job.
 set(CLUSTER_CASES shards_by_points_merge_to_one_run shards_by_images_merge_to_one_run
+                  merged_report_is_the_report_of_one_run
                   bad_shard_sets_are_refused damaged_shard_files_are_refused
                   resume_after_stops_at_several_moments
                   estimation_shards_and_resume_as_detection_does
@@ -300,8 +301,8 @@ set_tests_properties(cli.cluster.example_shards_locally_merge_to_one_run PROPERT
                      PASS_REGULAR_EXPRESSION "merged-images: the same results as")
 add_test(NAME cli.cluster.same_results_tells_two_studies_apart
          COMMAND bash -c "set -e; mkdir -p ${TMP}; \
-                          ${STEREOBS_BIN} run --out ${TMP}/sr-a --force ${SMALL_STUDY_ARGS} > /dev/null; \
-                          ${STEREOBS_BIN} run --out ${TMP}/sr-b --force ${SMALL_STUDY_ARGS} \
+                          ${STEREOBS_BIN} run --no-report --out ${TMP}/sr-a --force ${SMALL_STUDY_ARGS} > /dev/null; \
+                          ${STEREOBS_BIN} run --no-report --out ${TMP}/sr-b --force ${SMALL_STUDY_ARGS} \
                             --set study.seed=5 > /dev/null; \
                           ! /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/same_results.py \
                             ${TMP}/sr-a ${TMP}/sr-b")
@@ -318,7 +319,7 @@ add_test(NAME cli.display_profile_prints_and_plots
                           test -z \"$(ls -A ${TMP}/dp | grep stereobs-tmp)\"")
 add_test(NAME cli.run_on_a_shipped_display_profile_records_it
          COMMAND bash -c "set -e; rm -rf ${TMP}/prof; \
-                          ${STEREOBS_BIN} run --out ${TMP}/prof --threads 2 \
+                          ${STEREOBS_BIN} run --no-report --out ${TMP}/prof --threads 2 \
                             --set display.profile='\"active_shutter\"' \
                             --set study.images_per_class=1100 > ${TMP}/prof.txt; \
                           grep -q 'display: profile .Active shutter' ${TMP}/prof.txt || \
@@ -456,7 +457,7 @@ set_tests_properties(cli.estimation_task_runs_on_the_default_scene PROPERTIES TI
 add_test(NAME cli.estimation_bound_is_the_same_at_step_h_and_h_over_4
          COMMAND bash -c "set -e; rm -rf ${TMP}/step; \
                           for h in 0.25 0.0625; do \
-                            ${STEREOBS_BIN} run --out ${TMP}/step/$h --threads 2 \
+                            ${STEREOBS_BIN} run --no-report --out ${TMP}/step/$h --threads 2 \
                               --config ${PROJECT_SOURCE_DIR}/examples/estimation.toml \
                               --set estimation.step=$h --set estimation.points=2 \
                               --set estimation.images_per_point=600 --set estimation.train_images=600 \

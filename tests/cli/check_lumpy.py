@@ -10,7 +10,8 @@ import sys
 
 stereobs, example, work = sys.argv[1:4]
 out = os.path.join(work, "lumpy_study")
-done = subprocess.run([stereobs, "run", "--config", example, "--set", "study.images_per_class=1100",
+done = subprocess.run([stereobs, "run", "--no-report", "--config", example,
+                       "--set", "study.images_per_class=1100",
                        "--set", "compare.resamples=200", "--out", out, "--force"],
                       capture_output=True, text=True, check=False)
 if done.returncode != 0:

@@ -57,8 +57,16 @@ def fresh(name):
     return path
 
 
-def run(args, status=0, mpi=None, timeout=300):
-    cmd = (MPI + ["-np", str(mpi)] if mpi else []) + [STEREOBS] + args
+def no_report(args):
+    """`run` and `merge` without the HTML report: the figures are drawn from the study's files,
+    which these cases compare byte for byte, and the report costs more than these small studies
+    (case_merged_report_is_the_report_of_one_run checks a merged study's report)."""
+    return args[:1] + ["--no-report"] + args[1:] if args[:1] in (["run"], ["merge"]) else args
+
+
+def run(args, status=0, mpi=None, timeout=300, report=False):
+    cmd = (MPI + ["-np", str(mpi)] if mpi else []) + [STEREOBS] + (args if report else
+                                                                   no_report(args))
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=ENV)
     if status is not None:
         assert p.returncode == status, (cmd, p.returncode, p.stdout[-2000:], p.stderr[-3000:])
@@ -150,8 +158,8 @@ def case_mpi_rank_error_ends_the_job_with_its_message():
     args = STUDY + ["--set", "background.type=file", "--set", "background.file.path=vol.raw",
                     "--set", "background.file.raw_shape=[32, 32, 32]",
                     "--set", "imaging.noise_stddev=20"]
-    cmd = MPI + ["-np", "1", "-wdir", a, STEREOBS, "run", "--out", "o"] + args + \
-        [":", "-np", "1", "-wdir", b, STEREOBS, "run", "--out", "o"] + args
+    cmd = MPI + ["-np", "1", "-wdir", a, STEREOBS, "run", "--no-report", "--out", "o"] + args + \
+        [":", "-np", "1", "-wdir", b, STEREOBS, "run", "--no-report", "--out", "o"] + args
     t = time.time()
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=120, env=ENV)
     assert p.returncode != 0, p.stdout
@@ -163,7 +171,7 @@ def case_mpi_rank_error_ends_the_job_with_its_message():
 def case_mpi_killed_rank_ends_the_job_and_the_study_resumes():
     ref = reference(LONG, "reference-long")
     out = fresh("mpi-killed")
-    cmd = MPI + ["-np", "2", STEREOBS, "run", "--out", out, "--threads", "1",
+    cmd = MPI + ["-np", "2", STEREOBS, "run", "--no-report", "--out", out, "--threads", "1",
                  "--checkpoint-every", "0.2"] + LONG
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=ENV)
@@ -189,7 +197,7 @@ def case_mpi_killed_rank_ends_the_job_and_the_study_resumes():
 def case_mpi_stop_and_resume_on_other_ranks():
     ref = reference(LONG, "reference-long")
     out = fresh("mpi-stopped")
-    cmd = MPI + ["-np", "2", STEREOBS, "run", "--out", out, "--threads", "1"] + LONG
+    cmd = MPI + ["-np", "2", STEREOBS, "run", "--no-report", "--out", out, "--threads", "1"] + LONG
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=ENV)
     wait_for_points(out, 1, proc)
@@ -221,7 +229,7 @@ def wait_for_points(directory, n, proc, limit=120):
 def stop_and_resume(out, args, every, wait_for, then):
     """Runs the study into `out` checkpointing every `every` s, stops it with SIGTERM `then` s
     after `wait_for` appears there, and resumes it (unless it finished first)."""
-    proc = subprocess.Popen([STEREOBS, "run", "--out", out, "--threads", "2",
+    proc = subprocess.Popen([STEREOBS, "run", "--no-report", "--out", out, "--threads", "2",
                              "--checkpoint-every", str(every)] + args,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 60
@@ -250,6 +258,23 @@ def case_shards_by_points_merge_to_one_run():
     out = fresh("merged-points")
     # Any order on the command line.
     run(["merge", out] + dirs[::-1])
+    assert_same_study(ref, out)
+
+
+def case_merged_report_is_the_report_of_one_run():
+    """merge draws the report as run does: the same figures, byte for byte, as the report of
+    the uninterrupted run."""
+    ref = fresh("reference-with-report")
+    shutil.copytree(reference(), ref)
+    run(["report", ref])
+    dirs = shard_dirs("report-points", 2)
+    for k, d in enumerate(dirs, 1):
+        run(["run", "--shard", "%d/2" % k, "--out", d] + STUDY)
+    out = fresh("merged-with-report")
+    p = run(["merge", out] + dirs, report=True)
+    assert "report: " in p.stdout, p.stdout
+    assert os.path.getsize(os.path.join(out, "report.html")) > 1000
+    assert any(n.endswith(".png") for n in os.listdir(os.path.join(out, "figures")))
     assert_same_study(ref, out)
 
 
@@ -541,7 +566,8 @@ def case_resume_after_stops_at_several_moments():
     ref = reference(LONG, "reference-long")
     for delay in (0.3, 2.5, 4.0):
         out = fresh("resumed")
-        proc = subprocess.Popen([STEREOBS, "run", "--out", out, "--threads", "2"] + LONG,
+        proc = subprocess.Popen([STEREOBS, "run", "--no-report", "--out", out, "--threads", "2"] +
+                                LONG,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         # The delay counts from when the run has begun (results.json written): on a loaded
         # machine, a signal during start-up would stop it before any point has begun.
@@ -560,7 +586,7 @@ def case_resume_after_stops_at_several_moments():
         checkpoints = os.path.join(out, ".checkpoint")
         saved = sorted(os.listdir(checkpoints)) if os.path.isdir(checkpoints) else []
         # Stopped twice: the second resume goes on from the first's state.
-        proc = subprocess.Popen([STEREOBS, "run", "--resume", out],
+        proc = subprocess.Popen([STEREOBS, "run", "--no-report", "--resume", out],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         time.sleep(0.8)
         proc.send_signal(signal.SIGTERM)
@@ -571,7 +597,8 @@ def case_resume_after_stops_at_several_moments():
         print("delay %.1f: finished %s, checkpoints %s; resumed identically" % (delay, done, saved))
     # SIGKILL leaves the last periodic checkpoint.
     out = fresh("resumed-kill")
-    proc = subprocess.Popen([STEREOBS, "run", "--out", out, "--checkpoint-every", "0.3"] + LONG,
+    proc = subprocess.Popen([STEREOBS, "run", "--no-report", "--out", out, "--checkpoint-every",
+                             "0.3"] + LONG,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     time.sleep(3)
     proc.kill()

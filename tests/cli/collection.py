@@ -108,9 +108,9 @@ def case_study_records_draws_and_masks():
               "--set", "camera.focal_distance=150", "--set", "compare.resamples=100",
               "--set", 'observer.list=["hotelling:stereo","hotelling:left","hotelling:volume"]',
               "--set", "background.collection.mask_suffix=_mask", *WINDOW, *collection_args(data)]
-    run("run", "--out", out, *common)
+    run("run", "--no-report", "--out", out, *common)
     whole = os.path.join(d, "whole")
-    run("run", "--out", whole, "--set", "study.region_only=false", *common)
+    run("run", "--no-report", "--out", whole, "--set", "study.region_only=false", *common)
     r = json.load(open(os.path.join(out, "results.json")))
     point = r["points"][0]
     rows = open(os.path.join(out, point["background_draws"])).read().splitlines()
@@ -347,7 +347,8 @@ def case_example_runs_on_a_made_collection():
     elsewhere = os.path.join(d, "elsewhere")
     os.makedirs(elsewhere)
     out = os.path.join(d, "study")
-    done = subprocess.run([stereobs, "run", "--config", os.path.relpath(example, elsewhere),
+    done = subprocess.run([stereobs, "run", "--no-report", "--config",
+                           os.path.relpath(example, elsewhere),
                            "--out", out, "--set", "study.images_per_class=1100",
                            "--set", "compare.resamples=200"], capture_output=True, text=True,
                           cwd=elsewhere, check=False)

@@ -29,7 +29,7 @@ FAST = ["volume.size=32", "signal.depth=6", "signal.size=3", "camera.width=48",
 def run(name, keys):
     out = os.path.join(TMP, name)
     shutil.rmtree(out, ignore_errors=True)
-    args = [STEREOBS, "run", "--out", out]
+    args = [STEREOBS, "run", "--no-report", "--out", out]
     for kv in keys:
         args += ["--set", kv]
     p = subprocess.run(args, capture_output=True, text=True)

@@ -50,6 +50,10 @@ def fresh(name):
 
 
 def stereobs(*args, status=0, cwd=None, env=None):
+    # `run` and `merge` without the HTML report, which no case here reads and which costs more
+    # than their small studies.
+    if args[:1] in (("run",), ("merge",)):
+        args = (args[0], "--no-report", *args[1:])
     done = subprocess.run([STEREOBS, *args], capture_output=True, text=True, check=False,
                           cwd=cwd, env=env)
     if done.returncode != status:

@@ -53,7 +53,7 @@ def case_model_observers_of_a_study_are_readers():
             "camera.height=48", "camera.fov_y=30", "camera.focal_distance=96",
             "camera.eye_separation=12", "observer.roi_size=5", "study.images_per_class=300",
             'observer.list=["hotelling:stereo", "hotelling:left", "cho:stereo", "cho:left"]']
-    run(["run", "--out", study] + [a for k in keys for a in ("--set", k)])
+    run(["run", "--no-report", "--out", study] + [a for k in keys for a in ("--set", k)])
     out = os.path.join(TMP, "study-mrmc")
     run(["mrmc", os.path.join(study, "points", "000", "test_statistics.imrmc"), "--out", out,
          "--force"])

@@ -17,7 +17,7 @@ with open(os.path.join(here, "pinned_results.json"), encoding="utf-8") as f:
     pinned = json.load(f)["cases"][case]
 out = os.path.join(work, "pinned_" + case)
 shutil.rmtree(out, ignore_errors=True)
-args = [stereobs, "run", "--out", out, "--threads", "2"]
+args = [stereobs, "run", "--no-report", "--out", out, "--threads", "2"]
 for s in pinned["set"]:
     args += ["--set", s]
 done = subprocess.run(args, capture_output=True, text=True, check=False)

@@ -543,7 +543,7 @@ def case_two_afc():
 def case_from_finished_study():
     study = os.path.join(WORK, "finished")
     shutil.rmtree(study, ignore_errors=True)
-    args = [STEREOBS, "run", "--out", study]
+    args = [STEREOBS, "run", "--no-report", "--out", study]
     for kv in FAST:
         args += ["--set", kv]
     done = subprocess.run(args, capture_output=True, text=True, check=False)

@@ -148,8 +148,8 @@ def case_sigkill_at_any_moment_leaves_the_last_saved_state():
 
 def case_force_over_a_complete_study_leaves_old_or_new():
     out = fresh("force")
-    subprocess.run([STEREOBS, "run", "--out", out, "--set", "study.seed=7"] + FAST, check=True,
-                   capture_output=True)
+    subprocess.run([STEREOBS, "run", "--no-report", "--out", out, "--set", "study.seed=7"] + FAST,
+                   check=True, capture_output=True)
     seen = set()
     for delay in (0.05, 0.5, 1.5, 3.0, 5.0, 8.0, 11.0):
         proc = start(["run", "--out", out, "--force", "--set", "study.seed=8"] + SLOW)
@@ -174,8 +174,8 @@ def case_force_over_a_complete_study_leaves_old_or_new():
         _, err = proc.communicate(timeout=120)
         assert "previous study in" in err and "is unchanged" in err, err
         assert results(out)["config"]["study"]["seed"] == 7
-    subprocess.run([STEREOBS, "run", "--out", out, "--force", "--set", "study.seed=9"] + FAST,
-                   check=True, capture_output=True)
+    subprocess.run([STEREOBS, "run", "--no-report", "--out", out, "--force", "--set",
+                    "study.seed=9"] + FAST, check=True, capture_output=True)
     r = check_whole(out)
     assert r["complete"] and r["config"]["study"]["seed"] == 9
     assert not os.path.exists(os.path.join(TMP, ".force.stereobs-new"))
@@ -185,14 +185,15 @@ def case_second_run_into_the_same_directory_is_refused():
     out = fresh("locked")
     proc = start(["run", "--out", out] + SLOW)
     wait_for_points(out, 0, proc)
-    second = subprocess.run([STEREOBS, "run", "--out", out, "--force"] + FAST,
+    second = subprocess.run([STEREOBS, "run", "--no-report", "--out", out, "--force"] + FAST,
                             capture_output=True, text=True)
     proc.kill()
     proc.communicate()
     assert second.returncode == 1, second
     assert "is in use by another stereobs run (process %d on" % proc.pid in second.stderr, second.stderr
     # The report of a finished study waits for no run but is refused while one replaces it.
-    subprocess.run([STEREOBS, "run", "--out", out, "--force"] + FAST, check=True, capture_output=True)
+    subprocess.run([STEREOBS, "run", "--no-report", "--out", out, "--force"] + FAST, check=True,
+                   capture_output=True)
     proc = start(["run", "--out", out, "--force"] + SLOW)
     wait_for_points(os.path.join(TMP, ".locked.stereobs-new"), 0, proc)
     report = subprocess.run([STEREOBS, "report", out], capture_output=True, text=True)
@@ -207,8 +208,8 @@ def case_full_disk_leaves_no_half_written_file():
         signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
         resource.setrlimit(resource.RLIMIT_FSIZE, (3000, 3000))
     out = fresh("full")
-    proc = subprocess.run([STEREOBS, "run", "--out", out] + FAST, capture_output=True, text=True,
-                          preexec_fn=limit)
+    proc = subprocess.run([STEREOBS, "run", "--no-report", "--out", out] + FAST,
+                          capture_output=True, text=True, preexec_fn=limit)
     assert proc.returncode == 1, (proc.returncode, proc.stderr)
     assert "error writing" in proc.stderr, proc.stderr
     check_whole(out)
@@ -244,8 +245,8 @@ def case_force_never_replaces_a_foreign_directory():
     os.makedirs(out)
     with open(os.path.join(out, "thesis.tex"), "w") as f:
         f.write("precious\n")
-    proc = subprocess.run([STEREOBS, "run", "--out", out, "--force"] + FAST, capture_output=True,
-                          text=True)
+    proc = subprocess.run([STEREOBS, "run", "--no-report", "--out", out, "--force"] + FAST,
+                          capture_output=True, text=True)
     assert proc.returncode == 1 and "did not write" in proc.stderr, proc.stderr
     assert open(os.path.join(out, "thesis.tex")).read() == "precious\n"
 
@@ -257,7 +258,8 @@ def case_config_in_results_reruns_identically():
                  ["display.crosstalk_left=0.1", "sweep.camera.stereo_angle=[0, 4]",
                   # identical eyes at angle 0: a stereo observer's covariance is singular
                   'observer.list=["hotelling:left", "hotelling:right", "cho:left"]'])
-    subprocess.run([STEREOBS, "run", "--out", out] + sweep, check=True, capture_output=True)
+    subprocess.run([STEREOBS, "run", "--no-report", "--out", out] + sweep, check=True,
+                   capture_output=True)
     r = results(out)
     # stereo_angle = 0, given, means a zero angle: the signal projects to the same pixel in
     # both eyes; 4 degrees gives it disparity.
@@ -272,8 +274,8 @@ def case_config_in_results_reruns_identically():
         f.write(subprocess.run([STEREOBS, "config", "--config", toml], check=True,
                                capture_output=True, text=True).stdout)
     again = fresh("again")
-    subprocess.run([STEREOBS, "run", "--out", again, "--config", printed], check=True,
-                   capture_output=True)
+    subprocess.run([STEREOBS, "run", "--no-report", "--out", again, "--config", printed],
+                   check=True, capture_output=True)
     s = results(again)
     for key in ("seconds", "threads", "peak_memory_bytes"):
         r.pop(key), s.pop(key)
@@ -285,7 +287,8 @@ def case_config_in_results_reruns_identically():
 
 def case_degenerate_statistics_are_a_failed_point_not_nan():
     out = fresh("degenerate")
-    proc = subprocess.run([STEREOBS, "run", "--out", out, "--set", "observer.internal_noise=1e308",
+    proc = subprocess.run([STEREOBS, "run", "--no-report", "--out", out, "--set",
+                           "observer.internal_noise=1e308",
                            "--set", "sweep.signal.amplitude=[8, 9]"] + FAST,
                           capture_output=True, text=True)
     assert proc.returncode == 4, (proc.returncode, proc.stderr)
