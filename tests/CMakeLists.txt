@@ -1,14 +1,28 @@
 # Unit tests sit beside the code they test (foo.cpp, foo_test.cpp); one executable per area.
 set(STEREOBS_SRC ${PROJECT_SOURCE_DIR}/src/stereobs)
-foreach(area core object render display observer stats io study readers)
-  file(GLOB area_tests CONFIGURE_DEPENDS ${STEREOBS_SRC}/${area}/*_test.cpp)
-  add_executable(${area}_tests ${area_tests})
-  target_link_libraries(${area}_tests PRIVATE stereobs stereobs_warnings GTest::gtest_main)
-  target_include_directories(${area}_tests SYSTEM PRIVATE ${RANDOM123_INCLUDE_DIR})
-  target_compile_definitions(${area}_tests PRIVATE
+
+function(stereobs_test_executable name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE stereobs stereobs_warnings GTest::gtest_main)
+  target_include_directories(${name} SYSTEM PRIVATE ${RANDOM123_INCLUDE_DIR})
+  target_compile_definitions(${name} PRIVATE
     STEREOBS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
     STEREOBS_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data")
-  gtest_discover_tests(${area}_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
-endforeach()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+if(STEREOBS_SANITIZE)
+  # The sanitizer build (./dev sanitize) runs the tests that read hostile input: the files that
+  # hold them make one executable, and no other test is compiled with the sanitizers.
+  set(sanitized core/config_test.cpp io/bad_volume_test.cpp io/io_test.cpp io/output_test.cpp
+                readers/readers_test.cpp study/config_fuzz_test.cpp study/run_test.cpp)
+  list(TRANSFORM sanitized PREPEND ${STEREOBS_SRC}/)
+  stereobs_test_executable(sanitize_tests ${sanitized})
+else()
+  foreach(area core object render display observer stats io study readers)
+    file(GLOB area_tests CONFIGURE_DEPENDS ${STEREOBS_SRC}/${area}/*_test.cpp)
+    stereobs_test_executable(${area}_tests ${area_tests})
+  endforeach()
+endif()
 
 add_subdirectory(cli)
