@@ -1,9 +1,6 @@
 # The Python module `stereobs`: a package in build/python/stereobs, the compiled part
 # (_stereobs) beside its Python part. Use it with PYTHONPATH=build/python /usr/bin/python3.
 set(STEREOBS_PY_DIR ${CMAKE_BINARY_DIR}/python/stereobs)
-# Without pybind11's default link-time optimization: the module is glue around the library (built
-# without it), and its LTO link alone took 55-90 s of the build, at the end of it.
-set(CMAKE_INTERPROCEDURAL_OPTIMIZATION OFF)
 pybind11_add_module(_stereobs module.cpp)
 target_link_libraries(_stereobs PRIVATE stereobs stereobs_warnings)
 # Where scripts/report.py is, for report().

@@ -538,3 +538,25 @@ if(STEREOBS_HAVE_HTTP)
   set_tests_properties(cli.reader_study.worked_example PROPERTIES
                        PASS_REGULAR_EXPRESSION "internal noise .* at which the CHO matches")
 endif()
+
+# The longest tests start first (ctest starts a higher COST first, and a clean build has no
+# timings of its own yet), so that the two cores finish together. Seconds on 2 cores.
+foreach(entry "cli.cluster.resume_after_stops_at_several_moments 51"
+              "cli.search_task_runs_on_the_default_scene 37"
+              "cli.reliability.force_over_a_complete_study_leaves_old_or_new 35"
+              "cli.estimation_task_runs_on_the_default_scene 34"
+              "cli.cluster.example_shards_locally_merge_to_one_run 30"
+              "cli.collection.reads_nifti_npy_and_dicom 29"
+              "cli.cluster.mpi_stop_and_resume_on_other_ranks 25"
+              "cli.cluster.mpi_killed_rank_ends_the_job_and_the_study_resumes 22"
+              "cli.reader_study.modes 22"
+              "cli.collection.damaged_members_are_errors_never_crashes 20"
+              "cli.cluster.damaged_shard_files_are_refused 10"
+              "cli.cluster.bad_shard_sets_are_refused 10")
+  string(REPLACE " " ";" entry "${entry}")
+  list(GET entry 0 name)
+  list(GET entry 1 seconds)
+  if(TEST ${name})
+    set_tests_properties(${name} PROPERTIES COST ${seconds})
+  endif()
+endforeach()
