@@ -19,7 +19,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-TIMINGS = ("seconds", "threads", "ranks", "peak_memory_bytes")
+TIMINGS = ("seconds", "threads", "ranks", "peak_memory_bytes", "saved_at")
 
 
 def run(build, out, ranks, images):
