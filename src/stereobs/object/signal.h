@@ -19,6 +19,16 @@ struct VoxelBox {
   bool empty() const { return hi[0] <= lo[0] || hi[1] <= lo[1] || hi[2] <= lo[2]; }
 };
 
+// The voxels in both boxes (empty() when none).
+inline VoxelBox Intersection(const VoxelBox& a, const VoxelBox& b) {
+  VoxelBox c;
+  for (int i = 0; i < 3; ++i) {
+    c.lo[i] = std::max(a.lo[i], b.lo[i]);
+    c.hi[i] = std::min(a.hi[i], b.hi[i]);
+  }
+  return c;
+}
+
 // The voxels of box `b` of `g`, as a grid of the box's extent.
 template <typename T>
 Grid3<T> Crop(const Grid3<T>& g, const VoxelBox& b) {

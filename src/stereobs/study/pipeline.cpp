@@ -212,16 +212,16 @@ std::vector<observer::ObserverInputs> StudyPipeline::InputsOfSignals(
   for (size_t m = 0; m < set.models.size(); ++m) {
     Shown image;
     image.volume = set.models[m].RegionWithSignal(background);
-    const render::PaddedVolume padded = render::Pad(image.volume, render_.caster.settings().simd);
+    auto padded = [&] { return render::Pad(image.volume, render_.caster.settings().simd); };
     if (m == 0) {
-      first = render_.caster.RenderStereo(padded, render_.rig, window_);
+      first = render_.caster.RenderStereo(padded(), render_.rig, window_);
       image.shown = display_.Apply(first, key);
     } else {
       // Every pixel outside the changed windows reads the first model's voxels only.
       render::StereoPair rendered = first;
       if (changes) {
         const render::StereoPair part =
-            render_.caster.RenderStereoWindows(padded, render_.rig, set.changed);
+            render_.caster.RenderStereoWindows(padded(), render_.rig, set.changed);
         PasteWindow(part.left, rendered.left);
         PasteWindow(part.right, rendered.right);
       }
