@@ -13,6 +13,8 @@ option(STEREOBS_WERROR "Treat warnings as errors" OFF)
 option(STEREOBS_BUILD_TESTS "Build the tests" ${STEREOBS_TOP_LEVEL})
 option(STEREOBS_BUILD_BENCHMARKS "Build the Google Benchmark executables" OFF)
 option(STEREOBS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(STEREOBS_UNITY_BUILD
+       "Compile each target's sources in batches of 8: a clean build in under half the CPU time" OFF)
 option(STEREOBS_VTK_BENCH "Build bench/vtk_compare against VTK (./dev vtk-bench)" OFF)
 set(STEREOBS_MPI AUTO CACHE STRING
     "MPI runs: AUTO builds them when MPI (Open MPI) is found, ON requires it, OFF skips")
@@ -24,6 +26,13 @@ set_property(CACHE STEREOBS_PYTHON PROPERTY STRINGS AUTO ON OFF)
 set(STEREOBS_HTTP AUTO CACHE STRING
     "The reader study's web server: AUTO builds it when cpp-httplib is found, ON requires it, OFF skips")
 set_property(CACHE STEREOBS_HTTP PROPERTY STRINGS AUTO ON OFF)
+
+# A batch parses the headers its files share (Eigen, nlohmann/json, GoogleTest, CLI11) once.
+# Files that must stay alone say so with SKIP_UNITY_BUILD_INCLUSION (src/CMakeLists.txt).
+if(STEREOBS_UNITY_BUILD)
+  set(CMAKE_UNITY_BUILD ON)
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
+endif()
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

@@ -79,6 +79,14 @@ add_library(stereobs
   stereobs/readers/readings.cpp
   stereobs/readers/session.cpp
 )
+# Highway's foreach_target.h includes its file once per instruction set; in a batch it would
+# include the other files' code with it.
+# The three tasks each name their phases and units alike (Phase, kTrain, TestUnit, ...).
+set_source_files_properties(stereobs/core/normal_quantiles.cpp stereobs/object/blob_rows.cpp
+                            stereobs/object/quantize.cpp stereobs/render/packet_caster.cpp
+                            stereobs/study/detection.cpp stereobs/study/estimation.cpp
+                            stereobs/study/search.cpp
+                            PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 target_include_directories(stereobs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(stereobs SYSTEM PRIVATE ${RANDOM123_INCLUDE_DIR} ${NIFTI_INCLUDE_DIR}
                                                    ${GDCM_INCLUDE_DIR})

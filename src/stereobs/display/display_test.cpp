@@ -7,11 +7,14 @@
 #include "stereobs/core/parallel.h"
 #include "stereobs/core/test_support.h"
 #include "stereobs/display/display_config.h"
+#include "stereobs/display/test_util.h"
 
 namespace stereobs::display {
 namespace {
 
 using stereobs::testing::ErrorOf;
+using testing::FromSets;
+using testing::kKey;
 
 // A pair with distinct, known values: left (x, y) = (x + 10 y) / 100, right = 1 - left.
 render::StereoPair KnownPair(int64_t w = 6, int64_t h = 5) {
@@ -23,13 +26,6 @@ render::StereoPair KnownPair(int64_t w = 6, int64_t h = 5) {
     }
   return p;
 }
-
-DisplayModel FromSets(const std::vector<std::string>& sets) {
-  return CreateDisplayModel(
-      stereobs::testing::ConfigOf(stereobs::testing::StageSchema<AddDisplayKeys>(), sets), 1);
-}
-
-const object::ImageKey kKey{object::Hypothesis::kPresent, 3};
 
 TEST(Display, identity_chain_returns_its_input_bit_for_bit) {
   const DisplayModel d = FromSets({});

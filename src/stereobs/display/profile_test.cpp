@@ -10,13 +10,14 @@
 #include "stereobs/core/test_support.h"
 #include "stereobs/display/display_config.h"
 #include "stereobs/display/display_model.h"
+#include "stereobs/display/test_util.h"
 
 namespace stereobs::display {
 namespace {
 
 using stereobs::testing::ErrorOf;
-
-const object::ImageKey kKey{object::Hypothesis::kPresent, 3};
+using testing::FromSets;
+using testing::kKey;
 
 // A pair of random gray levels in [0, 1], different in each eye.
 render::StereoPair RandomPair(int64_t w = 9, int64_t h = 7) {
@@ -34,11 +35,6 @@ std::string WriteProfile(const std::string& name, const std::string& text) {
   const std::string path = (dir / (name + ".toml")).string();
   std::ofstream(path) << text;
   return path;
-}
-
-DisplayModel FromSets(const std::vector<std::string>& sets) {
-  return CreateDisplayModel(
-      stereobs::testing::ConfigOf(stereobs::testing::StageSchema<AddDisplayKeys>(), sets), 1);
 }
 
 constexpr const char* kHeader = "name = \"test\"\nsource = \"made up for a test\"\n";

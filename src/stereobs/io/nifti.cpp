@@ -66,12 +66,12 @@ void WriteNifti(const std::string& path, const Grid3<T>& grid) {
       nifti_quatern_to_mat44(0, 0, 0, nim->qoffset_x, nim->qoffset_y, nim->qoffset_z, 1, 1, 1, 1);
   std::strncpy(nim->descrip, "stereobs volume", sizeof nim->descrip - 1);
   std::memcpy(nim->data, grid.data(), static_cast<size_t>(grid.size()) * sizeof(T));
-  WriteAtomically(path, [&](const std::string& temp) {
-    if (nifti_set_filenames(nim.get(), temp.c_str(), 0, 1) != 0)
+  WriteAtomically(path, [&path, image = nim.get()](const std::string& temp) {
+    if (nifti_set_filenames(image, temp.c_str(), 0, 1) != 0)
       throw Error("'" + path + "' is not a NIfTI file name (use .nii or .nii.gz)");
     // Write options 1 | 2: the data too, and leave the file open so that its close (where
     // gzip flushes) is checked here.
-    znzFile file = nifti_image_write_hdr_img(nim.get(), 3, "wb");
+    znzFile file = nifti_image_write_hdr_img(image, 3, "wb");
     if (znz_isnull(file)) throw Error("error writing '" + path + "' (disk full?)");
     if (Xznzclose(&file) != 0) throw Error("error writing '" + path + "' (close failed)");
   });

@@ -29,10 +29,6 @@ constexpr const char* kCsvColumns =
     "auc_held_out_ci_low,auc_held_out_ci_high,auc_gaussian_from_held_out_snr,snr_correction,"
     "efficiency_ideal,efficiency_held_out\n";
 
-const char* CorrectionName(observer::SnrCorrection c) {
-  return c == observer::SnrCorrection::kHotelling ? "hotelling" : "held-out";
-}
-
 void WriteMatrix(const fs::path& npy, const fs::path& png, const Eigen::MatrixXd& m) {
   std::vector<double> values(static_cast<size_t>(m.size()));
   for (Eigen::Index r = 0; r < m.rows(); ++r)

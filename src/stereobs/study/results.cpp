@@ -181,13 +181,9 @@ void CheckFinite(const StudyResult& result) {
     throw Error("the pixel covariance is not finite: the statistics degenerated");
 }
 
-namespace {
-
 const char* CorrectionName(observer::SnrCorrection c) {
   return c == observer::SnrCorrection::kHotelling ? "hotelling" : "held-out";
 }
-
-}  // namespace
 
 nlohmann::json ObserverJson(const ObserverResult& r) {
   nlohmann::json o = {{"name", r.spec.name},

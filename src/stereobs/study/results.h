@@ -51,6 +51,9 @@ void CheckFinite(const StudyResult& result);
 double ClippedFraction(const Diagnostics& diagnostics);
 std::string PointWarning(const SweepPoint& point, const StudyResult& result);
 
+// How an SNR was corrected for its training size, as results.json and results.csv name it.
+const char* CorrectionName(observer::SnrCorrection correction);
+
 // An observer's entry of results.json, without its files (statistics, template).
 nlohmann::json ObserverJson(const ObserverResult& result);
 

@@ -72,7 +72,7 @@ class ThreadRanks {
   int64_t round_ = 0;
 };
 
-std::vector<std::string> Small(std::vector<std::string> extra = {}) {
+std::vector<std::string> SmallStudy(std::vector<std::string> extra = {}) {
   std::vector<std::string> s = {"volume.size=32",
                                 "signal.depth=6",
                                 "signal.size=3",
@@ -90,7 +90,7 @@ std::vector<std::string> Small(std::vector<std::string> extra = {}) {
 
 // A small estimation study: two inputs, an offset nuisance, few images.
 std::vector<std::string> SmallEstimation(std::vector<std::string> extra = {}) {
-  std::vector<std::string> s = Small(
+  std::vector<std::string> s = SmallStudy(
       {"study.task=estimation", "signal.type=gaussian", "signal.size=2", "signal.amplitude=200",
        "observer.roi_size=3", "estimation.depth_range=[5.0, 9.0]", "estimation.points=3",
        "estimation.step=0.5", "estimation.images_per_point=60", "estimation.train_images=70",
@@ -177,7 +177,7 @@ TEST(Bytes, round_trip_and_refuse_what_was_not_written) {
 // Rank 0's partial after AdvancePoint on n thread-ranks is the same bytes as one process's, and
 // gives the same result as StudyPipeline::Run.
 TEST(AdvancePoint, is_the_same_bytes_on_one_two_and_three_ranks) {
-  const StudyPipeline pipeline(LoadConfig(std::nullopt, Small()));
+  const StudyPipeline pipeline(LoadConfig(std::nullopt, SmallStudy()));
   const DetectionPoint task(pipeline);
   const std::string one = PartialOnRanks(task, 1);
   for (int n : {2, 3}) EXPECT_EQ(PartialOnRanks(task, n), one) << n << " ranks";
@@ -214,7 +214,7 @@ TEST(AdvancePoint, estimation_is_the_same_bytes_on_one_two_and_three_ranks) {
 }
 
 TEST(AdvancePoint, goes_on_from_a_stopped_state_to_the_same_bytes) {
-  const StudyPipeline pipeline(LoadConfig(std::nullopt, Small()));
+  const StudyPipeline pipeline(LoadConfig(std::nullopt, SmallStudy()));
   ExpectResumesToTheSameBytes(DetectionPoint(pipeline));
 }
 
@@ -245,7 +245,7 @@ TEST(RunTogether, an_error_on_one_rank_fails_every_rank) {
 TEST(CheckpointStore, refuses_another_configuration_and_damage) {
   const std::filesystem::path dir = std::filesystem::path(STEREOBS_TEST_TMP) / "checkpoints";
   std::filesystem::remove_all(dir);
-  const Config config = LoadConfig(std::nullopt, Small());
+  const Config config = LoadConfig(std::nullopt, SmallStudy());
   const StudyPipeline study(config);
   const DetectionPoint pipeline(study);
   CheckpointStore store(dir, config);
@@ -257,7 +257,7 @@ TEST(CheckpointStore, refuses_another_configuration_and_damage) {
   EXPECT_EQ(back->seconds, 1.5);
   EXPECT_EQ(Bytes(*back->partial), Bytes(*state));
 
-  const Config other = LoadConfig(std::nullopt, Small({"study.seed=9"}));
+  const Config other = LoadConfig(std::nullopt, SmallStudy({"study.seed=9"}));
   CheckpointStore elsewhere(dir, other);
   EXPECT_NE(ErrorOf([&] { elsewhere.Load(0, pipeline); }).find("for another configuration"),
             std::string::npos);
@@ -274,7 +274,7 @@ TEST(CheckpointStore, every_damaged_byte_truncation_or_extension_is_refused) {
   // the file, never a state read back.
   const std::filesystem::path dir = std::filesystem::path(STEREOBS_TEST_TMP) / "checkpoint_damage";
   std::filesystem::remove_all(dir);
-  const Config config = LoadConfig(std::nullopt, Small());
+  const Config config = LoadConfig(std::nullopt, SmallStudy());
   const StudyPipeline study(config);
   const DetectionPoint pipeline(study);
   CheckpointStore store(dir, config);
@@ -322,7 +322,7 @@ TEST(CheckpointStore, every_damaged_byte_truncation_or_extension_is_refused) {
 TEST(CheckpointStore, a_checkpoint_that_is_not_a_regular_file_is_an_error_not_a_hang) {
   const std::filesystem::path dir = std::filesystem::path(STEREOBS_TEST_TMP) / "checkpoint_kinds";
   std::filesystem::remove_all(dir);
-  const Config config = LoadConfig(std::nullopt, Small());
+  const Config config = LoadConfig(std::nullopt, SmallStudy());
   const StudyPipeline study(config);
   const DetectionPoint pipeline(study);
   CheckpointStore store(dir, config);
