@@ -25,6 +25,11 @@ KEYS = ["volume.size=32", "signal.depth=6", "signal.size=3", "camera.width=48",
         "camera.eye_separation=12", "observer.roi_size=5", "observer.volume_roi_size=3",
         "study.images_per_class=2000", "sweep.display.crosstalk=[0, 0.2]"]
 STUDY = [a for kv in KEYS for a in ("--set", kv)]
+# The same scene with 600 images per class, for the refused and damaged shard sets, which also
+# run under the sanitizers: each point's files still hold several training groups (19) and test
+# rounds (2).
+FEW = [kv.replace("=2000", "=600") if kv.startswith("study.images_per_class") else kv
+       for kv in STUDY]
 # Longer (about 5 s on 2 cores), for stopping at several moments.
 LONG = STUDY[:-3] + ["study.images_per_class=12000", "--set",
                      "sweep.display.crosstalk=[0, 0.1, 0.2]"]
@@ -295,7 +300,7 @@ def case_shards_by_images_merge_to_one_run():
 def case_bad_shard_sets_are_refused():
     dirs = shard_dirs("bad", 2)
     for k, d in enumerate(dirs, 1):
-        run(["run", "--shard", "%d/2" % k, "--out", d] + STUDY)
+        run(["run", "--shard", "%d/2" % k, "--out", d] + FEW)
     out = fresh("bad-merge")
 
     def refused(args, pattern):
@@ -306,26 +311,27 @@ def case_bad_shard_sets_are_refused():
     refused(["merge", out, dirs[0]], "shard(s) 2 missing")
     refused(["merge", out, dirs[0], dirs[0]], "given more than once")
     other = fresh("bad-other")
-    run(["run", "--shard", "2/2", "--out", other] + STUDY + ["--set", "study.seed=7"])
+    run(["run", "--shard", "2/2", "--out", other] + FEW + ["--set", "study.seed=7"])
     refused(["merge", out, dirs[0], other], "ran another configuration")
     three = fresh("bad-three")
-    run(["run", "--shard", "2/3", "--out", three] + STUDY)
+    run(["run", "--shard", "2/3", "--out", three] + FEW)
     refused(["merge", out, dirs[0], three], "does not belong with")
     train = fresh("bad-train")
-    run(["run", "--shard", "1/1", "--pass", "train", "--out", train] + STUDY)
+    run(["run", "--shard", "1/1", "--pass", "train", "--out", train] + FEW)
     refused(["merge", out, train], "is not one of the shards to merge")
     refused(["run", "--shard", "1/2", "--pass", "test", "--training", dirs[0], dirs[1],
-             "--out", fresh("bad-test")] + STUDY, "is not one of the shards of the pass before")
+             "--out", fresh("bad-test")] + FEW, "is not one of the shards of the pass before")
     refused(["merge", out, fresh("bad-empty")], "is not a directory")
     # Another version, and a shard that was stopped.
     old = fresh("bad-old")
     shutil.copytree(dirs[1], old)
     manifest = os.path.join(old, "shard.json")
     m = json.load(open(manifest))
+    version = m["software"]["version"]
     m["software"]["version"] = "0.0.1"
     json.dump(m, open(manifest, "w"))
     refused(["merge", out, dirs[0], old], "was made by stereobs 0.0.1")
-    m["software"]["version"] = results(reference())["software"]["version"]
+    m["software"]["version"] = version
     m["complete"] = False
     json.dump(m, open(manifest, "w"))
     refused(["merge", out, dirs[0], old], "is incomplete")
@@ -362,7 +368,7 @@ def case_damaged_shard_files_are_refused():
     # naming the file: the point fails, never merges to another result.
     dirs = shard_dirs("dmg", 2)
     for k, d in enumerate(dirs, 1):
-        run(["run", "--shard", "%d/2" % k, "--out", d] + STUDY)
+        run(["run", "--shard", "%d/2" % k, "--out", d] + FEW)
     out = fresh("dmg-merge")
     for at, copy in flipped_copies(dirs[1], "point-001.partial", "dmg-state"):
         p = run(["merge", "--force", out, dirs[0], copy], status=4)
@@ -371,12 +377,12 @@ def case_damaged_shard_files_are_refused():
         assert r["finished_points"] == [0] and len(r["failed_points"]) == 1, (at, r["failed_points"])
     train = shard_dirs("dmg-train", 2)
     for k, d in enumerate(train, 1):
-        run(["run", "--shard", "%d/2" % k, "--pass", "train", "--out", d] + STUDY)
+        run(["run", "--shard", "%d/2" % k, "--pass", "train", "--out", d] + FEW)
     for at, copy in flipped_copies(train[1], "point-000.partial", "dmg-train-copy"):
         # The test shard records the point as failed, with the file named (docs/cluster.md).
         test = fresh("dmg-test")
         run(["run", "--shard", "1/2", "--pass", "test", "--training", train[0], copy,
-             "--out", test] + STUDY)
+             "--out", test] + FEW)
         m = json.load(open(os.path.join(test, "shard.json")))
         assert [f["index"] for f in m["failed_points"]] == [0], (at, m["failed_points"])
         assert "point-000.partial' is damaged" in m["failed_points"][0]["error"], (at, m)
