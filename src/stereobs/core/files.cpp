@@ -14,7 +14,7 @@ namespace stereobs {
 
 namespace {
 
-std::string Reason(const struct stat& st) {
+std::string KindReason(const struct stat& st) {
   if (S_ISDIR(st.st_mode)) return "is a directory, not a file";
   if (S_ISFIFO(st.st_mode)) return "is a FIFO (named pipe), not a regular file";
   if (S_ISSOCK(st.st_mode)) return "is a socket, not a regular file";
@@ -39,7 +39,7 @@ uint64_t RequireRegularFile(const std::string& path, const std::string& what) {
     if (error == ENOTDIR) throw fail("a part of the path is not a directory");
     throw fail(std::strerror(error));
   }
-  if (const std::string reason = Reason(st); !reason.empty()) throw fail(reason);
+  if (const std::string reason = KindReason(st); !reason.empty()) throw fail(reason);
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (fd < 0) throw fail(std::string("cannot be read: ") + std::strerror(errno));
   ::close(fd);
@@ -60,7 +60,7 @@ std::string ReadRegularFile(const std::string& path, const std::string& what, ui
   } closer{fd};
   struct stat st {};
   if (::fstat(fd, &st) != 0) throw fail(std::string("cannot be read: ") + std::strerror(errno));
-  if (const std::string reason = Reason(st); !reason.empty()) throw fail(reason);
+  if (const std::string reason = KindReason(st); !reason.empty()) throw fail(reason);
   const auto size = static_cast<uint64_t>(st.st_size);
   if (size > max_bytes)
     throw fail("is " + FormatBytes(size) + ", more than any " + what + " stereobs reads (" +

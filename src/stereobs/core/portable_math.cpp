@@ -11,8 +11,6 @@
 namespace stereobs {
 namespace {
 
-using namespace portable_math;
-
 // 2^n for -1022 <= n <= 1023, from its exponent field.
 double PowerOfTwo(int n) { return std::bit_cast<double>(static_cast<uint64_t>(n + 1023) << 52); }
 
@@ -29,16 +27,16 @@ double PortableLog(double x) {
   STEREOBS_CHECK(x > 0.0 && std::isfinite(x));
   int e = 0;
   double m = std::frexp(x, &e);  // x = m 2^e, m in [0.5, 1)
-  if (m < kSqrtHalf) {
+  if (m < portable_math::kSqrtHalf) {
     m *= 2.0;
     e -= 1;
   }
   // log m = 2 atanh(s) = 2 (s + s^3/3 + s^5/5 + ...), s = (m-1)/(m+1), |s| <= 0.1716.
   const double s = (m - 1.0) / (m + 1.0);
   const double s2 = s * s;
-  const double log_m = 2.0 * s * Horner(kOddInverse, s2);
+  const double log_m = 2.0 * s * Horner(portable_math::kOddInverse, s2);
   const double k = static_cast<double>(e);
-  return k * kLn2Hi + (k * kLn2Lo + log_m);
+  return k * portable_math::kLn2Hi + (k * portable_math::kLn2Lo + log_m);
 }
 
 double PortableExp(double x) {
@@ -47,7 +45,7 @@ double PortableExp(double x) {
   if (x < -745.2) return 0.0;
   // x = k ln2 + r, |r| <= ln2/2; e^r by its Taylor series (r^14/14! < 2e-18).
   const double k = std::nearbyint(x / 0.69314718055994530942);
-  const double r = (x - k * kLn2Hi) - k * kLn2Lo;
+  const double r = (x - k * portable_math::kLn2Hi) - k * portable_math::kLn2Lo;
   static constexpr double kInverseFactorial[] = {1.0,
                                                  1.0,
                                                  1.0 / 2,
@@ -76,17 +74,17 @@ double NormalQuantile(double p) {
   const double q = p - 0.5;
   if (std::fabs(q) <= 0.425) {
     const double r = 0.180625 - q * q;
-    return q * Horner(kA, r) / Horner(kB, r);
+    return q * Horner(portable_math::kA, r) / Horner(portable_math::kB, r);
   }
   double r = q < 0.0 ? p : 1.0 - p;
   r = std::sqrt(-PortableLog(r));
   double z;
   if (r <= 5.0) {
     r -= 1.6;
-    z = Horner(kC, r) / Horner(kD, r);
+    z = Horner(portable_math::kC, r) / Horner(portable_math::kD, r);
   } else {
     r -= 5.0;
-    z = Horner(kE, r) / Horner(kF, r);
+    z = Horner(portable_math::kE, r) / Horner(portable_math::kF, r);
   }
   return q < 0.0 ? -z : z;
 }

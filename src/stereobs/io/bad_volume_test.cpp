@@ -38,7 +38,7 @@ std::string ReadBytes(const std::string& path) {
 }
 
 // An NPY file with this header dictionary (version 1) and `data` bytes after it.
-std::string Npy(const std::string& dict, size_t data) {
+std::string NpyFile(const std::string& dict, size_t data) {
   std::string header = dict;
   header.append((64 - (10 + header.size() + 1) % 64) % 64, ' ');
   header += '\n';
@@ -75,19 +75,20 @@ TEST(BadVolumes, npy_headers_that_lie_are_errors_before_allocation) {
   const std::string huge_len = std::string("\x93NUMPY\x02\x00\xf0\xff\xff\xff", 12) + "{'descr'";
   const Case cases[] = {
       {"huge_header.npy", huge_len, "header length 4294967280 is impossible"},
-      {"overflow.npy", Npy(dict + "(4294967296, 4294967296, 4294967296), }", 0),
+      {"overflow.npy", NpyFile(dict + "(4294967296, 4294967296, 4294967296), }", 0),
        "too large to address"},
-      {"negative.npy", Npy(dict + "(4, -4, 4), }", 0), "negative NPY dimension"},
-      {"zero.npy", Npy(dict + "(0, 4, 4), }", 0), "has no voxels"},
-      {"short.npy", Npy(dict + "(4, 4, 4), }", 63), "has 63 bytes, but its shape (4, 4, 4)"},
-      {"long.npy", Npy(dict + "(4, 4, 4), }", 65), "has 65 bytes"},
-      {"absurd.npy", Npy(dict + "(100000, 100000, 100000), }", 16), "need 1000000000000000"},
-      {"no_shape.npy", Npy("{'descr': '|u1', 'fortran_order': False, }", 8), "no 'shape'"},
-      {"bad_shape.npy", Npy(dict + "(4, x, 4), }", 64), "bad NPY shape"},
-      {"no_descr.npy", Npy("{'shape': (4, 4, 4), }", 64), "no 'descr'"},
-      {"big_endian.npy", Npy("{'descr': '>f8', 'fortran_order': False, 'shape': (2, 2, 2), }", 64),
+      {"negative.npy", NpyFile(dict + "(4, -4, 4), }", 0), "negative NPY dimension"},
+      {"zero.npy", NpyFile(dict + "(0, 4, 4), }", 0), "has no voxels"},
+      {"short.npy", NpyFile(dict + "(4, 4, 4), }", 63), "has 63 bytes, but its shape (4, 4, 4)"},
+      {"long.npy", NpyFile(dict + "(4, 4, 4), }", 65), "has 65 bytes"},
+      {"absurd.npy", NpyFile(dict + "(100000, 100000, 100000), }", 16), "need 1000000000000000"},
+      {"no_shape.npy", NpyFile("{'descr': '|u1', 'fortran_order': False, }", 8), "no 'shape'"},
+      {"bad_shape.npy", NpyFile(dict + "(4, x, 4), }", 64), "bad NPY shape"},
+      {"no_descr.npy", NpyFile("{'shape': (4, 4, 4), }", 64), "no 'descr'"},
+      {"big_endian.npy",
+       NpyFile("{'descr': '>f8', 'fortran_order': False, 'shape': (2, 2, 2), }", 64),
        "unsupported NPY dtype"},
-      {"two_d.npy", Npy(dict + "(8, 8), }", 64), "3D array is needed"},
+      {"two_d.npy", NpyFile(dict + "(8, 8), }", 64), "3D array is needed"},
       {"not_npy.npy", "plain text, no magic", "not an NPY file"},
       {"magic_only.npy", "\x93NUMPY\x01", "not an NPY file"},
   };
@@ -181,7 +182,7 @@ TEST(BadVolumes, paths_that_are_not_regular_files_name_the_reason) {
 
 TEST(BadVolumes, an_unreadable_file_names_the_reason) {
   WriteBytes(Path("locked.npy"),
-             Npy("{'descr': '|u1', 'fortran_order': False, 'shape': (1, 1, 1), }", 1));
+             NpyFile("{'descr': '|u1', 'fortran_order': False, 'shape': (1, 1, 1), }", 1));
   fs::permissions(Path("locked.npy"), fs::perms::none);
   if (::geteuid() == 0) {
     GTEST_SKIP() << "running as root, which reads any file: the unreadable case is not testable";

@@ -14,7 +14,7 @@
 namespace stereobs::stats {
 namespace {
 
-double NormalQuantile(double confidence) {
+double TwoSidedQuantile(double confidence) {
   return boost::math::quantile(boost::math::normal_distribution<double>(),
                                1 - (1 - confidence) / 2);
 }
@@ -141,7 +141,7 @@ Difference AucDifference(const TestStatistics& a, const TestStatistics& b, bool 
   d.confidence = confidence;
   d.estimate = pa.auc - pb.auc;
   d.standard_error = std::sqrt(std::max(0.0, variance));
-  const double z = NormalQuantile(confidence);
+  const double z = TwoSidedQuantile(confidence);
   d.ci_low = d.estimate - z * d.standard_error;
   d.ci_high = d.estimate + z * d.standard_error;
   d.p_value = d.standard_error > 0 ? TwoSidedP(d.estimate / d.standard_error)
@@ -219,7 +219,7 @@ Difference HeldOutSnr(const TestStatistics& a, double confidence) {
   d.confidence = confidence;
   d.estimate = StatisticSnr(*a.present, *a.absent);
   d.standard_error = HeldOutSnrStandardError(d.estimate, n1, n0);
-  const double z = NormalQuantile(confidence);
+  const double z = TwoSidedQuantile(confidence);
   d.ci_low = d.estimate - z * d.standard_error;
   d.ci_high = d.estimate + z * d.standard_error;
   d.p_value = TwoSidedP(d.estimate / d.standard_error);

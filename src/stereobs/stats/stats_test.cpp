@@ -11,7 +11,8 @@ namespace stereobs::stats {
 namespace {
 
 // Draws x = mean + L z, z standard normal, from a counter-based stream.
-Eigen::VectorXd Draw(CounterRng& rng, const Eigen::VectorXd& mean, const Eigen::MatrixXd& chol) {
+Eigen::VectorXd DrawNormal(CounterRng& rng, const Eigen::VectorXd& mean,
+                           const Eigen::MatrixXd& chol) {
   Eigen::VectorXd z(mean.size());
   for (Eigen::Index i = 0; i < z.size(); ++i) z[i] = rng.Normal();
   return mean + chol * z;
@@ -46,7 +47,7 @@ TEST(Moments, match_the_two_pass_mean_and_covariance) {
   std::vector<Eigen::VectorXd> xs;
   ClassMoments m(3);
   for (int i = 0; i < 500; ++i) {
-    xs.push_back(Draw(rng, Eigen::Vector3d(100, -5, 1e6), pr.chol));
+    xs.push_back(DrawNormal(rng, Eigen::Vector3d(100, -5, 1e6), pr.chol));
     m.Add(xs.back());
   }
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
@@ -64,7 +65,7 @@ TEST(Moments, merging_in_any_order_gives_the_same_result_to_rounding) {
   std::vector<ClassMoments> parts(5, ClassMoments(4));
   ClassMoments all(4);
   for (int i = 0; i < 1000; ++i) {
-    const Eigen::VectorXd x = Draw(rng, Eigen::VectorXd::Constant(4, 50.0), pr.chol);
+    const Eigen::VectorXd x = DrawNormal(rng, Eigen::VectorXd::Constant(4, 50.0), pr.chol);
     parts[static_cast<size_t>(i % 5 == 0 ? 0 : i % 3 + 1)].Add(x);  // uneven parts, one empty
     all.Add(x);
   }
@@ -97,8 +98,8 @@ TEST(HotellingSnr, corrected_estimate_is_unbiased_and_the_interval_covers_at_its
   for (int t = 0; t < trials; ++t) {
     ClassMoments a(p), b(p);
     for (int i = 0; i < n; ++i) {
-      a.Add(Draw(rng, Eigen::VectorXd::Zero(p), pr.chol));
-      b.Add(Draw(rng, pr.ds, pr.chol));
+      a.Add(DrawNormal(rng, Eigen::VectorXd::Zero(p), pr.chol));
+      b.Add(DrawNormal(rng, pr.ds, pr.chol));
     }
     const SnrEstimate e = EstimateHotellingSnr(PluginD2(a, b), n, n, p);
     sum_corrected += e.snr2_corrected;
@@ -125,8 +126,8 @@ TEST(HotellingSnr, white_noise_snr_is_the_signal_norm_over_sigma) {
   CounterRng rng(RandomStream{11, Stream::kImagingNoise, 0, 2});
   ClassMoments a(p), b(p);
   for (int i = 0; i < 20000; ++i) {
-    a.Add(Draw(rng, Eigen::VectorXd::Zero(p), chol));
-    b.Add(Draw(rng, ds, chol));
+    a.Add(DrawNormal(rng, Eigen::VectorXd::Zero(p), chol));
+    b.Add(DrawNormal(rng, ds, chol));
   }
   const SnrEstimate e = EstimateHotellingSnr(PluginD2(a, b), 20000, 20000, p);
   const double truth = 2.5 / sigma;
