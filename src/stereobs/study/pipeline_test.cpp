@@ -14,6 +14,7 @@
 #include "stereobs/render/render_config.h"
 #include "stereobs/study/estimation.h"
 #include "stereobs/study/study_config.h"
+#include "stereobs/study/test_util.h"
 
 namespace stereobs::study {
 namespace {
@@ -168,26 +169,20 @@ Eigen::MatrixXd RenderOperator(const Config& config, const std::array<observer::
   const object::ObjectModel model =
       object::CreateObjectModel(config, study::ReadRandomness(config));
   const render::RenderSetup setup = render::CreateRenderSetup(config, model.extent());
-  const Extent3 e = model.extent();
   const int64_t size = roi[0].size;
-  Eigen::MatrixXd a(2 * size * size, e.Count());
-  // Only the window holding both ROIs is rendered for each impulse.
+  // The window holding both ROIs.
   const int64_t x0 = std::min(roi[0].x0, roi[1].x0), y0 = std::min(roi[0].y0, roi[1].y0);
   const render::PixelWindow window{x0, y0, std::max(roi[0].x0, roi[1].x0) + size - x0,
                                    std::max(roi[0].y0, roi[1].y0) + size - y0};
-  Grid3<float> impulse(e, 0.0f);
-  for (int64_t n = 0; n < e.Count(); ++n) {
-    impulse[n] = 1.0f;
-    const render::StereoPair pair =
-        setup.caster.RenderStereo(render::Pad(object::Volume(impulse)), setup.rig, window);
-    for (int eye = 0; eye < 2; ++eye) {
-      const Image<float>& img = eye == 0 ? pair.left : pair.right;
-      const observer::Roi& r = roi[static_cast<size_t>(eye)];
-      for (int64_t y = 0; y < size; ++y)
-        for (int64_t x = 0; x < size; ++x)
-          a(eye * size * size + y * size + x, n) = img(r.x0 - x0 + x, r.y0 - y0 + y);
-    }
-    impulse[n] = 0.0f;
+  const Eigen::MatrixXd w = study::testing::WindowOperator(setup, window, model.extent());
+  const int64_t per_eye = window.width * window.height;
+  Eigen::MatrixXd a(2 * size * size, w.cols());
+  for (int eye = 0; eye < 2; ++eye) {
+    const observer::Roi& r = roi[static_cast<size_t>(eye)];
+    for (int64_t y = 0; y < size; ++y)
+      for (int64_t x = 0; x < size; ++x)
+        a.row(eye * size * size + y * size + x) =
+            w.row(eye * per_eye + (r.y0 - y0 + y) * window.width + (r.x0 - x0 + x));
   }
   return a;
 }

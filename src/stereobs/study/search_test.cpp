@@ -14,6 +14,7 @@
 #include "stereobs/render/volume_sampler.h"
 #include "stereobs/study/pipeline.h"
 #include "stereobs/study/study_config.h"
+#include "stereobs/study/test_util.h"
 
 namespace stereobs::study {
 namespace {
@@ -46,7 +47,7 @@ std::vector<std::string> SmallSearch(std::vector<std::string> extra = {}) {
 
 Config Load(const std::vector<std::string>& sets) { return LoadConfig(std::nullopt, sets); }
 
-const SearchObserverResult& Find(const SearchResult& r, const std::string& name) {
+const SearchObserverResult& FindObserver(const SearchResult& r, const std::string& name) {
   for (const SearchObserverResult& o : r.observers)
     if (o.spec.name == name) return o;
   throw Error("no observer " + name);
@@ -108,9 +109,9 @@ TEST(Search, AmplitudeZeroLocalizesAtChance) {
 
 TEST(Search, StereoLocalizesDepthWhereOneEyeCannot) {
   const SearchResult r = RunSearch(Load(SmallSearch()));
-  const SearchObserverResult& stereo = Find(r, "hotelling:stereo");
-  const SearchObserverResult& left = Find(r, "hotelling:left");
-  const SearchObserverResult& volume = Find(r, "hotelling:volume");
+  const SearchObserverResult& stereo = FindObserver(r, "hotelling:stereo");
+  const SearchObserverResult& left = FindObserver(r, "hotelling:left");
+  const SearchObserverResult& volume = FindObserver(r, "hotelling:volume");
   EXPECT_TRUE(stereo.sees_depth);
   EXPECT_FALSE(left.sees_depth);
   // The candidate depths 3 voxels apart with tolerance 1.5: chance is about 1/4 to 1/3.
@@ -204,22 +205,8 @@ TEST(Search, XrayLrocAreaMatchesTheExactScanningObserver) {
   }
   const render::PixelWindow window{x0, y0, x1 - x0, y1 - y0};
   const int64_t per_eye = window.width * window.height;
-  // A over the window's pixels of both eyes, column n the image of a unit impulse at voxel n
-  // (zero outside the voxels the window's rays read).
-  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(2 * per_eye, e.Count());
-  Grid3<float> impulse(e, 0.0f);
-  const object::VoxelBox reach = setup.caster.Footprint(setup.rig, window, e);
-  for (int64_t n = 0; n < e.Count(); ++n) {
-    if (!reach.Contains(n % e.nx, (n / e.nx) % e.ny, n / (e.nx * e.ny))) continue;
-    impulse[n] = 1.0f;
-    const render::StereoPair pair =
-        setup.caster.RenderStereo(render::Pad(object::Volume(impulse)), setup.rig, window);
-    for (int64_t p = 0; p < per_eye; ++p) {
-      a(p, n) = pair.left(p % window.width, p / window.width);
-      a(per_eye + p, n) = pair.right(p % window.width, p / window.width);
-    }
-    impulse[n] = 0.0f;
-  }
+  // A over the window's pixels of both eyes.
+  const Eigen::MatrixXd a = study::testing::WindowOperator(setup, window, e);
   auto pixel = [&](int eye, const observer::Roi& r, int64_t k) {
     return eye * per_eye + (r.y0 - y0 + k / roi) * window.width + (r.x0 - x0 + k % roi);
   };
@@ -311,7 +298,7 @@ TEST(Search, XrayLrocAreaMatchesTheExactScanningObserver) {
       }
     const stats::AucEstimate exact =
         stats::LrocArea({absent, present, localized}, study.settings.confidence);
-    const SearchObserverResult& got = Find(study, name);
+    const SearchObserverResult& got = FindObserver(study, name);
     const double se = std::sqrt(got.lroc.variance + exact.variance);
     std::printf("%s: LROC area %.4f (study, trained) against %.4f (exact templates)\n", name,
                 got.lroc.auc, exact.auc);
