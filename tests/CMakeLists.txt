@@ -28,5 +28,7 @@ endif()
 # A batched build binds each unqualified name as the files alone do (tests/batch_names.py).
 add_test(NAME batch_names_bind_as_files_alone
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/batch_names.py ${PROJECT_SOURCE_DIR})
+add_test(NAME batch_names_finds_a_file_local_name_another_file_calls
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/batch_names.py --self-test)
 
 add_subdirectory(cli)

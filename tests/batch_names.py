@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""batch_names.py SOURCE_DIR: names that a batched build (STEREOBS_UNITY_BUILD) could bind to
+"""batch_names.py SOURCE_DIR [--self-test]: names that a batched build (STEREOBS_UNITY_BUILD) could bind to
 another file's function.
 
 A batch compiles several .cpp files as one, so a function or constant that file A defines in an
@@ -17,8 +17,8 @@ import os
 import re
 import sys
 
-ROOT = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else
-                       os.path.join(os.path.dirname(__file__), ".."))
+ROOT = os.path.abspath(next((a for a in sys.argv[1:] if not a.startswith("--")),
+                            os.path.join(os.path.dirname(__file__), "..")))
 KEYWORDS = {"if", "for", "while", "switch", "return", "sizeof", "static_cast", "decltype",
             "operator", "alignas", "noexcept", "const", "template", "typename", "requires",
             "TEST", "TEST_P", "TEST_F", "void", "__attribute__", "static_assert"}
@@ -124,12 +124,11 @@ def targets():
     return {k: [f for f in v if f not in skipped] for k, v in found.items()}, len(skipped)
 
 
-def main():
-    problems, files = [], 0
-    found, skipped = targets()
+def check(found):
+    """The problems of `found` (target: its .cpp files), in words."""
+    problems = []
     for target, paths in found.items():
         scanned = {p: scan(p) for p in paths}
-        files += len(paths)
         for a, (_, _, _, directives) in scanned.items():
             for d in directives:
                 problems.append(f"{target}: {os.path.relpath(a, ROOT)} has '{d}' at namespace "
@@ -144,10 +143,56 @@ def main():
                         problems.append(f"{target}: {os.path.relpath(a, ROOT)} defines "
                                         f"'{name}' in an anonymous namespace of '{space}', and "
                                         f"{os.path.relpath(b, ROOT)} names '{name}' unqualified")
-    for p in sorted(set(problems)):
+    return sorted(set(problems))
+
+
+def self_test():
+    """The check on made-up pairs of files: it must find what it is for, and only that."""
+    import tempfile
+    local = ("namespace stereobs::stats {\nnamespace {\n"
+             "double NormalQuantile(double confidence) { return confidence; }\n"
+             "}  // namespace\n}  // namespace stereobs::stats\n")
+    cases = [  # (file a, file b, problems expected)
+        (local, "namespace stereobs::stats {\n"
+                "double Width(double c) { return NormalQuantile(0.5 + c / 2); }\n}\n", 1),
+        (local, "namespace stereobs {\nnamespace stats::inner {\n"
+                "double Width(double c) { return NormalQuantile(c); }\n}\n}\n", 1),
+        (local, "namespace stereobs::stats {\n"
+                "double Width(double c) { return stereobs::NormalQuantile(c); }\n}\n", 0),
+        (local, "namespace stereobs::io {\n"
+                "double Width(double c) { return NormalQuantile(c); }\n}\n", 0),
+        (local, "namespace stereobs::stats {\n// NormalQuantile(c) in a comment\n"
+                "const char* kName = \"NormalQuantile(c)\";\n}\n", 0),
+        ("namespace stereobs {\nnamespace {\nusing namespace portable_math;\n}\n}\n",
+         "namespace stereobs {}\n", 1),
+        ("namespace stereobs {\nnamespace {\nconstexpr int kLimit = 4;\n}\n}\n",
+         "namespace stereobs::render {\nint Limit() { return kLimit; }\n}\n", 1),
+    ]
+    failed = 0
+    with tempfile.TemporaryDirectory() as tmp:
+        for n, (a, b, expected) in enumerate(cases):
+            paths = [os.path.join(tmp, f"{n}_{name}.cpp") for name in ("a", "b")]
+            for path, text in zip(paths, (a, b)):
+                with open(path, "w", encoding="utf-8") as f:
+                    f.write(text)
+            got = check({"made up": paths})
+            if len(got) != expected:
+                failed += 1
+                print(f"case {n}: {len(got)} problems, expected {expected}: {got}")
+    print(f"{len(cases)} made-up cases, {failed} wrong")
+    sys.exit(1 if failed else 0)
+
+
+def main():
+    if "--self-test" in sys.argv[1:]:
+        self_test()
+    found, skipped = targets()
+    files = sum(len(v) for v in found.values())
+    problems = check(found)
+    for p in problems:
         print(p)
     print(f"{files} files in {len(found)} targets ({skipped} compiled alone): "
-          f"{len(set(problems))} names a batch could bind to another file's definition")
+          f"{len(problems)} names a batch could bind to another file's definition")
     if files < 100:
         sys.exit("too few files found: the target lists were not read")
     sys.exit(1 if problems else 0)
