@@ -1,6 +1,6 @@
 #!/usr/bin/python3
-"""batch_names.py SOURCE_DIR [--self-test]: names that a batched build (STEREOBS_UNITY_BUILD) could bind to
-another file's function.
+"""batch_names.py SOURCE_DIR [--self-test]: names that a batched build (STEREOBS_UNITY_BUILD)
+could bind to another file's function.
 
 A batch compiles several .cpp files as one, so a function or constant that file A defines in an
 anonymous namespace is visible to the files after it in the batch. Where file B, in A's namespace
