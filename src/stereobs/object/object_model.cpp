@@ -138,8 +138,7 @@ void ObjectModel::AddWhiteGraySignal(const ImageKey& key, const VoxelBox& box,
   const auto& white = static_cast<const WhiteNoise&>(*background_);
   const RandomStream stream = white.StreamFor(key);
   // Inside the signal's support the gray level is quantize(b + s), from the background's word.
-  const VoxelBox s = Intersection(signal_->Support(extent_), box);
-  const std::array<int64_t, 3>&lo = s.lo, &hi = s.hi;
+  const auto [lo, hi] = Intersection(signal_->Support(extent_), box);
   for (int64_t k = lo[2]; k < hi[2]; ++k)
     for (int64_t j = lo[1]; j < hi[1]; ++j)
       for (int64_t i = lo[0]; i < hi[0]; ++i) {
@@ -178,8 +177,7 @@ Volume ObjectModel::FinishBox(const ImageKey& key, const VoxelBox& box, Grid3<do
   STEREOBS_CHECK(field.extent() == e);
   const bool whole = e == extent_;
   if (signal_ && key.hypothesis == Hypothesis::kPresent) {
-    const VoxelBox s = Intersection(signal_->Support(extent_), box);
-    const std::array<int64_t, 3>&lo = s.lo, &hi = s.hi;
+    const auto [lo, hi] = Intersection(signal_->Support(extent_), box);
     ParallelFor(lo[2], std::max(lo[2], hi[2]), [&](int64_t k) {
       for (int64_t j = lo[1]; j < hi[1]; ++j)
         for (int64_t i = lo[0]; i < hi[0]; ++i)
