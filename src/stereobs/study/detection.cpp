@@ -22,6 +22,9 @@ namespace fs = std::filesystem;
 
 enum Phase : size_t { kExample = 0, kTrain = 1, kTest = 2 };
 
+// The example pair's image.
+constexpr object::ImageKey kExampleKey{object::Hypothesis::kPresent, 0};
+
 // summary.csv's columns after the point and one per swept key: each SNR named for what it is.
 constexpr const char* kCsvColumns =
     "parameters,observer,dimension,snr_ideal_plug_in,snr_ideal_corrected,snr_ideal_ci_low,"
@@ -188,12 +191,12 @@ std::vector<std::string> ReadStrings(ByteReader& r, uint64_t most) {
   return strings;
 }
 
-// The example unit's result.
+// An example unit's result: its band as rendered, and with the last band the images' draws.
 struct ExampleUnit final : UnitResult {
-  ExamplePair example;
+  render::StereoPair band;
   std::vector<std::string> draws;
   void Write(ByteWriter& w) const override {
-    WriteExample(w, example);
+    WriteExampleBand(w, band);
     WriteStrings(w, draws);
   }
 };
@@ -216,9 +219,9 @@ struct Templates final : PhaseContext {
   observer::TrainedObservers trained;
 };
 
-TaskPlan DetectionPlan(const observer::ImageSplit& split) {
+TaskPlan DetectionPlan(const observer::ImageSplit& split, int64_t bands) {
   TaskPlan plan;
-  plan.phases.push_back({"example", 1, 1, 0, false, 1, true});
+  plan.phases.push_back({"example", bands, 1, 0, false, bands, true});
   plan.phases.push_back(
       {"train", split.train, observer::kTrainingGroup, 2, false, GroupsPerRound(), false});
   plan.phases.push_back({"test", split.test, 1, 2, true, 256, true});
@@ -229,7 +232,9 @@ TaskPlan DetectionPlan(const observer::ImageSplit& split) {
 class DetectionKind final : public Task {
  public:
   std::string name() const override { return "detection"; }
-  TaskPlan Plan(const Config& c) const override { return DetectionPlan(PlannedSplit(c)); }
+  TaskPlan Plan(const Config& c) const override {
+    return DetectionPlan(PlannedSplit(c), ExampleBands(c));
+  }
   void Check(const Config& c) const override { StudyPipeline check(c); }
   std::unique_ptr<PointTask> Build(const Config& c, ImageData data) const override {
     return std::make_unique<DetectionPoint>(std::make_unique<StudyPipeline>(c, data));
@@ -259,6 +264,59 @@ observer::ImageSplit PlannedSplit(const Config& c) {
 void WriteExamplePair(ByteWriter& w, const ExamplePair& example) { WriteExample(w, example); }
 ExamplePair ReadExamplePair(ByteReader& r) { return ReadExample(r); }
 
+void WriteExampleBand(ByteWriter& w, const render::StereoPair& band) {
+  WriteImage(w, band.left);
+  WriteImage(w, band.right);
+}
+
+render::StereoPair ReadExampleBand(ByteReader& r) {
+  render::StereoPair band;
+  band.left = ReadImage(r);
+  band.right = ReadImage(r);
+  return band;
+}
+
+void ExampleState::Fold(const StudyPipeline& pipeline, const object::ImageKey& key, int64_t band,
+                        const render::StereoPair& rendered) {
+  if (band == 0) frame = pipeline.ExampleFrame();
+  const render::PixelWindow window = pipeline.ExampleBandWindow(band);
+  for (const auto& [part, into] :
+       {std::pair{&rendered.left, &frame.left}, std::pair{&rendered.right, &frame.right}}) {
+    if (part->frame_width() != into->frame_width() ||
+        part->frame_height() != into->frame_height() || part->x0() != window.x0 ||
+        part->y0() != window.y0 || part->width() != window.width || part->height() != window.height)
+      throw Error("an example band of other pixels than band " + std::to_string(band) + "'s");
+    PasteWindow(*part, *into);
+  }
+  if (band + 1 < pipeline.example_bands()) return;
+  pair = pipeline.ExampleFrom(frame, key);
+  frame = {};
+}
+
+void ExampleState::Write(ByteWriter& w, int64_t done, int64_t bands) const {
+  // 0: no band yet; 1: the pair as displayed; 2: the rendered frame of the bands so far.
+  const uint8_t tag = done >= bands ? 1 : (done > 0 ? 2 : 0);
+  w.Put<uint8_t>(tag);
+  if (tag == 1) WriteExample(w, pair);
+  if (tag == 2) WriteExampleBand(w, frame);
+}
+
+void ExampleState::Read(ByteReader& r, int64_t done, const StudyPipeline& pipeline) {
+  const uint8_t tag = r.Get<uint8_t>();
+  if (tag != (done >= pipeline.example_bands() ? 1 : (done > 0 ? 2 : 0)))
+    r.Fail("an example that does not fit");
+  if (tag == 1) pair = ReadExample(r);
+  if (tag != 2) return;
+  frame = ReadExampleBand(r);
+  const render::StereoPair whole = pipeline.ExampleFrame();
+  for (const auto& [image, of] :
+       {std::pair{&frame.left, &whole.left}, std::pair{&frame.right, &whole.right}})
+    if (image->width() != of->width() || image->height() != of->height() || image->x0() != 0 ||
+        image->y0() != 0 || image->frame_width() != of->width() ||
+        image->frame_height() != of->height())
+      r.Fail("an example frame of another size");
+}
+
 const Task& DetectionTask() {
   static const DetectionKind kind;
   return kind;
@@ -273,23 +331,18 @@ int64_t DetectionPartial::tested() const {
 }
 
 void DetectionPartial::WriteBody(ByteWriter& w) const {
-  const bool has_example = phase > kExample || done > 0;
-  w.Put<uint8_t>(has_example ? 1 : 0);
-  if (has_example) {
-    WriteExample(w, example);
-    WriteStrings(w, draws);
-  }
+  const int64_t bands = pipeline_.example_bands(), shown = phase > kExample ? bands : done;
+  example.Write(w, shown, bands);
+  if (shown >= bands) WriteStrings(w, draws);
   training.Write(w);
   WriteStatistics(w, statistics, 0, tested());
 }
 
 void DetectionPartial::ReadBody(ByteReader& r) {
-  const bool has_example = r.Get<uint8_t>() != 0;
-  if (has_example != (phase > kExample || done > 0)) r.Fail("an example that does not fit");
-  if (has_example) {
-    example = ReadExample(r);
+  const int64_t bands = pipeline_.example_bands(), shown = phase > kExample ? bands : done;
+  example.Read(r, shown, pipeline_);
+  if (shown >= bands)
     draws = ReadStrings(r, static_cast<uint64_t>(2 * pipeline_.images_per_class()));
-  }
   training.Read(r);
   const int64_t groups = phase > kTrain ? pipeline_.TrainingGroups() : (phase == kTrain ? done : 0);
   if (training.groups != groups) r.Fail("training moments that do not fit the state");
@@ -297,10 +350,12 @@ void DetectionPartial::ReadBody(ByteReader& r) {
 }
 
 DetectionPoint::DetectionPoint(const StudyPipeline& pipeline)
-    : pipeline_(pipeline), plan_(DetectionPlan(pipeline.split())) {}
+    : pipeline_(pipeline), plan_(DetectionPlan(pipeline.split(), pipeline.example_bands())) {}
 
 DetectionPoint::DetectionPoint(std::unique_ptr<StudyPipeline> pipeline)
-    : owned_(std::move(pipeline)), pipeline_(*owned_), plan_(DetectionPlan(owned_->split())) {}
+    : owned_(std::move(pipeline)),
+      pipeline_(*owned_),
+      plan_(DetectionPlan(owned_->split(), owned_->example_bands())) {}
 
 std::unique_ptr<TaskPartial> DetectionPoint::NewPartial() const {
   return std::make_unique<DetectionPartial>(pipeline_);
@@ -332,13 +387,18 @@ std::vector<std::unique_ptr<UnitResult>> DetectionPoint::Run(size_t phase,
   std::vector<std::unique_ptr<UnitResult>> out;
   auto stopped = [&] { return stop && stop->load(); };
   if (phase == kExample) {
-    for (int64_t u : units) {
-      STEREOBS_CHECK_EQ(u, int64_t{0});
+    // The example stereo pair: image 0 of the signal-present class, full frame, a band a unit.
+    std::vector<std::unique_ptr<ExampleUnit>> bands(units.size());
+    ParallelFor(0, static_cast<int64_t>(units.size()), [&](int64_t k) {
+      if (stopped()) return;
       auto e = std::make_unique<ExampleUnit>();
-      // An example stereo pair as displayed: image 0 of the signal-present class, full frame.
-      e->example = pipeline_.Example({object::Hypothesis::kPresent, 0});
-      e->draws = pipeline_.BackgroundDraws();
-      out.push_back(std::move(e));
+      e->band =
+          pipeline_.ExampleBand(pipeline_.model(), kExampleKey, units[static_cast<size_t>(k)]);
+      bands[static_cast<size_t>(k)] = std::move(e);
+    });
+    for (size_t k = 0; k < units.size() && !stopped(); ++k) {
+      if (units[k] + 1 == pipeline_.example_bands()) bands[k]->draws = pipeline_.BackgroundDraws();
+      out.push_back(std::move(bands[k]));
     }
   } else if (phase == kTrain) {
     for (TrainingPartial& p : pipeline_.TrainGroups(units, progress, stop))
@@ -362,7 +422,7 @@ std::vector<std::unique_ptr<UnitResult>> DetectionPoint::Run(size_t phase,
 std::unique_ptr<UnitResult> DetectionPoint::ReadUnit(size_t phase, ByteReader& r) const {
   if (phase == kExample) {
     auto e = std::make_unique<ExampleUnit>();
-    e->example = ReadExample(r);
+    e->band = ReadExampleBand(r);
     e->draws = ReadStrings(r, static_cast<uint64_t>(2 * pipeline_.images_per_class()));
     return e;
   }
@@ -383,8 +443,10 @@ void DetectionPoint::Fold(size_t phase, int64_t unit, const UnitResult& result,
   auto& p = static_cast<DetectionPartial&>(partial);
   if (phase == kExample) {
     const auto& e = static_cast<const ExampleUnit&>(result);
-    p.example = e.example;
-    p.draws = e.draws;
+    const bool last = unit + 1 == pipeline_.example_bands();
+    if (!last && !e.draws.empty()) throw Error("background draws with another example band");
+    p.example.Fold(pipeline_, kExampleKey, unit, e.band);
+    if (last) p.draws = e.draws;
   } else if (phase == kTrain) {
     p.training.Merge(static_cast<const GroupUnit&>(result).partial);
   } else {
@@ -401,8 +463,8 @@ StudyResult DetectionPoint::Result(const TaskPartial& partial) const {
 }
 
 std::unique_ptr<PointRecord> DetectionPoint::Finish(const TaskPartial& partial) const {
-  return std::make_unique<DetectionRecord>(Result(partial),
-                                           static_cast<const DetectionPartial&>(partial).example);
+  return std::make_unique<DetectionRecord>(
+      Result(partial), static_cast<const DetectionPartial&>(partial).example.pair);
 }
 
 void DetectionPoint::CheckMemory(int threads, uint64_t extra) const {

@@ -3,8 +3,9 @@
 // signal-absent training images and tested on held-out ones (study/pipeline.h).
 //
 // Its phases (study/task.h):
-//   example  1 unit: the example stereo pair as displayed, and what each image's background
-//            drew (a collection's volume and sub-volume): the finish needs no image data;
+//   example  the example stereo pair as displayed, in bands of rows (StudyPipeline::
+//            ExampleBand), one a unit, and what each image's background drew (a collection's
+//            volume and sub-volume; with the last band): the finish needs no image data;
 //   train    training groups of observer::kTrainingGroup images of each class, each group's
 //            moments folded in group order (large results: one group per message);
 //   test     test images, each giving every observer's statistic of both classes; its context
@@ -35,6 +36,26 @@ observer::ImageSplit PlannedSplit(const Config& point);
 void WriteExamplePair(ByteWriter& w, const ExamplePair& example);
 ExamplePair ReadExamplePair(ByteReader& r);
 
+// The example as a partial holds it: the rendered frame while the example phase's bands arrive,
+// then the pair as displayed.
+struct ExampleState {
+  render::StereoPair frame;
+  ExamplePair pair;
+  // Band `band` of the example of image `key` (the next one, rendered by
+  // pipeline.ExampleBand); the last one displays the frame into `pair`. An Error when the band
+  // holds other pixels than that band's.
+  void Fold(const StudyPipeline& pipeline, const object::ImageKey& key, int64_t band,
+            const render::StereoPair& rendered);
+  // As bytes after `done` of the pipeline's bands (all of them once the phase is over), and
+  // back (an Error when the bytes do not fit).
+  void Write(ByteWriter& w, int64_t done, int64_t bands) const;
+  void Read(ByteReader& r, int64_t done, const StudyPipeline& pipeline);
+};
+
+// An example band as a unit's result holds it, and back.
+void WriteExampleBand(ByteWriter& w, const render::StereoPair& band);
+render::StereoPair ReadExampleBand(ByteReader& r);
+
 // A detection point's partial: its example, its draws, the fold of its training groups and its
 // test statistics.
 class DetectionPartial final : public TaskPartial {
@@ -45,7 +66,7 @@ class DetectionPartial final : public TaskPartial {
   // The test images scored so far.
   int64_t tested() const;
 
-  ExamplePair example;
+  ExampleState example;
   std::vector<std::string> draws;
   TrainingPartial training;
   observer::Statistics statistics;  // [observer][class][test image]

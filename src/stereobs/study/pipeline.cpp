@@ -31,7 +31,16 @@ Eigen::VectorXd Concat(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
   return v;
 }
 
+// Enough bands for a few ranks or threads each, few enough that the rows their rays share
+// across band edges stay a small part of the volume.
+constexpr int64_t kExampleBands = 8;
+
 }  // namespace
+
+int64_t ExampleBands(const Config& config) {
+  if (config.GetFloat("imaging.blur_sigma") > 0) return 1;
+  return std::clamp<int64_t>(config.GetInt("camera.height"), 1, kExampleBands);
+}
 
 void CheckConfig(const Config& config) {
   StudyComparisons comparisons(config);  // the reference point must exist
@@ -97,7 +106,8 @@ StudyPipeline::StudyPipeline(const Config& c, const object::ImageData& data)
       observers_(observer::CreateObserverSet(c, randomness_.seed)),
       images_per_class_(c.GetInt("study.images_per_class")),
       region_only_(c.GetBool("study.region_only")),
-      full_frames_(c.GetBool("study.full_frames")) {
+      full_frames_(c.GetBool("study.full_frames")),
+      example_bands_(ExampleBands(c)) {
   c.RequireUnread("estimation", c.GetString("study.task") == "estimation", "study.task",
                   "does not read [estimation]");
   c.RequireUnread("search", c.GetString("study.task") == "search", "study.task",
@@ -145,9 +155,6 @@ StudyPipeline::StudyPipeline(const Config& c, const object::ImageData& data)
   if (full_frames_) region_only_ = false;
 }
 
-namespace {
-
-// The pixels of `part` (a window of the same frame) into `into`.
 void PasteWindow(const Image<float>& part, Image<float>& into) {
   STEREOBS_CHECK(part.frame_width() == into.frame_width() &&
                  part.frame_height() == into.frame_height());
@@ -157,8 +164,6 @@ void PasteWindow(const Image<float>& part, Image<float>& into) {
   for (int64_t y = 0; y < part.height(); ++y)
     for (int64_t x = 0; x < part.width(); ++x) into(dx + x, dy + y) = part(x, y);
 }
-
-}  // namespace
 
 observer::ObserverInputs StudyPipeline::Inputs(const object::ImageKey& key,
                                                ClipCounts* clipping) const {
@@ -271,7 +276,36 @@ ExamplePair StudyPipeline::Example(const object::ImageKey& key) const {
 
 ExamplePair StudyPipeline::ExampleOf(const object::ObjectModel& model,
                                      const object::ImageKey& key) const {
-  const render::StereoPair rendered = render_.caster.RenderStereo(model.Generate(key), render_.rig);
+  return ExampleFrom(render_.caster.RenderStereo(model.Generate(key), render_.rig), key);
+}
+
+render::StereoPair StudyPipeline::ExampleBand(const object::ObjectModel& model,
+                                              const object::ImageKey& key, int64_t band) const {
+  if (example_bands_ == 1) return render_.caster.RenderStereo(model.Generate(key), render_.rig);
+  const render::PixelWindow window = ExampleBandWindow(band);
+  object::VoxelBox box = render_.caster.Footprint(render_.rig, window, model.extent());
+  // No ray of the band meets the volume: it reads none of the voxels, so any one will do.
+  if (box.empty()) box = {{0, 0, 0}, {1, 1, 1}};
+  return render_.caster.RenderStereo(
+      render::Pad(model.GenerateRegion(key, box), render_.caster.settings().simd), render_.rig,
+      window);
+}
+
+render::PixelWindow StudyPipeline::ExampleBandWindow(int64_t band) const {
+  STEREOBS_CHECK(band >= 0 && band < example_bands_);
+  const render::RigParams& rig = render_.rig.params();
+  const int64_t y0 = band * rig.height / example_bands_,
+                y1 = (band + 1) * rig.height / example_bands_;
+  return {0, y0, rig.width, y1 - y0};
+}
+
+render::StereoPair StudyPipeline::ExampleFrame() const {
+  const render::RigParams& rig = render_.rig.params();
+  return {Image<float>(rig.width, rig.height), Image<float>(rig.width, rig.height)};
+}
+
+ExamplePair StudyPipeline::ExampleFrom(const render::StereoPair& rendered,
+                                       const object::ImageKey& key) const {
   ExamplePair e;
   e.shown = display_.Apply(rendered, key);
   e.units = display_.Units();

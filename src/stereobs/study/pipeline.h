@@ -99,6 +99,14 @@ struct ExamplePair {
   std::string units;  // of `shown`: see DisplayModel::Units
 };
 
+// The example pair is rendered in bands of rows, each from the voxels its rays read, so that
+// the ranks and threads of a run share it: this many bands (one under an imaging blur, where a
+// region costs a whole volume).
+int64_t ExampleBands(const Config& config);
+
+// The pixels of `part` (a window of the same frame) into `into`.
+void PasteWindow(const Image<float>& part, Image<float>& into);
+
 // The checks every command makes of a configuration: for every sweep point, everything `run`
 // checks before its first image but the memory (which depends on the machine and the threads):
 // each stage (object, renderer, display, observers), the regions of interest, the train/test
@@ -174,6 +182,16 @@ class StudyPipeline {
   // backgrounds).
   ExamplePair Example(const object::ImageKey& key) const;
   ExamplePair ExampleOf(const object::ObjectModel& model, const object::ImageKey& key) const;
+  // The same in bands: band `band` of example_bands() as rendered (rows of both eyes, placed
+  // in their frames), then the displayed pair from the whole rendered frame. The bands pasted
+  // into one frame give ExampleFrom the pixels ExampleOf renders, bit for bit.
+  int64_t example_bands() const { return example_bands_; }
+  render::PixelWindow ExampleBandWindow(int64_t band) const;
+  render::StereoPair ExampleBand(const object::ObjectModel& model, const object::ImageKey& key,
+                                 int64_t band) const;
+  ExamplePair ExampleFrom(const render::StereoPair& rendered, const object::ImageKey& key) const;
+  // An empty frame of both eyes, for the bands.
+  render::StereoPair ExampleFrame() const;
 
   // One image of `model` through the chain: the voxels of `region` (the whole volume when null),
   // rendered in both eyes over `window`, then displayed. What InputsOf reads its regions of
@@ -225,7 +243,8 @@ class StudyPipeline {
   render::PixelWindow window_;  // covers both ROIs, in both eyes (or the whole frame)
   observer::VoxelCube cube_;
   bool region_only_;
-  bool full_frames_;         // whole frames from whole volumes
+  bool full_frames_;  // whole frames from whole volumes
+  int64_t example_bands_;
   object::VoxelBox region_;  // the voxels the observers' rays and cube read
   std::array<double, 2> signal_px_{}, signal_py_{};
 };

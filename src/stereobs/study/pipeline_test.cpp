@@ -12,6 +12,7 @@
 #include "stereobs/display/luminance.h"
 #include "stereobs/object/object_config.h"
 #include "stereobs/render/render_config.h"
+#include "stereobs/study/detection.h"
 #include "stereobs/study/estimation.h"
 #include "stereobs/study/study_config.h"
 #include "stereobs/study/test_util.h"
@@ -543,6 +544,87 @@ TEST(Pipeline, models_sharing_a_background_give_each_model_its_own_inputs_bit_fo
       }
     }
   }
+}
+
+TEST(Pipeline, the_example_pair_from_its_bands_is_the_whole_frame_bit_for_bit) {
+  // The example pair rendered band by band, each band from the voxels its rays read, then
+  // displayed: the pixels and PNG scale of the whole volume's whole frame, on the white path,
+  // the double-precision chain, both stereo methods, a passive display with noise, uneven
+  // bands, a frame whose outer rows miss the volume, and a blur (one band, the whole volume).
+  struct Case {
+    std::vector<std::string> extra;
+    int64_t bands;
+  };
+  for (const Case& c : std::vector<Case>{
+           {{}, 8},
+           {{"background.type=lumpy", "background.lumpy.width=2", "imaging.noise_stddev=8"}, 8},
+           {{"volume.voxel_type=float32", "imaging.noise_stddev=4"}, 8},
+           {{"camera.method=parallel_trim", "camera.eye_separation=12.86156124",
+             "display.crosstalk=0.2"},
+            8},
+           {{"display.technology=passive", "display.passive_fill=repeat", "display.crosstalk=0.1",
+             "display.noise_stddev=0.02", "display.luminance=gsdf"},
+            8},
+           {{"camera.height=45", "camera.fov_y=50"}, 8},
+           {{"camera.height=5", "observer.roi_size=3"}, 5},
+           {{"imaging.blur_sigma=0.7"}, 1}}) {
+    const StudyPipeline pipeline(LoadConfig(std::nullopt, Small(c.extra)));
+    ASSERT_EQ(pipeline.example_bands(), c.bands) << c.extra.size();
+    const object::ImageKey key{object::Hypothesis::kPresent, 0};
+    const ExamplePair whole = pipeline.ExampleOf(pipeline.model(), key);
+    ExampleState state;
+    int64_t missing = 0;  // bands no ray of which meets the volume
+    for (int64_t b = 0; b < pipeline.example_bands(); ++b) {
+      const render::PixelWindow w = pipeline.ExampleBandWindow(b);
+      missing += pipeline.render()
+                     .caster.Footprint(pipeline.render().rig, w, pipeline.model().extent())
+                     .empty();
+      state.Fold(pipeline, key, b, pipeline.ExampleBand(pipeline.model(), key, b));
+    }
+    EXPECT_EQ(state.pair.shown.left, whole.shown.left) << c.extra.size();
+    EXPECT_EQ(state.pair.shown.right, whole.shown.right) << c.extra.size();
+    EXPECT_EQ(state.pair.png_scale, whole.png_scale);
+    EXPECT_EQ(state.pair.png_offset, whole.png_offset);
+    EXPECT_EQ(state.pair.units, whole.units);
+    // The wide field of view leaves rows above and below the volume.
+    if (c.extra.size() == 2 && c.extra[1] == "camera.fov_y=50") {
+      EXPECT_GT(missing, 0);
+    }
+  }
+}
+
+TEST(Pipeline, the_example_state_between_bands_reads_back_and_refuses_other_rows) {
+  const StudyPipeline pipeline(LoadConfig(std::nullopt, Small({"display.crosstalk=0.1"})));
+  const object::ImageKey key{object::Hypothesis::kPresent, 0};
+  const int64_t bands = pipeline.example_bands();
+  ASSERT_GT(bands, 3);
+  ExampleState state;
+  for (int64_t b = 0; b < 3; ++b)
+    state.Fold(pipeline, key, b, pipeline.ExampleBand(pipeline.model(), key, b));
+  ByteWriter w;
+  state.Write(w, 3, bands);
+  const std::string bytes = w.Take();
+  ExampleState back;
+  ByteReader r(bytes, "an example");
+  back.Read(r, 3, pipeline);
+  r.ExpectEnd();
+  EXPECT_EQ(back.frame.left, state.frame.left);
+  EXPECT_EQ(back.frame.right, state.frame.right);
+  // Read at another count of bands, the bytes do not fit.
+  ByteReader early(bytes, "an example");
+  EXPECT_NE(ErrorOf([&] { ExampleState().Read(early, 0, pipeline); }).find("does not fit"),
+            std::string::npos);
+  // The next band but one, or a band of other rows, is refused.
+  EXPECT_NE(ErrorOf([&] {
+              ExampleState s = back;
+              s.Fold(pipeline, key, 3, pipeline.ExampleBand(pipeline.model(), key, 4));
+            }).find("band 3"),
+            std::string::npos);
+  for (int64_t b = 3; b < bands; ++b)
+    back.Fold(pipeline, key, b, pipeline.ExampleBand(pipeline.model(), key, b));
+  const ExamplePair whole = pipeline.ExampleOf(pipeline.model(), key);
+  EXPECT_EQ(back.pair.shown.left, whole.shown.left);
+  EXPECT_EQ(back.pair.shown.right, whole.shown.right);
 }
 
 TEST(Pipeline, bad_studies_are_errors_naming_the_field) {

@@ -111,9 +111,9 @@ bool SeesDepth(observer::View v) {
   return v == observer::View::kStereo || v == observer::View::kVolume;
 }
 
-TaskPlan SearchPlan(const observer::ImageSplit& split, int64_t depths) {
+TaskPlan SearchPlan(const observer::ImageSplit& split, int64_t depths, int64_t bands) {
   TaskPlan plan;
-  plan.phases.push_back({"example", 1, 1, 0, false, 1, true});
+  plan.phases.push_back({"example", bands, 1, 0, false, bands, true});
   plan.phases.push_back(
       {"train", split.train, observer::kTrainingGroup, 1 + depths, false, GroupsPerRound(), false});
   plan.phases.push_back(
@@ -133,8 +133,8 @@ int64_t CandidateDepths(const SearchSettings& s) {
 }
 
 struct ExampleUnit final : UnitResult {
-  ExamplePair example;
-  void Write(ByteWriter& w) const override { WriteExamplePair(w, example); }
+  render::StereoPair band;
+  void Write(ByteWriter& w) const override { WriteExampleBand(w, band); }
 };
 
 // A training group's moments at each candidate depth.
@@ -182,9 +182,8 @@ class SearchPartial final : public TaskPartial {
   }
 
   void WriteBody(ByteWriter& w) const override {
-    const bool has_example = phase > kExample || done > 0;
-    w.Put<uint8_t>(has_example ? 1 : 0);
-    if (has_example) WriteExamplePair(w, example);
+    const int64_t bands = point_.pipeline().example_bands();
+    example.Write(w, phase > kExample ? bands : done, bands);
     for (const observer::TrainingMoments& m : moments) m.Write(w);
     normal.Write(w);
     for (size_t o = 0; o < ratings.size(); ++o)
@@ -195,9 +194,7 @@ class SearchPartial final : public TaskPartial {
   }
 
   void ReadBody(ByteReader& r) override {
-    const bool has_example = r.Get<uint8_t>() != 0;
-    if (has_example != (phase > kExample || done > 0)) r.Fail("an example that does not fit");
-    if (has_example) example = ReadExamplePair(r);
+    example.Read(r, phase > kExample ? point_.pipeline().example_bands() : done, point_.pipeline());
     for (observer::TrainingMoments& m : moments) m.Read(r);
     normal.Read(r);
     const auto n = static_cast<size_t>(tested());
@@ -212,7 +209,7 @@ class SearchPartial final : public TaskPartial {
       }
   }
 
-  ExamplePair example;
+  ExampleState example;
   std::vector<observer::TrainingMoments> moments;  // [depth]
   observer::LocationMoments normal;
   std::vector<std::array<std::vector<double>, 2>> ratings;  // [observer][class][test]
@@ -299,7 +296,7 @@ SearchPoint::SearchPoint(const Config& config, const ImageData& data)
     }
   }
   if (region_.empty()) whole_volumes_ = true;
-  plan_ = SearchPlan(pipeline_.split(), static_cast<int64_t>(depths));
+  plan_ = SearchPlan(pipeline_.split(), static_cast<int64_t>(depths), pipeline_.example_bands());
 }
 
 std::array<double, 3> SearchPoint::Lesion(int64_t index) const {
@@ -396,12 +393,16 @@ std::vector<std::unique_ptr<UnitResult>> SearchPoint::Run(size_t phase, const Ph
   const int64_t train = pipeline_.split().train;
   std::vector<std::unique_ptr<UnitResult>> out(units.size());
   if (phase == kExample) {
-    for (size_t k = 0; k < units.size(); ++k) {
+    // Present image 0 with its lesion where the search put it, whole frames, a band a unit.
+    const object::ObjectModel model = PresentModel(0);
+    ParallelFor(0, static_cast<int64_t>(units.size()), [&](int64_t k) {
+      if (stopped()) return;
       auto e = std::make_unique<ExampleUnit>();
-      // Present image 0 with its lesion where the search put it, whole frames.
-      e->example = pipeline_.ExampleOf(PresentModel(0), {Hypothesis::kPresent, 0});
-      out[k] = std::move(e);
-    }
+      e->band =
+          pipeline_.ExampleBand(model, {Hypothesis::kPresent, 0}, units[static_cast<size_t>(k)]);
+      out[static_cast<size_t>(k)] = std::move(e);
+    });
+    if (stopped()) out.clear();
     return out;
   }
   ParallelFor(0, static_cast<int64_t>(units.size()), [&](int64_t k) {
@@ -467,7 +468,7 @@ std::unique_ptr<UnitResult> SearchPoint::ReadUnit(size_t phase, ByteReader& r) c
   const observer::ObserverSet& obs = pipeline_.observers();
   if (phase == kExample) {
     auto e = std::make_unique<ExampleUnit>();
-    e->example = ReadExamplePair(r);
+    e->band = ReadExampleBand(r);
     return e;
   }
   if (phase == kTrain) {
@@ -498,7 +499,8 @@ void SearchPoint::Fold(size_t phase, int64_t unit, const UnitResult& result,
                        TaskPartial& partial) const {
   auto& p = static_cast<SearchPartial&>(partial);
   if (phase == kExample) {
-    p.example = static_cast<const ExampleUnit&>(result).example;
+    p.example.Fold(pipeline_, {Hypothesis::kPresent, 0}, unit,
+                   static_cast<const ExampleUnit&>(result).band);
   } else if (phase == kTrain) {
     const auto& t = static_cast<const TrainUnit&>(result);
     for (size_t d = 0; d < p.moments.size(); ++d) p.moments[d].Merge(t.moments[d]);
@@ -540,7 +542,7 @@ SearchResult SearchPoint::Result(const TaskPartial& partial) const {
   result.first_test = pipeline_.split().first_test;
   result.images = plan_.Images();
   result.depths = depths();
-  result.example = p.example;
+  result.example = p.example.pair;
   result.example_lesion = Lesion(0);
   const int64_t n_test = pipeline_.split().test;
   for (int64_t t = 0; t < n_test; ++t) result.truths.push_back(Lesion(result.first_test + t));
@@ -1096,7 +1098,7 @@ class SearchKind final : public Task {
  public:
   std::string name() const override { return "search"; }
   TaskPlan Plan(const Config& c) const override {
-    return SearchPlan(PlannedSplit(c), CandidateDepths(ReadSearchSettings(c)));
+    return SearchPlan(PlannedSplit(c), CandidateDepths(ReadSearchSettings(c)), ExampleBands(c));
   }
   void Check(const Config& c) const override { SearchPoint check(c); }
   std::unique_ptr<PointTask> Build(const Config& c, ImageData data) const override {
