@@ -1,6 +1,7 @@
 // A background b: the random (or given) object into which a signal is placed (eq 5-6).
 #pragma once
 
+#include <memory>
 #include <string>
 
 #include "stereobs/core/grid.h"
@@ -23,6 +24,18 @@ class Background {
   // the whole volume and copies the box; backgrounds that can compute a box alone override it.
   virtual void GenerateRegion(const ImageKey& key, const Extent3& whole, const VoxelBox& box,
                               Grid3<double>& region) const;
+  // GenerateRegion slice by slice, for a caller that finishes each slice while it is in
+  // cache: Slice(k, out) writes slice k of the box (box.lo[2] <= k < box.hi[2]: its voxels row
+  // by row, x fastest) into `out`, the same bits as that slice of GenerateRegion, and may run
+  // on several threads at once. This default generates the region whole first; backgrounds
+  // that compute a slice alone override it.
+  class RegionSlices {
+   public:
+    virtual ~RegionSlices() = default;
+    virtual void Slice(int64_t k, double* out) const = 0;
+  };
+  virtual std::unique_ptr<RegionSlices> SlicesOf(const ImageKey& key, const Extent3& whole,
+                                                 const VoxelBox& box) const;
   virtual std::string Name() const = 0;
   // What the image drew beyond its random stream's voxels, to record it ("file.nii.gz origin
   // 12 3 40 flip_x 1 flip_y 0" for a collection); empty for backgrounds that draw nothing else.

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
 
 #include "stereobs/core/check.h"
@@ -16,6 +17,42 @@ void Background::GenerateRegion(const ImageKey& key, const Extent3& whole, const
   Grid3<double> field(whole);
   Generate(key, field);
   region = Crop(field, box);
+}
+
+namespace {
+
+// A region generated whole, read slice by slice.
+class WholeRegionSlices final : public Background::RegionSlices {
+ public:
+  WholeRegionSlices(Grid3<double> region, int64_t k0) : region_(std::move(region)), k0_(k0) {}
+  void Slice(int64_t k, double* out) const override {
+    const double* in = region_.Slice(k - k0_);
+    std::copy(in, in + region_.extent().nx * region_.extent().ny, out);
+  }
+
+ private:
+  Grid3<double> region_;
+  int64_t k0_;
+};
+
+// Every slice of `box` from `slices` into `region` (the box's extent), one task per slice.
+void FillRegion(const Background::RegionSlices& slices, const VoxelBox& box, Grid3<double>& region,
+                ProgressReporter* progress) {
+  ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
+    slices.Slice(k, region.Slice(k - box.lo[2]));
+    if (progress) progress->Add(1);
+  });
+}
+
+}  // namespace
+
+std::unique_ptr<Background::RegionSlices> Background::SlicesOf(const ImageKey& key,
+                                                               const Extent3& whole,
+                                                               const VoxelBox& box) const {
+  Grid3<double> region(
+      Extent3{box.hi[0] - box.lo[0], box.hi[1] - box.lo[1], box.hi[2] - box.lo[2]});
+  GenerateRegion(key, whole, box, region);
+  return std::make_unique<WholeRegionSlices>(std::move(region), box.lo[2]);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -92,18 +129,43 @@ void WhiteNoise::Generate(const ImageKey& key, Grid3<double>& field,
   });
 }
 
+namespace {
+
+// Voxel (i, j, k) of a box from word i + nx (j + ny k) of the image's stream.
+class WhiteSlices final : public Background::RegionSlices {
+ public:
+  WhiteSlices(const WhiteNoise& noise, const ImageKey& key, const Extent3& whole,
+              const VoxelBox& box)
+      : noise_(noise), stream_(noise.StreamFor(key)), whole_(whole), box_(box) {}
+  void Slice(int64_t k, double* out) const override {
+    const int64_t w = box_.hi[0] - box_.lo[0];
+    for (int64_t j = box_.lo[1]; j < box_.hi[1]; ++j, out += w) {
+      const int64_t first = box_.lo[0] + whole_.nx * (j + whole_.ny * k);
+      for (int64_t i = 0; i < w; ++i)
+        out[i] = noise_.ValueFromWord(stream_.WordAt(static_cast<uint64_t>(first + i)));
+    }
+  }
+
+ private:
+  const WhiteNoise& noise_;
+  RandomStream stream_;
+  Extent3 whole_;
+  VoxelBox box_;
+};
+
+}  // namespace
+
 void WhiteNoise::GenerateRegion(const ImageKey& key, const Extent3& whole, const VoxelBox& box,
                                 Grid3<double>& region) const {
   if (engine_ == RandomEngine::kMt19937) return Background::GenerateRegion(key, whole, box, region);
-  const RandomStream stream = StreamFor(key);
-  ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
-    for (int64_t j = box.lo[1]; j < box.hi[1]; ++j) {
-      double* out = &region(0, j - box.lo[1], k - box.lo[2]);
-      const int64_t first = box.lo[0] + whole.nx * (j + whole.ny * k);
-      for (int64_t i = 0; i < box.hi[0] - box.lo[0]; ++i)
-        out[i] = ValueFromWord(stream.WordAt(static_cast<uint64_t>(first + i)));
-    }
-  });
+  FillRegion(WhiteSlices(*this, key, whole, box), box, region, nullptr);
+}
+
+std::unique_ptr<Background::RegionSlices> WhiteNoise::SlicesOf(const ImageKey& key,
+                                                               const Extent3& whole,
+                                                               const VoxelBox& box) const {
+  if (engine_ == RandomEngine::kMt19937) return Background::SlicesOf(key, whole, box);
+  return std::make_unique<WhiteSlices>(*this, key, whole, box);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -167,29 +229,63 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void AddLumpSlice(
   }
 }
 
+// A lump's separable factors over the voxels of the box it reaches.
+struct LumpFactors {
+  IndexRange x, y, z;
+  std::vector<float> gx, gy, gz;
+};
+
+// The lumps reaching a box, each with its factors tabulated over it.
+class LumpySlices final : public Background::RegionSlices {
+ public:
+  LumpySlices(std::vector<LumpFactors> factors, const VoxelBox& box, float amplitude, double dc)
+      : factors_(std::move(factors)), box_(box), amplitude_(amplitude), dc_(dc) {}
+
+  // The lumps in their drawn order, in single precision, in SIMD rows (each voxel the same
+  // operations in the same order, so any vector width gives the same bits), then DC in
+  // double: each voxel the same sum whatever the box and the thread count.
+  void Slice(int64_t k, double* out) const override {
+    const int64_t w = box_.hi[0] - box_.lo[0], h = box_.hi[1] - box_.lo[1];
+    std::vector<float> sum(static_cast<size_t>(w * h) + kLumpRowPad, 0.0f);
+    for (const LumpFactors& f : factors_) {
+      if (k < f.z.lo || k > f.z.hi) continue;
+      const float az = amplitude_ * f.gz[static_cast<size_t>(k - f.z.lo)];
+      AddLumpSlice(sum.data() + (f.y.lo - box_.lo[1]) * w + (f.x.lo - box_.lo[0]), w, f.gx.data(),
+                   static_cast<int64_t>(f.gx.size()), f.gy.data(), f.y.hi - f.y.lo + 1, az);
+    }
+    for (int64_t n = 0; n < w * h; ++n)
+      out[n] = dc_ + static_cast<double>(sum[static_cast<size_t>(n)]);
+  }
+
+ private:
+  std::vector<LumpFactors> factors_;
+  VoxelBox box_;
+  float amplitude_;
+  double dc_;
+};
+
 }  // namespace
 
 void LumpyBackground::Generate(const ImageKey& key, Grid3<double>& field,
                                ProgressReporter* progress) const {
-  Accumulate(key, field.extent(), WholeBox(field.extent()), field, progress);
+  const VoxelBox box = WholeBox(field.extent());
+  FillRegion(*SlicesOf(key, field.extent(), box), box, field, progress);
 }
 
 void LumpyBackground::GenerateRegion(const ImageKey& key, const Extent3& whole, const VoxelBox& box,
                                      Grid3<double>& region) const {
-  Accumulate(key, whole, box, region, nullptr);
+  FillRegion(*SlicesOf(key, whole, box), box, region, nullptr);
 }
 
-void LumpyBackground::Accumulate(const ImageKey& key, const Extent3& e, const VoxelBox& box,
-                                 Grid3<double>& region, ProgressReporter* progress) const {
+std::unique_ptr<Background::RegionSlices> LumpyBackground::SlicesOf(const ImageKey& key,
+                                                                    const Extent3& e,
+                                                                    const VoxelBox& box) const {
   const std::vector<Lump> lumps = DrawLumps(key, e);
   const double s = params_.width, radius = kCutoffWidths * s;
   const double inv_two_s2 = 1.0 / (2.0 * s * s);
   // Separable: exp(-|d|^2/2s^2) = gx gy gz, each factor tabulated once per lump and axis, over
   // the voxels of the box it reaches; lumps that miss the box are left out.
-  struct Factors {
-    IndexRange x, y, z;
-    std::vector<float> gx, gy, gz;
-  };
+  using Factors = LumpFactors;
   std::vector<Factors> factors;
   std::vector<const Lump*> reaching;
   for (const Lump& l : lumps) {
@@ -218,25 +314,8 @@ void LumpyBackground::Accumulate(const ImageKey& key, const Extent3& e, const Vo
     tabulate(l.y, f.y, f.gy);
     tabulate(l.z, f.z, f.gz);
   });
-  // One task per slice adds the lumps in their drawn order, in single precision, in SIMD rows
-  // (each voxel the same operations in the same order, so any vector width gives the same
-  // bits), then DC in double: the same sums on any thread count, and each voxel the same sum
-  // whatever the box.
-  const int64_t w = box.hi[0] - box.lo[0], h = box.hi[1] - box.lo[1];
-  const auto amplitude = static_cast<float>(params_.amplitude);
-  ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
-    std::vector<float> sum(static_cast<size_t>(w * h) + kLumpRowPad, 0.0f);
-    for (const Factors& f : factors) {
-      if (k < f.z.lo || k > f.z.hi) continue;
-      const float az = amplitude * f.gz[static_cast<size_t>(k - f.z.lo)];
-      AddLumpSlice(sum.data() + (f.y.lo - box.lo[1]) * w + (f.x.lo - box.lo[0]), w, f.gx.data(),
-                   static_cast<int64_t>(f.gx.size()), f.gy.data(), f.y.hi - f.y.lo + 1, az);
-    }
-    double* slice = region.Slice(k - box.lo[2]);
-    for (int64_t n = 0; n < w * h; ++n)
-      slice[n] = params_.dc + static_cast<double>(sum[static_cast<size_t>(n)]);
-    if (progress) progress->Add(1);
-  });
+  return std::make_unique<LumpySlices>(std::move(factors), box,
+                                       static_cast<float>(params_.amplitude), params_.dc);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -316,81 +395,119 @@ double ClusteredLumpyBackground::BlobProfile(double dx, double dy, double dz) co
 
 void ClusteredLumpyBackground::Generate(const ImageKey& key, Grid3<double>& field,
                                         ProgressReporter* progress) const {
-  Accumulate(key, field.extent(), WholeBox(field.extent()), field, progress);
+  const VoxelBox box = WholeBox(field.extent());
+  FillRegion(*SlicesOf(key, field.extent(), box), box, field, progress);
 }
 
 void ClusteredLumpyBackground::GenerateRegion(const ImageKey& key, const Extent3& whole,
                                               const VoxelBox& box, Grid3<double>& region) const {
-  Accumulate(key, whole, box, region, nullptr);
+  FillRegion(*SlicesOf(key, whole, box), box, region, nullptr);
 }
 
-void ClusteredLumpyBackground::Accumulate(const ImageKey& key, const Extent3& e,
-                                          const VoxelBox& box, Grid3<double>& region,
-                                          ProgressReporter* progress) const {
-  const std::vector<Blob> all = DrawBlobs(key, e);
+namespace {
+
+// What BlobExponents takes beside the row: 1 / L and alpha in single precision.
+struct BlobLanes {
+  std::array<float, 3> inverse_length;
+  float alpha;
+};
+
+// The blobs whose cut-off sphere reaches a box, in their drawn order.
+class ClusteredSlices final : public Background::RegionSlices {
+ public:
+  using Blob = ClusteredLumpyBackground::Blob;
+  // Bochud's beta = 1/2 (the exponents in SIMD lanes, BlobExponents) when `lanes` is given.
+  ClusteredSlices(const ClusteredLumpyBackground& background, const ClusteredLumpyParams& params,
+                  std::optional<BlobLanes> lanes, std::vector<Blob> blobs, const Extent3& e,
+                  const VoxelBox& box)
+      : background_(background),
+        params_(params),
+        lanes_(lanes),
+        blobs_(std::move(blobs)),
+        e_(e),
+        box_(box) {}
+  void Slice(int64_t k, double* out) const override;
+
+ private:
+  const ClusteredLumpyBackground& background_;
+  ClusteredLumpyParams params_;
+  std::optional<BlobLanes> lanes_;
+  std::vector<Blob> blobs_;
+  Extent3 e_;
+  VoxelBox box_;
+};
+
+}  // namespace
+
+std::unique_ptr<Background::RegionSlices> ClusteredLumpyBackground::SlicesOf(
+    const ImageKey& key, const Extent3& e, const VoxelBox& box) const {
   const double radius = params_.cutoff_radius;
-  // Only the blobs whose cut-off sphere reaches the box, in their drawn order.
-  std::vector<const Blob*> blobs;
-  for (const Blob& b : all) {
+  std::vector<Blob> blobs;
+  for (const Blob& b : DrawBlobs(key, e)) {
     bool reaches = true;
     for (int a = 0; a < 3; ++a)
       reaches = reaches && b.centre[a] + radius >= static_cast<double>(box.lo[a]) &&
                 b.centre[a] - radius <= static_cast<double>(box.hi[a] - 1);
-    if (reaches) blobs.push_back(&b);
+    if (reaches) blobs.push_back(b);
   }
+  std::optional<BlobLanes> lanes;
+  if (beta_half_) lanes = BlobLanes{inverse_length_f_, alpha_f_};
+  return std::make_unique<ClusteredSlices>(*this, params_, lanes, std::move(blobs), e, box);
+}
+
+void ClusteredSlices::Slice(int64_t k, double* slice) const {
+  const ClusteredLumpyParams& p = params_;
+  const VoxelBox& box = box_;
+  const Extent3& e = e_;
+  const double radius = p.cutoff_radius;
   const int64_t w = box.hi[0] - box.lo[0], h = box.hi[1] - box.lo[1];
-  ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
-    double* slice = region.Slice(k - box.lo[2]);
-    std::fill(slice, slice + w * h, params_.dc);
-    std::vector<float> dx, exponent;
-    for (const Blob* blob : blobs) {
-      const Blob& b = *blob;
-      const double dz = static_cast<double>(k) - b.centre[2];
-      if (std::fabs(dz) > radius) continue;
-      const double r2_xy = radius * radius - dz * dz;
-      const IndexRange ys =
-          Within(RangeAround(b.centre[1], std::sqrt(r2_xy), e.ny), box.lo[1], box.hi[1]);
-      const auto& R = b.rotation;
-      for (int64_t j = ys.lo; j <= ys.hi; ++j) {
-        const double dy = static_cast<double>(j) - b.centre[1];
-        // The chord of the cut-off sphere along this row (the blob is zero beyond it).
-        const double r2_x = r2_xy - dy * dy;
-        if (r2_x < 0) continue;
-        const IndexRange xs =
-            Within(RangeAround(b.centre[0], std::sqrt(r2_x), e.nx), box.lo[0], box.hi[0]);
-        double* row = slice + (j - box.lo[1]) * w - box.lo[0];
-        // Offset in the blob's axes, R^T d, in single precision: the row's part once, then one
-        // step of the first column of R per voxel.
-        const auto fu = static_cast<float>(R[3] * dy + R[6] * dz),
-                   fv = static_cast<float>(R[4] * dy + R[7] * dz),
-                   fw = static_cast<float>(R[5] * dy + R[8] * dz);
-        const auto r0 = static_cast<float>(R[0]), r1 = static_cast<float>(R[1]),
-                   r2 = static_cast<float>(R[2]);
-        if (beta_half_) {
-          // The exponents of the row in SIMD lanes, then the same exponentials one by one.
-          const int64_t n = xs.hi - xs.lo + 1;
-          if (n <= 0) continue;
-          dx.resize(static_cast<size_t>(n));
-          exponent.resize(static_cast<size_t>(n));
-          for (int64_t i = xs.lo; i <= xs.hi; ++i)
-            dx[static_cast<size_t>(i - xs.lo)] =
-                static_cast<float>(static_cast<double>(i) - b.centre[0]);
-          BlobExponents({fu, fv, fw, {r0, r1, r2}, inverse_length_f_, alpha_f_}, dx.data(), n,
-                        exponent.data());
-          for (int64_t i = xs.lo; i <= xs.hi; ++i)
-            row[i] += params_.amplitude *
-                      static_cast<double>(std::exp(exponent[static_cast<size_t>(i - xs.lo)]));
-          continue;
-        }
-        for (int64_t i = xs.lo; i <= xs.hi; ++i) {
-          const auto dx_i = static_cast<float>(static_cast<double>(i) - b.centre[0]);
-          row[i] += params_.amplitude * static_cast<double>(FastProfile(
-                                            fu + r0 * dx_i, fv + r1 * dx_i, fw + r2 * dx_i));
-        }
+  std::fill(slice, slice + w * h, p.dc);
+  std::vector<float> dx, exponent;
+  for (const Blob& b : blobs_) {
+    const double dz = static_cast<double>(k) - b.centre[2];
+    if (std::fabs(dz) > radius) continue;
+    const double r2_xy = radius * radius - dz * dz;
+    const IndexRange ys =
+        Within(RangeAround(b.centre[1], std::sqrt(r2_xy), e.ny), box.lo[1], box.hi[1]);
+    const auto& R = b.rotation;
+    for (int64_t j = ys.lo; j <= ys.hi; ++j) {
+      const double dy = static_cast<double>(j) - b.centre[1];
+      // The chord of the cut-off sphere along this row (the blob is zero beyond it).
+      const double r2_x = r2_xy - dy * dy;
+      if (r2_x < 0) continue;
+      const IndexRange xs =
+          Within(RangeAround(b.centre[0], std::sqrt(r2_x), e.nx), box.lo[0], box.hi[0]);
+      double* row = slice + (j - box.lo[1]) * w - box.lo[0];
+      // Offset in the blob's axes, R^T d, in single precision: the row's part once, then one
+      // step of the first column of R per voxel.
+      const auto fu = static_cast<float>(R[3] * dy + R[6] * dz),
+                 fv = static_cast<float>(R[4] * dy + R[7] * dz),
+                 fw = static_cast<float>(R[5] * dy + R[8] * dz);
+      const auto r0 = static_cast<float>(R[0]), r1 = static_cast<float>(R[1]),
+                 r2 = static_cast<float>(R[2]);
+      if (lanes_) {
+        // The exponents of the row in SIMD lanes, then the same exponentials one by one.
+        const int64_t n = xs.hi - xs.lo + 1;
+        if (n <= 0) continue;
+        dx.resize(static_cast<size_t>(n));
+        exponent.resize(static_cast<size_t>(n));
+        for (int64_t i = xs.lo; i <= xs.hi; ++i)
+          dx[static_cast<size_t>(i - xs.lo)] =
+              static_cast<float>(static_cast<double>(i) - b.centre[0]);
+        BlobExponents({fu, fv, fw, {r0, r1, r2}, lanes_->inverse_length, lanes_->alpha}, dx.data(),
+                      n, exponent.data());
+        for (int64_t i = xs.lo; i <= xs.hi; ++i)
+          row[i] +=
+              p.amplitude * static_cast<double>(std::exp(exponent[static_cast<size_t>(i - xs.lo)]));
+        continue;
+      }
+      for (int64_t i = xs.lo; i <= xs.hi; ++i) {
+        const auto dx_i = static_cast<float>(static_cast<double>(i) - b.centre[0]);
+        row[i] += p.amplitude * static_cast<double>(background_.FastProfile(
+                                    fu + r0 * dx_i, fv + r1 * dx_i, fw + r2 * dx_i));
       }
     }
-    if (progress) progress->Add(1);
-  });
+  }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -29,6 +29,8 @@ class WhiteNoise final : public Background {
                 ProgressReporter* progress = nullptr) const override;
   void GenerateRegion(const ImageKey& key, const Extent3& whole, const VoxelBox& box,
                       Grid3<double>& region) const override;
+  std::unique_ptr<RegionSlices> SlicesOf(const ImageKey& key, const Extent3& whole,
+                                         const VoxelBox& box) const override;
   std::string Name() const override { return "white"; }
 
   RandomEngine engine() const { return engine_; }
@@ -84,13 +86,12 @@ class LumpyBackground final : public Background {
   // Only the lumps that reach the box, only over the box.
   void GenerateRegion(const ImageKey& key, const Extent3& whole, const VoxelBox& box,
                       Grid3<double>& region) const override;
+  std::unique_ptr<RegionSlices> SlicesOf(const ImageKey& key, const Extent3& whole,
+                                         const VoxelBox& box) const override;
   std::string Name() const override { return "lumpy"; }
   std::vector<Lump> DrawLumps(const ImageKey& key, const Extent3& extent) const;
 
  private:
-  void Accumulate(const ImageKey& key, const Extent3& whole, const VoxelBox& box,
-                  Grid3<double>& region, ProgressReporter* progress) const;
-
   LumpyParams params_;
   uint64_t seed_;
 };
@@ -124,6 +125,8 @@ class ClusteredLumpyBackground final : public Background {
                 ProgressReporter* progress = nullptr) const override;
   void GenerateRegion(const ImageKey& key, const Extent3& whole, const VoxelBox& box,
                       Grid3<double>& region) const override;
+  std::unique_ptr<RegionSlices> SlicesOf(const ImageKey& key, const Extent3& whole,
+                                         const VoxelBox& box) const override;
   std::string Name() const override { return "clustered_lumpy"; }
   std::vector<Blob> DrawBlobs(const ImageKey& key, const Extent3& extent) const;
   // l at offset d from the blob centre, in the blob's own axes.
@@ -132,9 +135,6 @@ class ClusteredLumpyBackground final : public Background {
   float FastProfile(float dx, float dy, float dz) const;
 
  private:
-  void Accumulate(const ImageKey& key, const Extent3& whole, const VoxelBox& box,
-                  Grid3<double>& region, ProgressReporter* progress) const;
-
   ClusteredLumpyParams params_;
   uint64_t seed_;
 

@@ -57,11 +57,16 @@ void ImagingSystem::AddNoise(uint64_t seed, const ImageKey& key, Grid3<double>& 
 
 void ImagingSystem::AddNoiseToSlice(uint64_t seed, const ImageKey& key, Grid3<double>& region,
                                     int64_t k) const {
+  AddNoiseToSlice(seed, key, region.origin(), region.extent(), region.whole_extent(), k,
+                  region.Slice(k));
+}
+
+void ImagingSystem::AddNoiseToSlice(uint64_t seed, const ImageKey& key,
+                                    const std::array<int64_t, 3>& o, const Extent3& e,
+                                    const Extent3& whole, int64_t k, double* slice) const {
   if (!(noise_stddev > 0)) return;
   const RandomStream stream{seed, Stream::kImagingNoise, static_cast<uint32_t>(key.hypothesis),
                             key.index};
-  const Extent3 e = region.extent(), whole = region.whole_extent();
-  const auto& o = region.origin();
   // Draw n is words 2n and 2n + 1 (RandomStream::NormalAt): a row's draws from its blocks,
   // computed together; then the slice's quantiles together, in SIMD lanes (NormalQuantile's
   // bits).
@@ -79,7 +84,6 @@ void ImagingSystem::AddNoiseToSlice(uint64_t seed, const ImageKey& key, Grid3<do
     for (int64_t i = 0; i < e.nx; ++i) row_p[i] = UniformFromWords(w[2 * i], w[2 * i + 1]);
   }
   NormalQuantiles(p.data(), per_slice, z.data());
-  double* slice = region.Slice(k);
   for (size_t n = 0; n < per_slice; ++n) slice[n] += noise_stddev * z[n];
 }
 

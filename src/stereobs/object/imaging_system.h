@@ -24,6 +24,10 @@ struct ImagingSystem {
   // The same on slice k of the region only (AddNoise is this on every slice): for a caller
   // that processes the region slice by slice while the slice is in cache.
   void AddNoiseToSlice(uint64_t seed, const ImageKey& key, Grid3<double>& region, int64_t k) const;
+  // The same on slice k of a region of extent `e` at `origin` in a volume of extent `whole`,
+  // held apart from any grid (its e.nx e.ny voxels, x fastest).
+  void AddNoiseToSlice(uint64_t seed, const ImageKey& key, const std::array<int64_t, 3>& origin,
+                       const Extent3& e, const Extent3& whole, int64_t k, double* slice) const;
 };
 
 // Separable convolution with a normalized Gaussian kernel (cut off at 4 sigma), voxels beyond

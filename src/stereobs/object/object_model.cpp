@@ -156,7 +156,34 @@ Volume ObjectModel::GenerateReference(const ImageKey& key, ProgressReporter* pro
 
 Volume ObjectModel::GenerateBox(const ImageKey& key, const VoxelBox& box,
                                 ProgressReporter* progress, Clipping* clipping) const {
+  const Extent3 e{box.hi[0] - box.lo[0], box.hi[1] - box.lo[1], box.hi[2] - box.lo[2]};
+  if (e != extent_ && voxel_type_ == VoxelType::kUint8) return GrayRegion(key, box, clipping);
   return FinishBox(key, box, BackgroundField(key, box, progress), clipping);
+}
+
+Grid3<uint8_t> ObjectModel::GrayRegion(const ImageKey& key, const VoxelBox& box,
+                                       Clipping* clipping) const {
+  const Extent3 e{box.hi[0] - box.lo[0], box.hi[1] - box.lo[1], box.hi[2] - box.lo[2]};
+  const std::unique_ptr<Background::RegionSlices> slices = background_->SlicesOf(key, extent_, box);
+  const bool signal = signal_ && key.hypothesis == Hypothesis::kPresent;
+  const VoxelBox support = signal ? Intersection(signal_->Support(extent_), box) : VoxelBox{};
+  const int64_t per_slice = e.nx * e.ny;
+  Grid3<uint8_t> out(e);
+  std::atomic<int64_t> clipped{0};
+  // FinishBox's operations on each voxel, in its order: background, + signal, + noise, gray.
+  ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
+    std::vector<double> slice(static_cast<size_t>(per_slice));
+    slices->Slice(k, slice.data());
+    if (k >= support.lo[2] && k < support.hi[2])
+      for (int64_t j = support.lo[1]; j < support.hi[1]; ++j)
+        for (int64_t i = support.lo[0]; i < support.hi[0]; ++i)
+          slice[static_cast<size_t>((i - box.lo[0]) + e.nx * (j - box.lo[1]))] +=
+              signal_->ValueAt(i, j, k);
+    imaging_.AddNoiseToSlice(seed_, key, box.lo, e, extent_, k - box.lo[2], slice.data());
+    clipped += QuantizeGrayRow(slice.data(), per_slice, out.Slice(k - box.lo[2]));
+  });
+  if (clipping) clipping->clipped += clipped, clipping->voxels += e.Count();
+  return out;
 }
 
 Grid3<double> ObjectModel::BackgroundField(const ImageKey& key, const VoxelBox& box,

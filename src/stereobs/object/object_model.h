@@ -97,6 +97,9 @@ class ObjectModel {
                                 ProgressReporter* progress) const;
   Volume FinishBox(const ImageKey& key, const VoxelBox& box, Grid3<double> field,
                    Clipping* clipping) const;
+  // GenerateBox of a region of 8-bit voxels, slice by slice: each slice's background, signal,
+  // noise and gray levels while the slice is in cache, without the region's double field.
+  Grid3<uint8_t> GrayRegion(const ImageKey& key, const VoxelBox& box, Clipping* clipping) const;
 
   Extent3 extent_;
   VoxelType voxel_type_;

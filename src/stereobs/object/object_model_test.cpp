@@ -522,12 +522,23 @@ TEST(ObjectModel, a_region_alone_equals_that_region_of_the_whole_volume_for_ever
            {"background.type=lumpy", "background.lumpy.width=3"},
            {"background.type=lumpy", "volume.voxel_type=float32", "imaging.noise_stddev=5"},
            {"background.type=clustered_lumpy", "background.clustered_lumpy.cutoff_radius=6"},
+           // 8-bit regions are made slice by slice (ObjectModel::GrayRegion): with noise, the
+           // blobs' scalar exponents (beta other than 1/2), the Mersenne Twister's region.
+           {"background.type=lumpy", "background.lumpy.width=3", "imaging.noise_stddev=4"},
+           {"background.type=clustered_lumpy", "background.clustered_lumpy.cutoff_radius=6",
+            "background.clustered_lumpy.beta=0.7", "imaging.noise_stddev=4"},
+           {"imaging.noise_stddev=3", "mt19937"},
            {"volume.voxel_type=float32", "signal.type=gaussian"},
            {"imaging.noise_stddev=3"},
            {"imaging.blur_sigma=1.0"}}) {
     std::vector<std::string> all = {"volume.size=48"};
     all.insert(all.end(), sets.begin(), sets.end());
-    const ObjectModel model = MakeModel(all);
+    Randomness randomness;
+    if (all.back() == "mt19937") {
+      all.pop_back();
+      randomness.engine = RandomEngine::kMt19937;
+    }
+    const ObjectModel model = MakeModel(all, randomness);
     for (const ImageKey key : {ImageKey{Hypothesis::kPresent, 4}, ImageKey{Hypothesis::kAbsent, 9}})
       std::visit(
           [&](const auto& whole) {
