@@ -99,6 +99,44 @@ void RandomStream::Words(uint64_t first_block, size_t count, uint32_t* out) cons
   }
 }
 
+void RandomStream::WordsOfRuns(const uint64_t* first, const uint64_t* count, size_t runs,
+                               uint32_t* out) const {
+  const uint32_t c2 = image_index, c3 = (static_cast<uint32_t>(stream) << 8) | hypothesis;
+  const uint32_t k0 = static_cast<uint32_t>(seed), k1 = static_cast<uint32_t>(seed >> 32);
+  alignas(64) uint32_t x0[kLanes], x1[kLanes], x2[kLanes], x3[kLanes];
+  uint64_t total = 0;
+  for (size_t r = 0; r < runs; ++r) total += count[r];
+  size_t r = 0;
+  uint64_t block = 0, left = 0;  // the next block of run r, and the blocks it has left
+  while (total > 0) {
+    const size_t lanes = total >= 48 ? kLanes : kShortLanes;
+    const size_t n = total < lanes ? static_cast<size_t>(total) : lanes;
+    for (size_t l = 0; l < n; ++l) {
+      while (left == 0) {
+        block = first[r];
+        left = count[r++];
+      }
+      x0[l] = static_cast<uint32_t>(block);
+      x1[l] = static_cast<uint32_t>(block >> 32);
+      ++block, --left;
+    }
+    for (size_t l = n; l < lanes; ++l) x0[l] = x1[l] = 0;  // computed, not kept
+    for (size_t l = 0; l < lanes; ++l) x2[l] = c2, x3[l] = c3;
+    if (lanes == kLanes)
+      PhiloxRounds(x0, x1, x2, x3, k0, k1);
+    else
+      PhiloxRoundsShort(x0, x1, x2, x3, k0, k1);
+    for (size_t l = 0; l < n; ++l) {
+      out[4 * l + 0] = x0[l];
+      out[4 * l + 1] = x1[l];
+      out[4 * l + 2] = x2[l];
+      out[4 * l + 3] = x3[l];
+    }
+    out += 4 * n;
+    total -= n;
+  }
+}
+
 double RandomStream::UniformAt(uint64_t k) const {
   const auto block = Block(k >> 1);
   const int w = static_cast<int>(k & 1) * 2;

@@ -45,6 +45,10 @@ struct RandomStream {
   // Words 4 first .. 4 (first + count) - 1, the same as Block() gives, computed many blocks at a
   // time so that the compiler can use vector multiplies.
   void Words(uint64_t first_block, size_t count, uint32_t* out) const;
+  // Several runs' words one after another into `out`: run r is blocks [first[r], first[r] +
+  // count[r]). The same words as Words on each run, with the vector lanes filled across the
+  // runs: the rows of a region are runs of about ten blocks each.
+  void WordsOfRuns(const uint64_t* first, const uint64_t* count, size_t runs, uint32_t* out) const;
   // The k-th 52-bit uniform of the stream, from words 2k and 2k+1, in (0, 1).
   double UniformAt(uint64_t k) const;
   // Phi^-1 of UniformAt(k): an exact, portable standard normal draw.

@@ -3,7 +3,9 @@
 #include <Random123/philox.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 #include <vector>
 
 namespace stereobs {
@@ -38,6 +40,29 @@ TEST(Random, batched_words_equal_single_blocks) {
         for (int w = 0; w < 4; ++w) ASSERT_EQ(words[4 * b + w], block[w]) << first << " " << b;
       }
     }
+  }
+}
+
+TEST(Random, the_words_of_several_runs_are_each_run_s_words) {
+  // Runs of every length around the batch sizes (16 and 64 lanes), empty runs among them,
+  // out of order and near a 2^32 carry: the words Words gives each run, one run after another.
+  const RandomStream s{987654321, Stream::kImagingNoise, 0, 9};
+  std::mt19937_64 rng(7);
+  for (int trial = 0; trial < 200; ++trial) {
+    const size_t runs = rng() % 40;
+    std::vector<uint64_t> first(runs), count(runs);
+    std::vector<uint32_t> expected;
+    for (size_t r = 0; r < runs; ++r) {
+      first[r] = rng() % 3 == 0 ? (1ull << 32) - 1 - rng() % 20 : rng() % 100000;
+      count[r] = rng() % 5 == 0 ? 0 : rng() % 70;
+      std::vector<uint32_t> words(4 * count[r]);
+      s.Words(first[r], count[r], words.data());
+      expected.insert(expected.end(), words.begin(), words.end());
+    }
+    std::vector<uint32_t> got(expected.size() + 4, 0xdeadbeefu);
+    s.WordsOfRuns(first.data(), count.data(), runs, got.data());
+    ASSERT_TRUE(std::equal(expected.begin(), expected.end(), got.begin())) << trial;
+    for (size_t w = expected.size(); w < got.size(); ++w) ASSERT_EQ(got[w], 0xdeadbeefu);
   }
 }
 

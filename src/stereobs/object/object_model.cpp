@@ -102,10 +102,35 @@ Grid3<uint8_t> ObjectModel::WhiteGrayBackground(const ImageKey& key, const Voxel
   const auto [clip_low, clip_high] = white.ClipWords();
   std::atomic<int64_t> clipped{0};
   ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
-    // Philox blocks a few at a time, so that the words stay in L1 until they are looked up.
+    // Philox blocks a few at a time, so that the words stay in L1 until they are looked up;
+    // the pieces of several rows (a region's rows are about ten blocks each) go together, so
+    // that the vector lanes are full.
     constexpr uint64_t kChunkBlocks = 256;
+    struct Piece {
+      uint64_t pos, stop;  // its words
+      uint8_t* out;
+    };
     uint32_t words[4 * kChunkBlocks];
+    uint64_t firsts[kChunkBlocks] = {}, counts[kChunkBlocks] = {};
+    Piece pieces[kChunkBlocks];
+    size_t n = 0;
+    uint64_t blocks = 0;
     int64_t slice_clipped = 0;
+    auto flush = [&] {
+      stream.WordsOfRuns(firsts, counts, n, words);
+      const uint32_t* run_words = words;
+      for (size_t q = 0; q < n; ++q) {
+        const Piece& piece = pieces[q];
+        const uint32_t* w0 = run_words + (piece.pos - 4 * firsts[q]);
+        const uint64_t len = piece.stop - piece.pos;
+        for (uint64_t p = 0; p < len; ++p) piece.out[p] = white.GrayFromWord(w0[p]);
+        if (clipping)
+          for (uint64_t p = 0; p < len; ++p)
+            slice_clipped += w0[p] < clip_low || w0[p] >= clip_high;
+        run_words += 4 * counts[q];
+      }
+      n = 0, blocks = 0;
+    };
     for (int64_t j0 = box.lo[1]; j0 < box.hi[1]; j0 += rows_per_run) {
       // Voxel (i, j, k) takes word i + nx (j + ny k) of the stream, whatever the box.
       const uint64_t first = static_cast<uint64_t>(box.lo[0] + extent_.nx * (j0 + extent_.ny * k));
@@ -113,15 +138,16 @@ Grid3<uint8_t> ObjectModel::WhiteGrayBackground(const ImageKey& key, const Voxel
       uint8_t* o = &out(0, j0 - box.lo[1], k - box.lo[2]);
       for (uint64_t pos = first; pos < end;) {
         const uint64_t b0 = pos / 4, b1 = std::min((end + 3) / 4, b0 + kChunkBlocks);
-        stream.Words(b0, static_cast<size_t>(b1 - b0), words);
+        if (blocks + (b1 - b0) > kChunkBlocks) flush();
         const uint64_t stop = std::min(end, 4 * b1);
-        for (uint64_t p = pos; p < stop; ++p) *o++ = white.GrayFromWord(words[p - 4 * b0]);
-        if (clipping)
-          for (uint64_t p = pos; p < stop; ++p)
-            slice_clipped += words[p - 4 * b0] < clip_low || words[p - 4 * b0] >= clip_high;
+        pieces[n] = {pos, stop, o};
+        firsts[n] = b0, counts[n] = b1 - b0;
+        ++n, blocks += b1 - b0;
+        o += stop - pos;
         pos = stop;
       }
     }
+    flush();
     clipped += slice_clipped;
     if (progress) progress->Add(1);
   });
