@@ -67,21 +67,38 @@ void ImagingSystem::AddNoiseToSlice(uint64_t seed, const ImageKey& key,
   if (!(noise_stddev > 0)) return;
   const RandomStream stream{seed, Stream::kImagingNoise, static_cast<uint32_t>(key.hypothesis),
                             key.index};
-  // Draw n is words 2n and 2n + 1 (RandomStream::NormalAt): a row's draws from its blocks,
-  // computed together; then the slice's quantiles together, in SIMD lanes (NormalQuantile's
-  // bits).
-  std::vector<uint32_t> words;
+  // Draw n is words 2n and 2n + 1 (RandomStream::NormalAt): the rows' draws from their blocks,
+  // several rows' blocks computed together (WordsOfRuns, the vector lanes full); then the
+  // slice's quantiles together, in SIMD lanes (NormalQuantile's bits).
+  constexpr uint64_t kBatchBlocks = 512;  // 8 KiB of words
   const auto per_slice = static_cast<size_t>(e.nx * e.ny);
   std::vector<double> p(per_slice), z(per_slice);
-  for (int64_t j = 0; j < e.ny; ++j) {
-    const auto first = static_cast<uint64_t>(o[0] + whole.nx * (o[1] + j + whole.ny * (o[2] + k)));
-    const uint64_t block0 = first / 2,
-                   blocks = (first + static_cast<uint64_t>(e.nx) + 1) / 2 - block0;
+  const auto rows = static_cast<size_t>(e.ny);
+  std::vector<uint64_t> draw0(rows), firsts(rows), counts(rows);
+  for (size_t j = 0; j < rows; ++j) {
+    draw0[j] = static_cast<uint64_t>(
+        o[0] + whole.nx * (o[1] + static_cast<int64_t>(j) + whole.ny * (o[2] + k)));
+    firsts[j] = draw0[j] / 2;
+    counts[j] = (draw0[j] + static_cast<uint64_t>(e.nx) + 1) / 2 - firsts[j];
+  }
+  std::vector<uint32_t> words;
+  for (size_t j0 = 0; j0 < rows;) {
+    // Rows [j0, j1): at least one, then as many as the batch holds.
+    size_t j1 = j0;
+    uint64_t blocks = 0;
+    do {
+      blocks += counts[j1++];
+    } while (j1 < rows && blocks + counts[j1] <= kBatchBlocks);
     words.resize(4 * blocks);
-    stream.Words(block0, static_cast<size_t>(blocks), words.data());
-    const uint32_t* w = words.data() + 2 * (first - 2 * block0);
-    double* row_p = p.data() + j * e.nx;
-    for (int64_t i = 0; i < e.nx; ++i) row_p[i] = UniformFromWords(w[2 * i], w[2 * i + 1]);
+    stream.WordsOfRuns(firsts.data() + j0, counts.data() + j0, j1 - j0, words.data());
+    const uint32_t* run = words.data();
+    for (size_t j = j0; j < j1; ++j) {
+      const uint32_t* w = run + 2 * (draw0[j] - 2 * firsts[j]);
+      double* row_p = p.data() + j * static_cast<size_t>(e.nx);
+      for (int64_t i = 0; i < e.nx; ++i) row_p[i] = UniformFromWords(w[2 * i], w[2 * i + 1]);
+      run += 4 * counts[j];
+    }
+    j0 = j1;
   }
   NormalQuantiles(p.data(), per_slice, z.data());
   for (size_t n = 0; n < per_slice; ++n) slice[n] += noise_stddev * z[n];
