@@ -66,41 +66,14 @@ __attribute__((target_clones("avx512f", "default"))) void PhiloxRoundsShort(
 }  // namespace
 
 void RandomStream::Words(uint64_t first_block, size_t count, uint32_t* out) const {
-  // Philox4x32-10 (Salmon et al. 2011), many blocks at a time; checked against Random123's
-  // Block() in random_test.cpp.
-  const uint32_t c2 = image_index, c3 = (static_cast<uint32_t>(stream) << 8) | hypothesis;
-  const uint32_t k0 = static_cast<uint32_t>(seed), k1 = static_cast<uint32_t>(seed >> 32);
-  alignas(64) uint32_t x0[kLanes], x1[kLanes], x2[kLanes], x3[kLanes];
-  while (count > 0) {
-    // Runs of fewer than 48 blocks go 16 at a time: computing 64 for a region's row of ten
-    // blocks would be most of a study's generation time.
-    const size_t lanes = count >= 48 ? kLanes : kShortLanes;
-    const size_t n = count < lanes ? count : lanes;
-    for (size_t l = 0; l < lanes; ++l) {
-      const uint64_t b = first_block + l;
-      x0[l] = static_cast<uint32_t>(b);
-      x1[l] = static_cast<uint32_t>(b >> 32);
-      x2[l] = c2;
-      x3[l] = c3;
-    }
-    if (lanes == kLanes)
-      PhiloxRounds(x0, x1, x2, x3, k0, k1);
-    else
-      PhiloxRoundsShort(x0, x1, x2, x3, k0, k1);
-    for (size_t l = 0; l < n; ++l) {
-      out[4 * l + 0] = x0[l];
-      out[4 * l + 1] = x1[l];
-      out[4 * l + 2] = x2[l];
-      out[4 * l + 3] = x3[l];
-    }
-    out += 4 * n;
-    first_block += n;
-    count -= n;
-  }
+  const uint64_t blocks = count;
+  WordsOfRuns(&first_block, &blocks, 1, out);
 }
 
 void RandomStream::WordsOfRuns(const uint64_t* first, const uint64_t* count, size_t runs,
                                uint32_t* out) const {
+  // Philox4x32-10 (Salmon et al. 2011), many blocks at a time; checked against Random123's
+  // Block() in random_test.cpp.
   const uint32_t c2 = image_index, c3 = (static_cast<uint32_t>(stream) << 8) | hypothesis;
   const uint32_t k0 = static_cast<uint32_t>(seed), k1 = static_cast<uint32_t>(seed >> 32);
   alignas(64) uint32_t x0[kLanes], x1[kLanes], x2[kLanes], x3[kLanes];
@@ -109,6 +82,8 @@ void RandomStream::WordsOfRuns(const uint64_t* first, const uint64_t* count, siz
   size_t r = 0;
   uint64_t block = 0, left = 0;  // the next block of run r, and the blocks it has left
   while (total > 0) {
+    // Fewer than 48 blocks go 16 at a time: computing 64 for a region's row of ten blocks
+    // would be most of a study's generation time.
     const size_t lanes = total >= 48 ? kLanes : kShortLanes;
     const size_t n = total < lanes ? static_cast<size_t>(total) : lanes;
     for (size_t l = 0; l < n; ++l) {
