@@ -1,6 +1,9 @@
 #include "stereobs/stats/moments.h"
 
+#include <algorithm>
+
 #include "stereobs/core/check.h"
+#include "stereobs/core/parallel.h"
 
 namespace stereobs::stats {
 
@@ -15,6 +18,23 @@ void ClassMoments::Add(const Eigen::VectorXd& x) {
   mean_ += delta / static_cast<double>(count_);
   // Welford: S += (x - old mean)(x - new mean)^T = (1 - 1/n) delta delta^T.
   scatter_.noalias() += (1.0 - 1.0 / static_cast<double>(count_)) * delta * delta.transpose();
+}
+
+void ClassMoments::AddInParallel(const Eigen::VectorXd& x) {
+  STEREOBS_CHECK_EQ(x.size(), mean_.size());
+  ++count_;
+  const Eigen::VectorXd delta = x - mean_;
+  mean_ += delta / static_cast<double>(count_);
+  // Add's outer product element by element: column j gains delta_j (c delta), c delta
+  // evaluated once, as Eigen evaluates it.
+  const Eigen::VectorXd scaled = (1.0 - 1.0 / static_cast<double>(count_)) * delta;
+  constexpr Eigen::Index kColumns = 64;
+  const Eigen::Index n = delta.size();
+  ParallelFor(0, (n + kColumns - 1) / kColumns, [&](int64_t b) {
+    const Eigen::Index end = std::min(n, (static_cast<Eigen::Index>(b) + 1) * kColumns);
+    for (Eigen::Index j = static_cast<Eigen::Index>(b) * kColumns; j < end; ++j)
+      scatter_.col(j) += delta(j) * scaled;
+  });
 }
 
 void ClassMoments::Merge(const ClassMoments& o) {

@@ -21,6 +21,9 @@ class ClassMoments {
   explicit ClassMoments(Eigen::Index dimension = 0);
 
   void Add(const Eigen::VectorXd& x);
+  // Add with the scatter's columns split over the threads: the same bits, for a large
+  // dimension added outside a parallel loop (the estimation task's fold).
+  void AddInParallel(const Eigen::VectorXd& x);
   void Merge(const ClassMoments& other);
 
   int64_t count() const { return count_; }

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <random>
 
+#include "stereobs/core/parallel.h"
 #include "stereobs/core/random.h"
 #include "stereobs/stats/moments.h"
 #include "stereobs/stats/snr.h"
@@ -57,6 +58,27 @@ TEST(Moments, match_the_two_pass_mean_and_covariance) {
   EXPECT_LT((m.mean() - mean).norm(), 1e-9);
   EXPECT_LT((m.scatter() - s).norm(), 1e-7 * s.norm());
   EXPECT_EQ(m.count(), 500);
+}
+
+TEST(Moments, added_in_parallel_are_the_same_bits_as_added_alone) {
+  // Dimensions below, at and across the column blocks, on one thread and on two.
+  for (const int threads : {1, 2}) {
+    const ThreadLimit limit(threads);
+    for (const Eigen::Index n : {1, 7, 64, 65, 300, 1030}) {
+      CounterRng rng(RandomStream{9, Stream::kImagingNoise, 0, static_cast<uint32_t>(n)});
+      ClassMoments alone(n), parallel(n);
+      for (int i = 0; i < 40; ++i) {
+        Eigen::VectorXd x(n);
+        for (Eigen::Index k = 0; k < n; ++k)
+          x(k) = 1e3 * rng.Uniform() - 3.0 * static_cast<double>(k);
+        alone.Add(x);
+        parallel.AddInParallel(x);
+      }
+      EXPECT_EQ(parallel.count(), alone.count());
+      EXPECT_TRUE(parallel.mean() == alone.mean()) << n;
+      EXPECT_TRUE(parallel.scatter() == alone.scatter()) << n << " on " << threads;
+    }
+  }
 }
 
 TEST(Moments, merging_in_any_order_gives_the_same_result_to_rounding) {

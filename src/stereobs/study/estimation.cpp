@@ -660,7 +660,7 @@ void EstimationPoint::Fold(size_t phase, int64_t unit, const UnitResult& result,
         p.sides[v][k][1] += x[ends[k]][v] + x[ends[k] + 1][v];
       }
     }
-    p.derivatives[v].Add(d);
+    p.derivatives[v].AddInParallel(d);  // the fold runs on one thread
   }
   if (image + 1 < s.images_per_point) return;
   // The depth's last image: its bound and its reference of the mean model, and the images'
