@@ -285,11 +285,10 @@ std::unique_ptr<Background::RegionSlices> LumpyBackground::SlicesOf(const ImageK
   const double inv_two_s2 = 1.0 / (2.0 * s * s);
   // Separable: exp(-|d|^2/2s^2) = gx gy gz, each factor tabulated once per lump and axis, over
   // the voxels of the box it reaches; lumps that miss the box are left out.
-  using Factors = LumpFactors;
-  std::vector<Factors> factors;
+  std::vector<LumpFactors> factors;
   std::vector<const Lump*> reaching;
   for (const Lump& l : lumps) {
-    Factors f;
+    LumpFactors f;
     f.x = Within(RangeAround(l.x, radius, e.nx), box.lo[0], box.hi[0]);
     f.y = Within(RangeAround(l.y, radius, e.ny), box.lo[1], box.hi[1]);
     f.z = Within(RangeAround(l.z, radius, e.nz), box.lo[2], box.hi[2]);
@@ -305,7 +304,7 @@ std::unique_ptr<Background::RegionSlices> LumpyBackground::SlicesOf(const ImageK
   };
   ParallelFor(0, static_cast<int64_t>(factors.size()), [&](int64_t n) {
     const Lump& l = *reaching[static_cast<size_t>(n)];
-    Factors& f = factors[static_cast<size_t>(n)];
+    LumpFactors& f = factors[static_cast<size_t>(n)];
     tabulate(l.x, f.x, f.gx);
     // Zeros to whole vectors, so that AddLumpSlice's rows have no scalar remainder: the extra
     // columns add +0 to voxels of the slice's buffer (its slack included), which leaves them

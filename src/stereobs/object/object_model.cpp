@@ -187,12 +187,21 @@ Volume ObjectModel::GenerateBox(const ImageKey& key, const VoxelBox& box,
   return FinishBox(key, box, BackgroundField(key, box, progress), clipping);
 }
 
+void ObjectModel::AddSignalToSlice(const ImageKey& key, const VoxelBox& box, int64_t k,
+                                   double* slice) const {
+  if (!signal_ || key.hypothesis != Hypothesis::kPresent) return;
+  const auto [lo, hi] = Intersection(signal_->Support(extent_), box);
+  if (k < lo[2] || k >= hi[2]) return;
+  const int64_t w = box.hi[0] - box.lo[0];
+  for (int64_t j = lo[1]; j < hi[1]; ++j)
+    for (int64_t i = lo[0]; i < hi[0]; ++i)
+      slice[(i - box.lo[0]) + w * (j - box.lo[1])] += signal_->ValueAt(i, j, k);
+}
+
 Grid3<uint8_t> ObjectModel::GrayRegion(const ImageKey& key, const VoxelBox& box,
                                        Clipping* clipping) const {
   const Extent3 e{box.hi[0] - box.lo[0], box.hi[1] - box.lo[1], box.hi[2] - box.lo[2]};
   const std::unique_ptr<Background::RegionSlices> slices = background_->SlicesOf(key, extent_, box);
-  const bool signal = signal_ && key.hypothesis == Hypothesis::kPresent;
-  const VoxelBox support = signal ? Intersection(signal_->Support(extent_), box) : VoxelBox{};
   const int64_t per_slice = e.nx * e.ny;
   Grid3<uint8_t> out(e);
   std::atomic<int64_t> clipped{0};
@@ -200,11 +209,7 @@ Grid3<uint8_t> ObjectModel::GrayRegion(const ImageKey& key, const VoxelBox& box,
   ParallelFor(box.lo[2], box.hi[2], [&](int64_t k) {
     std::vector<double> slice(static_cast<size_t>(per_slice));
     slices->Slice(k, slice.data());
-    if (k >= support.lo[2] && k < support.hi[2])
-      for (int64_t j = support.lo[1]; j < support.hi[1]; ++j)
-        for (int64_t i = support.lo[0]; i < support.hi[0]; ++i)
-          slice[static_cast<size_t>((i - box.lo[0]) + e.nx * (j - box.lo[1]))] +=
-              signal_->ValueAt(i, j, k);
+    AddSignalToSlice(key, box, k, slice.data());
     imaging_.AddNoiseToSlice(seed_, key, box.lo, e, extent_, k - box.lo[2], slice.data());
     clipped += QuantizeGrayRow(slice.data(), per_slice, out.Slice(k - box.lo[2]));
   });
@@ -231,11 +236,8 @@ Volume ObjectModel::FinishBox(const ImageKey& key, const VoxelBox& box, Grid3<do
   const bool whole = e == extent_;
   if (signal_ && key.hypothesis == Hypothesis::kPresent) {
     const auto [lo, hi] = Intersection(signal_->Support(extent_), box);
-    ParallelFor(lo[2], std::max(lo[2], hi[2]), [&](int64_t k) {
-      for (int64_t j = lo[1]; j < hi[1]; ++j)
-        for (int64_t i = lo[0]; i < hi[0]; ++i)
-          field(i - box.lo[0], j - box.lo[1], k - box.lo[2]) += signal_->ValueAt(i, j, k);
-    });
+    ParallelFor(lo[2], std::max(lo[2], hi[2]),
+                [&](int64_t k) { AddSignalToSlice(key, box, k, field.Slice(k - box.lo[2])); });
   }
   const bool gray = voxel_type_ == VoxelType::kUint8;
   if (whole)

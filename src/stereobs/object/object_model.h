@@ -100,6 +100,9 @@ class ObjectModel {
   // GenerateBox of a region of 8-bit voxels, slice by slice: each slice's background, signal,
   // noise and gray levels while the slice is in cache, without the region's double field.
   Grid3<uint8_t> GrayRegion(const ImageKey& key, const VoxelBox& box, Clipping* clipping) const;
+  // The signal's values added to slice k (of the volume) of a region of `box`, held row by row
+  // (x fastest); nothing for an absent image or a slice the signal does not reach.
+  void AddSignalToSlice(const ImageKey& key, const VoxelBox& box, int64_t k, double* slice) const;
 
   Extent3 extent_;
   VoxelType voxel_type_;
