@@ -231,18 +231,33 @@ Slice ReadSlice(const std::string& path, size_t files) {
   return s;
 }
 
-// ReadSlice in a child process. GDCM asserts, and so aborts the process, on some damaged files
-// (a dataset cut short in places); a child that dies takes only its read with it. The child
-// runs GDCM alone (no thread pool) and hands the slice, or its Error, back through a pipe.
-Slice ReadSliceIsolated(const std::string& path, size_t files) {
+// Reads exactly `n` bytes from `fd` into `out`: false when the stream ends first.
+bool ReadExactly(int fd, char* out, size_t n) {
+  for (size_t at = 0; at < n;) {
+    const ssize_t got = ::read(fd, out + at, n - at);
+    if (got < 0 && errno == EINTR) continue;
+    if (got <= 0) return false;
+    at += static_cast<size_t>(got);
+  }
+  return true;
+}
+
+// A series' slices, each read by ReadSlice, in one child process. GDCM asserts, and so aborts
+// the process, on some damaged files (a dataset cut short in places); a child that dies takes
+// only its reads with it. The child runs GDCM alone (no thread pool) and hands each slice, or
+// the first Error, back through a pipe as one length-prefixed record, so that the parent knows
+// which file it was reading when it died. One child for the series, not one per slice: a fork
+// costs milliseconds, far more than a small slice's read.
+std::vector<Slice> ReadSeriesIsolated(const std::vector<std::string>& files) {
+  const std::string& first = files.front();
   int fds[2];
   if (::pipe2(fds, O_CLOEXEC) != 0)
-    throw Error(path + ": cannot start its reader: " + std::strerror(errno));
+    throw Error(first + ": cannot start its reader: " + std::strerror(errno));
   const pid_t pid = ::fork();
   if (pid < 0) {
     ::close(fds[0]);
     ::close(fds[1]);
-    throw Error(path + ": cannot start its reader: " + std::strerror(errno));
+    throw Error(first + ": cannot start its reader: " + std::strerror(errno));
   }
   if (pid == 0) {
     ::close(fds[0]);
@@ -252,66 +267,92 @@ Slice ReadSliceIsolated(const std::string& path, size_t files) {
     gdcm::Trace::DebugOff();
     gdcm::Trace::WarningOff();
     gdcm::Trace::ErrorOff();
-    ByteWriter w;
-    try {
-      const Slice s = ReadSlice(path, files);
-      w.Put<uint8_t>(1);
-      w.PutString(s.series);
-      w.Put<uint32_t>(s.columns);
-      w.Put<uint32_t>(s.rows);
-      w.PutArray(s.orientation.data(), 6);
-      w.PutArray(s.position.data(), 3);
-      w.PutArray(s.pixel_spacing.data(), 2);
-      w.PutArray(s.values.data(), s.values.size());
-    } catch (const std::exception& e) {
-      w = ByteWriter();
-      w.Put<uint8_t>(0);
-      w.PutString(e.what());
-    }
-    const std::string& bytes = w.bytes();
-    for (size_t at = 0; at < bytes.size();) {
-      const ssize_t n = ::write(fds[1], bytes.data() + at, bytes.size() - at);
-      if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) ::_exit(3);
-      at += static_cast<size_t>(n);
+    for (const std::string& path : files) {
+      ByteWriter w;
+      bool failed = false;
+      try {
+        const Slice s = ReadSlice(path, files.size());
+        w.Put<uint8_t>(1);
+        w.PutString(s.series);
+        w.Put<uint32_t>(s.columns);
+        w.Put<uint32_t>(s.rows);
+        w.PutArray(s.orientation.data(), 6);
+        w.PutArray(s.position.data(), 3);
+        w.PutArray(s.pixel_spacing.data(), 2);
+        w.PutArray(s.values.data(), s.values.size());
+      } catch (const std::exception& e) {
+        w = ByteWriter();
+        w.Put<uint8_t>(0);
+        w.PutString(e.what());
+        failed = true;
+      }
+      const uint64_t length = w.bytes().size();
+      std::string record(reinterpret_cast<const char*>(&length), sizeof length);
+      record += w.bytes();
+      for (size_t at = 0; at < record.size();) {
+        const ssize_t n = ::write(fds[1], record.data() + at, record.size() - at);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) ::_exit(3);
+        at += static_cast<size_t>(n);
+      }
+      if (failed) break;
     }
     ::_exit(0);
   }
   ::close(fds[1]);
-  std::string bytes;
-  char chunk[1 << 16];
-  while (true) {
-    const ssize_t n = ::read(fds[0], chunk, sizeof chunk);
-    if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) break;
-    bytes.append(chunk, static_cast<size_t>(n));
-  }
-  ::close(fds[0]);
+  // The records as they come, one slice in memory beyond those already read. The child is
+  // waited for whatever happens here: closing the pipe ends one that is still writing.
+  std::vector<Slice> slices;
+  std::optional<std::string> error;
+  const auto end_child = [&] {
+    ::close(fds[0]);
+    int status = 0;
+    while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+    }
+    return status;
+  };
   int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  try {
+    std::string payload;
+    while (slices.size() < files.size()) {
+      uint64_t length = 0;
+      if (!ReadExactly(fds[0], reinterpret_cast<char*>(&length), sizeof length)) break;
+      if (length == 0 || length > (uint64_t{1} << 40)) break;
+      payload.resize(length);
+      if (!ReadExactly(fds[0], payload.data(), payload.size())) break;
+      const std::string& path = files[slices.size()];
+      ByteReader r(payload, path + " (as read)");
+      if (r.Get<uint8_t>() == 0) {
+        error = r.GetString();
+        break;
+      }
+      Slice& s = slices.emplace_back();
+      s.file = path;
+      s.series = r.GetString();
+      s.columns = r.Get<uint32_t>();
+      s.rows = r.Get<uint32_t>();
+      const std::vector<double> orientation = r.GetArray<double>(), position = r.GetArray<double>(),
+                                spacing = r.GetArray<double>();
+      if (orientation.size() != 6 || position.size() != 3 || spacing.size() != 2)
+        r.Fail("a slice's geometry of the wrong size");
+      std::copy(orientation.begin(), orientation.end(), s.orientation.begin());
+      std::copy(position.begin(), position.end(), s.position.begin());
+      std::copy(spacing.begin(), spacing.end(), s.pixel_spacing.begin());
+      s.values = r.GetArray<double>();
+      r.ExpectEnd();
+    }
+  } catch (...) {
+    end_child();
+    throw;
   }
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0 || bytes.empty())
-    throw Error(path + ": the DICOM reader stopped on it (" +
+  status = end_child();
+  if (error) throw Error(*error);
+  if (slices.size() < files.size())
+    throw Error(files[slices.size()] + ": the DICOM reader stopped on it (" +
                 (WIFSIGNALED(status) ? std::string(strsignal(WTERMSIG(status)))
                                      : "status " + std::to_string(WEXITSTATUS(status))) +
                 "): the file is damaged or cut short");
-  ByteReader r(bytes, path + " (as read)");
-  if (r.Get<uint8_t>() == 0) throw Error(r.GetString());
-  Slice s;
-  s.file = path;
-  s.series = r.GetString();
-  s.columns = r.Get<uint32_t>();
-  s.rows = r.Get<uint32_t>();
-  const std::vector<double> orientation = r.GetArray<double>(), position = r.GetArray<double>(),
-                            spacing = r.GetArray<double>();
-  if (orientation.size() != 6 || position.size() != 3 || spacing.size() != 2)
-    r.Fail("a slice's geometry of the wrong size");
-  std::copy(orientation.begin(), orientation.end(), s.orientation.begin());
-  std::copy(position.begin(), position.end(), s.position.begin());
-  std::copy(spacing.begin(), spacing.end(), s.pixel_spacing.begin());
-  s.values = r.GetArray<double>();
-  r.ExpectEnd();
-  return s;
+  return slices;
 }
 
 std::string Mm(double v) {
@@ -331,8 +372,7 @@ SpacedVolume ReadDicomSeries(const std::string& directory) {
   if (ec) throw Error(directory + ": cannot be listed: " + ec.message());
   std::sort(files.begin(), files.end());
   if (files.empty()) throw Error(directory + ": holds no DICOM files");
-  std::vector<Slice> slices;
-  for (const std::string& f : files) slices.push_back(ReadSliceIsolated(f, files.size()));
+  std::vector<Slice> slices = ReadSeriesIsolated(files);
 
   const Slice& first = slices.front();
   for (const Slice& s : slices) {
