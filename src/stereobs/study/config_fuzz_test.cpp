@@ -169,13 +169,15 @@ Mutation Mutate(std::mt19937& rng, const std::vector<std::string>& keys) {
   return m;
 }
 
-// Small enough to run in a test: the images, pixels and samples are bounded.
+// Small enough to run in a test: the images, pixels, samples and the blur's taps are bounded.
+// A blur of sigma 8 already reaches beyond every axis (radius 32); one of 100 runs the same
+// loop with 12 times its taps, most of a case's time.
 bool SmallEnough(const Config& c) {
-  return c.GetInt("volume.size") <= 32 && c.GetInt("camera.width") <= 48 &&
-         c.GetInt("camera.height") <= 48 && c.GetInt("study.images_per_class") <= 200 &&
-         c.GetFloat("render.step") >= 0.1 && c.GetInt("observer.roi_size") <= 4 &&
-         c.GetInt("observer.volume_roi_size") <= 3 && c.SweepPoints().size() <= 3 &&
-         c.GetString("background.type") == "white";
+  return c.GetInt("volume.size") <= 32 && c.GetFloat("imaging.blur_sigma") <= 8 &&
+         c.GetInt("camera.width") <= 48 && c.GetInt("camera.height") <= 48 &&
+         c.GetInt("study.images_per_class") <= 200 && c.GetFloat("render.step") >= 0.1 &&
+         c.GetInt("observer.roi_size") <= 4 && c.GetInt("observer.volume_roi_size") <= 3 &&
+         c.SweepPoints().size() <= 3 && c.GetString("background.type") == "white";
 }
 
 enum class Outcome { kError, kRan, kTooLarge };
