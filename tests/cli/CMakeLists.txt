@@ -285,11 +285,28 @@ if(STEREOBS_HAVE_MPI)
        mpi_rank_error_ends_the_job_with_its_message
        mpi_killed_rank_ends_the_job_and_the_study_resumes mpi_stop_and_resume_on_other_ranks)
 endif()
+# The uninterrupted runs the cases compare with are made once, before any case starts.
+add_test(NAME cli.cluster.references
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cluster.py ${STEREOBS_BIN}
+                 ${TMP}/cluster-references-setup references)
+set_tests_properties(cli.cluster.references PROPERTIES TIMEOUT 600
+                     FIXTURES_SETUP cluster_references)
 foreach(case ${CLUSTER_CASES})
   add_test(NAME cli.cluster.${case}
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cluster.py ${STEREOBS_BIN}
                    ${TMP}/cluster-${case} ${case} ${STEREOBS_MPIRUN})
   set_tests_properties(cli.cluster.${case} PROPERTIES TIMEOUT 600)
+endforeach()
+# Only the cases that compare with them wait for the references: the refused and damaged shard
+# sets also run under the sanitizers, where the references would cost minutes.
+foreach(case mpi_is_identical_on_any_ranks_and_threads mpi_rank_error_ends_the_job_with_its_message
+             mpi_killed_rank_ends_the_job_and_the_study_resumes mpi_stop_and_resume_on_other_ranks
+             mpi_estimation_is_identical_on_any_ranks shards_by_points_merge_to_one_run
+             shards_by_images_merge_to_one_run merged_report_is_the_report_of_one_run
+             estimation_shards_and_resume_as_detection_does resume_after_stops_at_several_moments)
+  if(TEST cli.cluster.${case})
+    set_tests_properties(cli.cluster.${case} PROPERTIES FIXTURES_REQUIRED cluster_references)
+  endif()
 endforeach()
 string(REPLACE ";" " " SMALL_STUDY_ARGS "${SMALL_STUDY}")
 # The array-job example on one machine (small images), and its check that can fail.
@@ -541,7 +558,8 @@ endif()
 
 # The longest tests start first (ctest starts a higher COST first, and a clean build has no
 # timings of its own yet), so that the two cores finish together. Seconds on 2 cores.
-foreach(entry "cli.cluster.resume_after_stops_at_several_moments 51"
+foreach(entry "cli.cluster.references 60"
+              "cli.cluster.resume_after_stops_at_several_moments 45"
               "cli.search_task_runs_on_the_default_scene 37"
               "cli.reliability.force_over_a_complete_study_leaves_old_or_new 35"
               "cli.estimation_task_runs_on_the_default_scene 34"

@@ -115,23 +115,42 @@ def assert_same_study(expected, got):
     assert not os.path.exists(os.path.join(got, ".checkpoint")), "checkpoints left in " + got
 
 
+# The uninterrupted runs the cases compare with, beside the cases' own directories: made once
+# for all of them (ctest's fixture cli.cluster.references makes them before any case starts).
+REFERENCES = os.path.join(os.path.dirname(os.path.abspath(TMP)), "cluster-references")
+
+
 def reference(args=STUDY, name="reference"):
     """The single-process, uninterrupted run everything else must equal (made once per build of
-    stereobs and version of the report script: a rebuilt program makes its own)."""
-    out = os.path.join(TMP, name)
-    marker = os.path.join(TMP, name + ".args")
+    stereobs and version of the report script: a rebuilt program makes its own). A lock keeps
+    two cases started by hand at once from making the same one together."""
+    import fcntl
+    os.makedirs(REFERENCES, exist_ok=True)
+    out = os.path.join(REFERENCES, name)
+    marker = os.path.join(REFERENCES, name + ".args")
     # The report's figures come from scripts/report.py: a changed script makes its own too.
     report = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts",
                           "report.py")
     made_by = (repr(args) + " " + str(os.stat(STEREOBS).st_mtime_ns) + " " +
                str(os.stat(report).st_mtime_ns))
-    if os.path.exists(marker) and open(marker).read() == made_by:
-        return out
-    fresh(name)
-    run(["run", "--out", out, "--threads", "2"] + args)
-    with open(marker, "w") as f:
-        f.write(made_by)
+    with open(os.path.join(REFERENCES, name + ".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if os.path.exists(marker) and open(marker).read() == made_by:
+            return out
+        if os.path.exists(marker):
+            os.remove(marker)
+        shutil.rmtree(out, ignore_errors=True)
+        run(["run", "--out", out, "--threads", "2"] + args)
+        with open(marker, "w") as f:
+            f.write(made_by)
     return out
+
+
+def case_references():
+    """The references the other cases share: made here once, before any of them starts."""
+    for args, name in ((STUDY, "reference"), (LONG, "reference-long"),
+                       (EST, "reference-estimation")):
+        print(name, reference(args, name))
 
 
 def case_mpi_is_identical_on_any_ranks_and_threads():
