@@ -20,8 +20,6 @@ import numpy as np
 STEREOBS, TMP, CASE = sys.argv[1], sys.argv[2], sys.argv[3]
 os.makedirs(TMP, exist_ok=True)
 
-# The default scene with 1100 images per class: a few seconds per point on 2 cores.
-SLOW = ["--set", "study.images_per_class=1100", "--set", "sweep.display.crosstalk=[0, 0.1, 0.2, 0.3]"]
 # A small study: well under a second.
 FAST_KEYS = ["volume.size=32", "signal.depth=6", "signal.size=3", "camera.width=48",
              "camera.height=48", "camera.fov_y=30", "camera.focal_distance=96",
@@ -34,6 +32,11 @@ def sets(keys):
 
 
 FAST = sets(FAST_KEYS)
+# The small scene with 10000 images per class in four points, to be stopped and killed along
+# the way: on 2 cores about 0.7 s per point, 1.5 s of comparisons, then the report (about 12 s,
+# after the study is in place).
+SLOW = sets(FAST_KEYS[:-1] + ["study.images_per_class=10000",
+                              "sweep.display.crosstalk=[0, 0.1, 0.2, 0.3]"])
 
 
 def fresh(name):
@@ -47,6 +50,13 @@ def fresh(name):
 def start(args, **kw):
     return subprocess.Popen([STEREOBS] + args, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, **kw)
+
+
+def kill_job(proc):
+    """SIGKILL to the run and to the report it may have started, as a scheduler ends a job: a
+    report left drawing would keep the pipes open and go on writing after the run is gone."""
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.communicate()
 
 
 def results(directory):
@@ -135,10 +145,9 @@ def case_second_signal_exits_at_once():
 def case_sigkill_at_any_moment_leaves_the_last_saved_state():
     for delay in (0.05, 0.3, 1.0, 2.5, 4.0, 6.0):
         out = fresh("kill")
-        proc = start(["run", "--out", out] + SLOW)
+        proc = start(["run", "--out", out] + SLOW, start_new_session=True)
         time.sleep(delay)
-        proc.kill()
-        proc.communicate()
+        kill_job(proc)
         r = check_whole(out, killed=True)
         print("SIGKILL after %.2f s: %s" % (delay, "no results yet" if r is None else
                                                "%d points saved" % len(r["finished_points"])))
@@ -150,30 +159,31 @@ def case_force_over_a_complete_study_leaves_old_or_new():
     out = fresh("force")
     subprocess.run([STEREOBS, "run", "--no-report", "--out", out, "--set", "study.seed=7"] + FAST,
                    check=True, capture_output=True)
-    seen = set()
-    for delay in (0.05, 0.5, 1.5, 3.0, 5.0, 8.0, 11.0):
-        proc = start(["run", "--out", out, "--force", "--set", "study.seed=8"] + SLOW)
+    # Before the new study's directory, in its points, in its comparisons, and in the report
+    # after it has replaced the old one.
+    for delay in (0.05, 0.5, 1.2, 2.0, 3.0, 4.5, 7.0):
+        proc = start(["run", "--out", out, "--force", "--set", "study.seed=8"] + SLOW,
+                     start_new_session=True)
         time.sleep(delay)
-        proc.kill()
-        proc.communicate()
+        kill_job(proc)
         r = check_whole(out, killed=True)
         assert r is not None and r["complete"], "no complete study after SIGKILL at %.1f s" % delay
         seed = r["config"]["study"]["seed"]
         assert seed in (7, 8)
         if seed == 8:
             assert len(r["finished_points"]) == 4
-        seen.add(seed)
         print("SIGKILL after %.1f s: the %s study is in place" % (delay, "old" if seed == 7 else "new"))
     # SIGTERM: the old study stays, and the message says where the new one's points are.
-    if 8 not in seen:
-        # A killed run leaves its partial study in the staging directory: not this run's.
-        shutil.rmtree(os.path.join(TMP, ".force.stereobs-new"))
-        proc = start(["run", "--out", out, "--force", "--set", "study.seed=8"] + SLOW)
-        wait_for_points(os.path.join(TMP, ".force.stereobs-new"), 1, proc)
-        proc.send_signal(signal.SIGTERM)
-        _, err = proc.communicate(timeout=120)
-        assert "previous study in" in err and "is unchanged" in err, err
-        assert results(out)["config"]["study"]["seed"] == 7
+    subprocess.run([STEREOBS, "run", "--no-report", "--out", out, "--force", "--set",
+                    "study.seed=7"] + FAST, check=True, capture_output=True)
+    # A killed run leaves its partial study in the staging directory: not this run's.
+    shutil.rmtree(os.path.join(TMP, ".force.stereobs-new"), ignore_errors=True)
+    proc = start(["run", "--out", out, "--force", "--set", "study.seed=8"] + SLOW)
+    wait_for_points(os.path.join(TMP, ".force.stereobs-new"), 1, proc)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert "previous study in" in err and "is unchanged" in err, err
+    assert results(out)["config"]["study"]["seed"] == 7
     subprocess.run([STEREOBS, "run", "--no-report", "--out", out, "--force", "--set",
                     "study.seed=9"] + FAST, check=True, capture_output=True)
     r = check_whole(out)
