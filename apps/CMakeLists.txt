@@ -4,6 +4,11 @@ add_executable(stereobs_cli stereobs.cpp config_command.cpp volume_command.cpp r
 set_target_properties(stereobs_cli PROPERTIES OUTPUT_NAME stereobs)
 target_link_libraries(stereobs_cli PRIVATE stereobs stereobs_warnings CLI11::CLI11)
 target_compile_definitions(stereobs_cli PRIVATE STEREOBS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(STEREOBS_SANITIZE)
+  # The command line's own code under the sanitizers at -O0, in about two thirds of the compile
+  # time of -O1: it parses and dispatches, and the library it calls keeps the build type's -O1.
+  target_compile_options(stereobs_cli PRIVATE -O0)
+endif()
 if(STEREOBS_HAVE_MPI)
   target_sources(stereobs_cli PRIVATE mpi_session.cpp)
   target_link_libraries(stereobs_cli PRIVATE MPI::MPI_CXX)

@@ -18,6 +18,9 @@ if(STEREOBS_SANITIZE)
                 readers/readers_test.cpp study/config_fuzz_test.cpp study/run_test.cpp)
   list(TRANSFORM sanitized PREPEND ${STEREOBS_SRC}/)
   stereobs_test_executable(sanitize_tests ${sanitized})
+  # The tests' own code (they spend their time in the library, which keeps the build type's
+  # -O1) at -O0: half its compile time under the sanitizers.
+  target_compile_options(sanitize_tests PRIVATE -O0)
 else()
   foreach(area core object render display observer stats io study readers)
     file(GLOB area_tests CONFIGURE_DEPENDS ${STEREOBS_SRC}/${area}/*_test.cpp)
