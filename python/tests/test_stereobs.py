@@ -141,7 +141,7 @@ def test_run_writes_the_results_directory_and_reports_progress(tmp_path):
     assert results["complete"] and results["finished_points"] == [0]
     assert seen and seen[-1][0] == seen[-1][1] == 2 * SMALL["study.images_per_class"]
     # The command line on the same configuration: the same numbers.
-    cli("run", "--out", str(tmp_path / "cli"), *sets(SMALL))
+    cli("run", "--no-report", "--out", str(tmp_path / "cli"), *sets(SMALL))
     with open(tmp_path / "cli" / "results.json", encoding="utf-8") as f:
         theirs = json.load(f)
     assert theirs["points"][0]["observers"] == results["points"][0]["observers"]
@@ -211,9 +211,9 @@ def test_the_worked_example_reproduces_the_studys_table_and_plots(tmp_path):
                                        "observer.volume_roi_size": 4,
                                        "study.images_per_class": 400, "compare.resamples": 200})
     cli_out = tmp_path / "cli"
-    cli("run", "--out", str(cli_out), "--set", "volume.size=64", "--set", "observer.roi_size=8",
-        "--set", "observer.volume_roi_size=4", "--set", "study.images_per_class=400",
-        "--set", "compare.resamples=200")
+    cli("run", "--no-report", "--out", str(cli_out), "--set", "volume.size=64", "--set",
+        "observer.roi_size=8", "--set", "observer.volume_roi_size=4", "--set",
+        "study.images_per_class=400", "--set", "compare.resamples=200")
     with open(cli_out / "results.json", encoding="utf-8") as f:
         observers = json.load(f)["points"][0]["observers"]
     assert [r.split()[0] for r in rows] == [o["name"] for o in observers]
@@ -235,7 +235,7 @@ def test_run_runs_the_estimation_task_as_the_command_line_does(tmp_path):
             "estimation.test_images": 50, "estimation.views": ["stereo", "left"]}
     results = stereobs.run(stereobs.Config(overrides=keys), out=str(tmp_path / "py"))
     assert results["task"] == "estimation" and results["complete"]
-    cli("run", "--out", str(tmp_path / "cli"), *sets(keys))
+    cli("run", "--no-report", "--out", str(tmp_path / "cli"), *sets(keys))
     with open(tmp_path / "cli" / "results.json") as f:
         theirs = json.load(f)
     timing = ("seconds", "saved_at", "peak_memory_bytes", "threads")
