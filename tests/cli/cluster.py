@@ -394,14 +394,17 @@ def case_damaged_shard_files_are_refused():
         assert "point-001.partial' is damaged" in p.stdout, (at, p.stdout[-2000:])
         r = results(out)
         assert r["finished_points"] == [0] and len(r["failed_points"]) == 1, (at, r["failed_points"])
+    # The training shards of the study's first point alone: the test shard then has no other
+    # point to run once it finds the damage (the merge above shows the others going on).
+    one = FEW[:-2]
     train = shard_dirs("dmg-train", 2)
     for k, d in enumerate(train, 1):
-        run(["run", "--shard", "%d/2" % k, "--pass", "train", "--out", d] + FEW)
+        run(["run", "--shard", "%d/2" % k, "--pass", "train", "--out", d] + one)
     for at, copy in flipped_copies(train[1], "point-000.partial", "dmg-train-copy"):
         # The test shard records the point as failed, with the file named (docs/cluster.md).
         test = fresh("dmg-test")
         run(["run", "--shard", "1/2", "--pass", "test", "--training", train[0], copy,
-             "--out", test] + FEW)
+             "--out", test] + one)
         m = json.load(open(os.path.join(test, "shard.json")))
         assert [f["index"] for f in m["failed_points"]] == [0], (at, m["failed_points"])
         assert "point-000.partial' is damaged" in m["failed_points"][0]["error"], (at, m)
