@@ -143,7 +143,9 @@ def case_second_signal_exits_at_once():
 
 
 def case_sigkill_at_any_moment_leaves_the_last_saved_state():
-    for delay in (0.05, 0.3, 1.0, 2.5, 4.0, 6.0):
+    # Before any file, in the first point, then about a point apart (0.7-1 s each on 2 cores),
+    # and last after the study is whole (its report drawing).
+    for delay in (0.05, 0.3, 0.8, 1.6, 2.6, 6.0):
         out = fresh("kill")
         proc = start(["run", "--out", out] + SLOW, start_new_session=True)
         time.sleep(delay)
