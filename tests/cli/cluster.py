@@ -6,6 +6,7 @@ all give the results directory of one uninterrupted single-process run: results.
 once the timings are set aside, every other file the same bytes. Failing ranks must end the
 whole job with their error, never hang, and bad shard sets must be refused by name.
 """
+import fcntl
 import json
 import os
 import shutil
@@ -124,7 +125,6 @@ def reference(args=STUDY, name="reference"):
     """The single-process, uninterrupted run everything else must equal (made once per build of
     stereobs and version of the report script: a rebuilt program makes its own). A lock keeps
     two cases started by hand at once from making the same one together."""
-    import fcntl
     os.makedirs(REFERENCES, exist_ok=True)
     out = os.path.join(REFERENCES, name)
     marker = os.path.join(REFERENCES, name + ".args")

@@ -11,20 +11,22 @@ ClassMoments::ClassMoments(Eigen::Index dimension)
     : mean_(Eigen::VectorXd::Zero(dimension)),
       scatter_(Eigen::MatrixXd::Zero(dimension, dimension)) {}
 
-void ClassMoments::Add(const Eigen::VectorXd& x) {
+Eigen::VectorXd ClassMoments::Step(const Eigen::VectorXd& x) {
   STEREOBS_CHECK_EQ(x.size(), mean_.size());
   ++count_;
   const Eigen::VectorXd delta = x - mean_;
   mean_ += delta / static_cast<double>(count_);
+  return delta;
+}
+
+void ClassMoments::Add(const Eigen::VectorXd& x) {
+  const Eigen::VectorXd delta = Step(x);
   // Welford: S += (x - old mean)(x - new mean)^T = (1 - 1/n) delta delta^T.
   scatter_.noalias() += (1.0 - 1.0 / static_cast<double>(count_)) * delta * delta.transpose();
 }
 
 void ClassMoments::AddInParallel(const Eigen::VectorXd& x) {
-  STEREOBS_CHECK_EQ(x.size(), mean_.size());
-  ++count_;
-  const Eigen::VectorXd delta = x - mean_;
-  mean_ += delta / static_cast<double>(count_);
+  const Eigen::VectorXd delta = Step(x);
   // Add's outer product element by element: column j gains delta_j (c delta), c delta
   // evaluated once, as Eigen evaluates it.
   const Eigen::VectorXd scaled = (1.0 - 1.0 / static_cast<double>(count_)) * delta;

@@ -39,6 +39,9 @@ class ClassMoments {
   void Read(ByteReader& r);
 
  private:
+  // Add's and AddInParallel's count and mean: x less the mean before it.
+  Eigen::VectorXd Step(const Eigen::VectorXd& x);
+
   int64_t count_ = 0;
   Eigen::VectorXd mean_;
   Eigen::MatrixXd scatter_;
