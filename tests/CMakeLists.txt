@@ -25,6 +25,9 @@ else()
   foreach(area core object render display observer stats io study readers)
     file(GLOB area_tests CONFIGURE_DEPENDS ${STEREOBS_SRC}/${area}/*_test.cpp)
     stereobs_test_executable(${area}_tests ${area_tests})
+    # The tests' own code at -O1 in an optimized build: they spend their time in the library,
+    # which keeps the build type's -O3, and -O1 compiles them in about a quarter less time.
+    target_compile_options(${area}_tests PRIVATE $<$<CONFIG:Release,RelWithDebInfo,MinSizeRel>:-O1>)
   endforeach()
 endif()
 
