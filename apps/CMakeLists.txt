@@ -24,12 +24,19 @@ if(STEREOBS_HAVE_HTTP)
   list(TRANSFORM web_files PREPEND ${web_dir}/ OUTPUT_VARIABLE web_paths)
   set(assets_cpp ${CMAKE_CURRENT_BINARY_DIR}/reader_study_assets.cpp)
   string(REPLACE ";" "," web_list "${web_files}")
-  add_custom_command(
-    OUTPUT ${assets_cpp}
-    COMMAND ${CMAKE_COMMAND} -DOUT=${assets_cpp} -DDIR=${web_dir} -DFILES=${web_list}
+  # Made when CMake configures (again after an edit of the page), not by a build rule: a build
+  # rule of this target would wait for the library to be linked, and with it the command
+  # line's whole compilation. The file is replaced only when its bytes change.
+  execute_process(
+    COMMAND ${CMAKE_COMMAND} -DOUT=${assets_cpp}.new -DDIR=${web_dir} -DFILES=${web_list}
             -P ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
-    DEPENDS ${web_paths} ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake
-    COMMENT "Embedding the reader study's page")
+    RESULT_VARIABLE embedded)
+  if(NOT embedded EQUAL 0)
+    message(FATAL_ERROR "embedding the reader study's page failed: ${embedded}")
+  endif()
+  configure_file(${assets_cpp}.new ${assets_cpp} COPYONLY)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${web_paths}
+                                                 ${PROJECT_SOURCE_DIR}/cmake/embed_assets.cmake)
   target_sources(stereobs_cli PRIVATE reader_study_server.cpp ${assets_cpp})
   target_include_directories(stereobs_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(stereobs_cli PRIVATE PkgConfig::HTTPLIB)
