@@ -14,7 +14,10 @@ option(STEREOBS_BUILD_TESTS "Build the tests" ${STEREOBS_TOP_LEVEL})
 option(STEREOBS_BUILD_BENCHMARKS "Build the Google Benchmark executables" OFF)
 option(STEREOBS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(STEREOBS_UNITY_BUILD
-       "Compile each target's sources in batches of 8: a clean build in under half the CPU time" OFF)
+       "Compile each target's sources in batches: a clean build in under half the CPU time" OFF)
+# 8 for the Release build; the sanitizer build (./dev sanitize) uses 16, where the shared
+# headers are a larger share of each batch's time at -Og.
+set(STEREOBS_UNITY_BATCH_SIZE 8 CACHE STRING "Files per batch in a unity build")
 option(STEREOBS_VTK_BENCH "Build bench/vtk_compare against VTK (./dev vtk-bench)" OFF)
 set(STEREOBS_MPI AUTO CACHE STRING
     "MPI runs: AUTO builds them when MPI (Open MPI) is found, ON requires it, OFF skips")
@@ -31,7 +34,7 @@ set_property(CACHE STEREOBS_HTTP PROPERTY STRINGS AUTO ON OFF)
 # Files that must stay alone say so with SKIP_UNITY_BUILD_INCLUSION (src/CMakeLists.txt).
 if(STEREOBS_UNITY_BUILD)
   set(CMAKE_UNITY_BUILD ON)
-  set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE ${STEREOBS_UNITY_BATCH_SIZE})
 endif()
 
 set(CMAKE_CXX_STANDARD 20)
