@@ -7,9 +7,9 @@ gives its compiler commands. They run two at a time, one directory's command aft
 in turn, so that the machine's drift over the minutes this takes falls on every directory alike;
 each command's CPU time (user and system) comes from wait4. Objects go to a temporary directory,
 the build directories are left as they are. The Python module and the benchmarks are left out,
-as the sanitizer build does not compile them. Configure and build each directory once before,
-so that generated sources exist. docs/performance.md ("The two builds made cheaper") has what it
-measured.
+as the sanitizer build does not compile them. Configure each directory first (CMake writes the
+batches' sources and the reader study's page then). docs/performance.md ("The two builds made
+cheaper") has what it measured.
 """
 import itertools
 import json
