@@ -7,6 +7,7 @@ add_library(stereobs
   stereobs/core/memory.cpp
   stereobs/core/normal_quantiles.cpp
   stereobs/core/parallel.cpp
+  stereobs/core/philox_lanes.cpp
   stereobs/core/portable_math.cpp
   stereobs/core/process.cpp
   stereobs/core/progress.cpp
@@ -82,7 +83,8 @@ add_library(stereobs
 # Highway's foreach_target.h includes its file once per instruction set; in a batch it would
 # include the other files' code with it.
 # The three tasks each name their phases and units alike (Phase, kTrain, TestUnit, ...).
-set_source_files_properties(stereobs/core/normal_quantiles.cpp stereobs/object/blob_rows.cpp
+set_source_files_properties(stereobs/core/normal_quantiles.cpp stereobs/core/philox_lanes.cpp
+                            stereobs/object/blob_rows.cpp
                             stereobs/object/quantize.cpp stereobs/render/packet_caster.cpp
                             stereobs/study/detection.cpp stereobs/study/estimation.cpp
                             stereobs/study/search.cpp

@@ -2,11 +2,14 @@
 
 #include <Random123/philox.h>
 #include <gtest/gtest.h>
+#include <hwy/targets.h>
 
 #include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
+
+#include "stereobs/core/philox_lanes.h"
 
 namespace stereobs {
 namespace {
@@ -41,6 +44,39 @@ TEST(Random, batched_words_equal_single_blocks) {
       }
     }
   }
+}
+
+TEST(Random, philox_blocks_in_simd_lanes_are_random123_s_on_every_instruction_set) {
+  // Every count up to past four vectors of the widest target (the groups of four, two and one
+  // vectors and the partial last one), counters near the 2^32 carry, on every instruction set.
+  const r123::Philox4x32 philox;
+  std::mt19937_64 rng(11);
+  std::vector<uint32_t> lo(70), hi(70);
+  for (size_t l = 0; l < lo.size(); ++l) {
+    const uint64_t block = l % 3 == 0 ? (1ull << 32) - 1 - l : rng();
+    lo[l] = static_cast<uint32_t>(block);
+    hi[l] = static_cast<uint32_t>(block >> 32);
+  }
+  const uint32_t c2 = 12345, c3 = (4u << 8) | 1u, k0 = 0x89abcdefu, k1 = 0x01234567u;
+  const int64_t supported = hwy::SupportedTargets();
+  int tried = 0;
+  for (int64_t target = 1; target != 0 && target <= supported; target <<= 1) {
+    if ((supported & target) == 0) continue;
+    hwy::SetSupportedTargetsForTest(target);
+    for (size_t n = 0; n <= lo.size(); ++n) {
+      std::vector<uint32_t> got(4 * n + 4, 0xdeadbeefu);
+      PhiloxBlocks(lo.data(), hi.data(), n, c2, c3, k0, k1, got.data());
+      for (size_t l = 0; l < n; ++l) {
+        const auto expected = philox({{lo[l], hi[l], c2, c3}}, {{k0, k1}});
+        for (int w = 0; w < 4; ++w)
+          ASSERT_EQ(got[4 * l + w], expected[w]) << hwy::TargetName(target) << " n " << n;
+      }
+      for (size_t w = 4 * n; w < got.size(); ++w) ASSERT_EQ(got[w], 0xdeadbeefu);
+    }
+    ++tried;
+  }
+  hwy::SetSupportedTargetsForTest(0);
+  EXPECT_GE(tried, 2);
 }
 
 TEST(Random, the_words_of_several_runs_are_each_run_s_words) {
