@@ -112,9 +112,17 @@ void Quantiles(const double* p, size_t n, double* z) {
       const auto q = hn::Sub(P, half);
       const auto rc = hn::Sub(hn::Set(d, 0.180625), hn::Mul(q, q));
       hn::StoreU(hn::Div(hn::Mul(q, Horner(d, kA, rc)), Horner(d, kB, rc)), d, z + i);
-      if (!hn::AllTrue(d, hn::Le(hn::Abs(q), bound)))
-        for (size_t l = 0; l < lanes; ++l)
-          if (!(std::fabs(p[i + l] - 0.5) <= 0.425)) tail[tails++] = i + l;
+      // The lanes with |p - 1/2| > 0.425, from the mask's bits (most vectors hold one).
+      const auto outside = hn::Not(hn::Le(hn::Abs(q), bound));
+      if (!hn::AllFalse(d, outside)) {
+        uint8_t bits[8] = {};  // StoreMaskBits may write 8 bytes
+        hn::StoreMaskBits(d, outside, bits);
+        for (size_t byte = 0; byte * 8 < lanes; ++byte) {
+          const size_t in_byte = std::min<size_t>(8, lanes - 8 * byte);
+          for (unsigned b = bits[byte] & ((1u << in_byte) - 1); b != 0; b &= b - 1)
+            tail[tails++] = i + 8 * byte + static_cast<size_t>(__builtin_ctz(b));
+        }
+      }
     }
     for (; i < end; ++i) z[i] = NormalQuantile(p[i]);
     Tails(p, tail, tails, z);
