@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -43,6 +44,9 @@ class WhiteNoise final : public Background {
     while (w >= thresholds_[v + 1]) ++v;
     return static_cast<uint8_t>(v);
   }
+  // GrayFromWord(words[p]) into out[p] for p < n; the tables' addresses kept in registers,
+  // where stores through out (a byte pointer, which may alias anything) would reload them.
+  void GrayLevelsFromWords(const uint32_t* words, size_t n, uint8_t* out) const;
   // The words whose values clip: below the first the value is below 0, from the second on
   // above 255.
   std::pair<uint64_t, uint64_t> ClipWords() const { return clip_words_; }

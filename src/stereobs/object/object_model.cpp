@@ -123,7 +123,7 @@ Grid3<uint8_t> ObjectModel::WhiteGrayBackground(const ImageKey& key, const Voxel
         const Piece& piece = pieces[q];
         const uint32_t* w0 = run_words + (piece.pos - 4 * firsts[q]);
         const uint64_t len = piece.stop - piece.pos;
-        for (uint64_t p = 0; p < len; ++p) piece.out[p] = white.GrayFromWord(w0[p]);
+        white.GrayLevelsFromWords(w0, len, piece.out);
         if (clipping)
           for (uint64_t p = 0; p < len; ++p)
             slice_clipped += w0[p] < clip_low || w0[p] >= clip_high;

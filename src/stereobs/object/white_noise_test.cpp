@@ -70,10 +70,20 @@ TEST(WhiteNoise, table_lookup_equals_direct_evaluation_for_every_boundary_word) 
     }
   }
   const RandomStream s{77, Stream::kBackgroundVoxels, 0, 0};
-  for (uint64_t n = 0; n < 1000000; ++n) {
-    const uint32_t w = s.WordAt(n);
+  std::vector<uint32_t> words(1000000);
+  for (uint64_t n = 0; n < words.size(); ++n) {
+    const uint32_t w = words[n] = s.WordAt(n);
     ASSERT_EQ(white.GrayFromWord(w), QuantizeGray(white.ValueFromWord(w))) << w;
   }
+  // The array form, as the volumes use it, word by word the same.
+  for (int g = 1; g < 256; ++g)
+    for (int64_t d = -3; d <= 3; ++d) {
+      const int64_t w = static_cast<int64_t>(t[g]) + d;
+      if (w >= 0 && w <= 0xffffffffLL) words.push_back(static_cast<uint32_t>(w));
+    }
+  std::vector<uint8_t> gray(words.size());
+  white.GrayLevelsFromWords(words.data(), words.size(), gray.data());
+  for (size_t n = 0; n < words.size(); ++n) ASSERT_EQ(gray[n], white.GrayFromWord(words[n])) << n;
 }
 
 TEST(WhiteNoise, gray_levels_have_the_exact_mean_and_variance_of_the_clipped_gaussian) {
