@@ -3,6 +3,7 @@
 #include <Random123/philox.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 
 #include "stereobs/core/check.h"
@@ -53,6 +54,17 @@ void RandomStream::WordsOfRuns(const uint64_t* first, const uint64_t* count, siz
     }
   }
   if (n > 0) PhiloxBlocks(lo, hi, n, c2, c3, k0, k1, out);
+}
+
+__attribute__((target_clones("avx512f", "avx2", "default"))) void UniformsFromWordPairs(
+    const uint32_t* __restrict words, size_t n, double* __restrict out) {
+  constexpr uint64_t kTwo52Bits = 0x4330000000000000;  // the double 2^52
+  for (size_t i = 0; i < n; ++i) {
+    const uint64_t bits =
+        ((static_cast<uint64_t>(words[2 * i]) << 32) | words[2 * i + 1]) >> 12;  // < 2^52
+    const double value = std::bit_cast<double>(bits | kTwo52Bits) - 0x1p52;      // == bits
+    out[i] = (value + 0.5) * 0x1p-52;
+  }
 }
 
 double RandomStream::UniformAt(uint64_t k) const {

@@ -65,6 +65,12 @@ inline double UniformFromWords(uint32_t hi, uint32_t lo) {
   return (static_cast<double>(bits) + 0.5) * 0x1p-52;
 }
 
+// UniformFromWords(words[2 i], words[2 i + 1]) into out[i] for i < n, in a loop the compiler
+// vectorizes: the 52-bit integer becomes a double by its bits under 2^52's exponent, less 2^52
+// (exact, as the conversion is), where a 64-bit integer conversion has no vector instruction
+// before AVX-512.
+void UniformsFromWordPairs(const uint32_t* words, size_t n, double* out);
+
 // Sequential draws from one stream, starting at a given block.
 class CounterRng {
  public:

@@ -102,6 +102,23 @@ TEST(Random, the_words_of_several_runs_are_each_run_s_words) {
   }
 }
 
+TEST(Random, uniforms_from_word_pairs_are_uniform_from_words_bit_for_bit) {
+  // Random words, and the extremes: 0, the largest 52-bit integer, and each bit alone.
+  const RandomStream s{5, Stream::kImagingNoise, 0, 1};
+  std::vector<uint32_t> words(2 * 4000);
+  s.Words(0, words.size() / 4, words.data());
+  for (uint32_t hi : {0u, 1u, 0x80000000u, 0xffffffffu})
+    for (uint32_t lo : {0u, 0xfffu, 0x1000u, 0x80000000u, 0xffffffffu})
+      words.push_back(hi), words.push_back(lo);
+  for (int b = 0; b < 32; ++b) words.push_back(1u << b), words.push_back(1u << b);
+  const size_t n = words.size() / 2;
+  std::vector<double> got(n + 1, -1.0);
+  UniformsFromWordPairs(words.data(), n, got.data());
+  for (size_t i = 0; i < n; ++i)
+    ASSERT_EQ(got[i], UniformFromWords(words[2 * i], words[2 * i + 1])) << i;
+  EXPECT_EQ(got[n], -1.0);
+}
+
 TEST(Random, different_images_hypotheses_streams_and_seeds_differ) {
   const RandomStream base{1, Stream::kBackgroundVoxels, 0, 0};
   RandomStream other_image = base, other_hypothesis = base, other_stream = base, other_seed = base;

@@ -95,7 +95,7 @@ void ImagingSystem::AddNoiseToSlice(uint64_t seed, const ImageKey& key,
     for (size_t j = j0; j < j1; ++j) {
       const uint32_t* w = run + 2 * (draw0[j] - 2 * firsts[j]);
       double* row_p = p.data() + j * static_cast<size_t>(e.nx);
-      for (int64_t i = 0; i < e.nx; ++i) row_p[i] = UniformFromWords(w[2 * i], w[2 * i + 1]);
+      UniformsFromWordPairs(w, static_cast<size_t>(e.nx), row_p);
       run += 4 * counts[j];
     }
     j0 = j1;
