@@ -43,7 +43,7 @@ struct RandomStream {
   std::array<uint32_t, 4> Block(uint64_t b) const;
   uint32_t WordAt(uint64_t w) const { return Block(w >> 2)[w & 3]; }
   // Words 4 first .. 4 (first + count) - 1, the same as Block() gives, computed many blocks at a
-  // time so that the compiler can use vector multiplies.
+  // time in SIMD lanes (PhiloxBlocks, philox_lanes.h).
   void Words(uint64_t first_block, size_t count, uint32_t* out) const;
   // Several runs' words one after another into `out`: run r is blocks [first[r], first[r] +
   // count[r]). The same words as Words on each run, with the vector lanes filled across the
