@@ -80,8 +80,9 @@ TEST(Random, philox_blocks_in_simd_lanes_are_random123_s_on_every_instruction_se
 }
 
 TEST(Random, the_words_of_several_runs_are_each_run_s_words) {
-  // Runs of every length around the batch sizes (16 and 64 lanes), empty runs among them,
-  // out of order and near a 2^32 carry: the words Words gives each run, one run after another.
+  // Runs of every length up to 69 blocks (past four vectors of the widest target), empty runs
+  // among them, together past the 256 blocks of a chunk, out of order and near a 2^32 carry:
+  // the words Words gives each run, one run after another.
   const RandomStream s{987654321, Stream::kImagingNoise, 0, 9};
   std::mt19937_64 rng(7);
   for (int trial = 0; trial < 200; ++trial) {

@@ -100,12 +100,7 @@ void WhiteNoise::GrayLevelsFromWords(const uint32_t* __restrict words, size_t n,
                                      uint8_t* __restrict out) const {
   const uint8_t* __restrict guide = guide_.data();
   const uint64_t* __restrict thresholds = thresholds_.data();
-  for (size_t p = 0; p < n; ++p) {
-    const uint32_t w = words[p];
-    unsigned v = guide[w >> kGuideShift];
-    while (w >= thresholds[v + 1]) ++v;
-    out[p] = static_cast<uint8_t>(v);
-  }
+  for (size_t p = 0; p < n; ++p) out[p] = GrayFrom(guide, thresholds, words[p]);
 }
 
 RandomStream WhiteNoise::StreamFor(const ImageKey& key) const {

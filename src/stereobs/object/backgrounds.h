@@ -39,11 +39,7 @@ class WhiteNoise final : public Background {
   double ValueFromWord(uint32_t w) const;
   // QuantizeGray(ValueFromWord(w)) by an exact table lookup: the thresholds are found by
   // bisection on ValueFromWord itself, so both agree for every word.
-  uint8_t GrayFromWord(uint32_t w) const {
-    unsigned v = guide_[w >> kGuideShift];
-    while (w >= thresholds_[v + 1]) ++v;
-    return static_cast<uint8_t>(v);
-  }
+  uint8_t GrayFromWord(uint32_t w) const { return GrayFrom(guide_.data(), thresholds_.data(), w); }
   // GrayFromWord(words[p]) into out[p] for p < n; the tables' addresses kept in registers,
   // where stores through out (a byte pointer, which may alias anything) would reload them.
   void GrayLevelsFromWords(const uint32_t* words, size_t n, uint8_t* out) const;
@@ -54,6 +50,13 @@ class WhiteNoise final : public Background {
   const std::array<uint64_t, 257>& thresholds() const { return thresholds_; }
 
  private:
+  // The lookup itself: the guide's level for w's cell, then the thresholds above it.
+  static uint8_t GrayFrom(const uint8_t* __restrict guide, const uint64_t* __restrict thresholds,
+                          uint32_t w) {
+    unsigned v = guide[w >> kGuideShift];
+    while (w >= thresholds[v + 1]) ++v;
+    return static_cast<uint8_t>(v);
+  }
   static constexpr int kGuideShift = 16;  // 65536 guide cells, 64 KiB
   double mean_, stddev_;
   uint64_t seed_;
